@@ -45,6 +45,9 @@ VARIANTS: dict[str, tuple[str, P, dict[str, Any]]] = {
     ),
     "ct-first seg10": ("c-trace", (("max_segment", 10),), {}),
     "ct-first seg20": ("c-trace", (("max_segment", 20),), {}),
+    "ct-first seg2": ("c-trace", (("max_segment", 2),), {}),
+    "ct-first seg3": ("c-trace", (("max_segment", 3),), {}),
+    "ct-first seg5": ("c-trace", (("max_segment", 5),), {}),
     "ct-every seg10": ("c-trace", (("every_visit", True), ("max_segment", 10)), {}),
     "ct-every seg20": ("c-trace", (("every_visit", True), ("max_segment", 20)), {}),
     "q": ("q", (), {}),
@@ -70,7 +73,9 @@ VARIANTS: dict[str, tuple[str, P, dict[str, Any]]] = {
 }
 
 
-def run(variant: str, seed: int, trials: int) -> tuple[str, int, int, int, int, int, float, float]:
+def run(
+    variant: str, seed: int, trials: int, ties: str = "first"
+) -> tuple[str, int, int, int, int, int, float, float]:
     learner, params, opts = VARIANTS[variant]
     if learner == "c-trace" and "max_segment" not in dict(params):
         params = (*params, ("max_segment", 0))  # names without "seg" are the unbounded rules
@@ -86,7 +91,7 @@ def run(variant: str, seed: int, trials: int) -> tuple[str, int, int, int, int, 
     for s in range(env.n_states):
         if dist[s] <= 0:
             continue
-        p = ex.greedy_path(s, ties="first")  # the table in docs/learning.md used first-argmax ties
+        p = ex.greedy_path(s, ties=ties)  # type: ignore[arg-type]
         if not p.reached or p.length > 3 * dist[s]:
             bad += 1
         if p.reached:
@@ -113,12 +118,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", default="", help="comma-separated variant names")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--quiet", action="store_true", help="only the mean rows")
+    ap.add_argument(
+        "--ties",
+        choices=("first", "random"),
+        default="first",
+        help="greedy evaluation's tie-breaking (the table in docs/learning.md used first)",
+    )
     args = ap.parse_args(argv)
     names = [n.strip() for n in args.only.split(",") if n.strip()] or list(VARIANTS)
     for n in names:
         if n not in VARIANTS:
             ap.error(f"unknown variant {n!r}; known: {', '.join(VARIANTS)}")
-    jobs = [(n, s, args.trials) for n in names for s in args.seeds]
+    jobs = [(n, s, args.trials, args.ties) for n in names for s in args.seeds]
     head = f"{'variant':26} {'seed':>4} {'steps':>9} {'first20':>8} {'capped':>6} "
     head += f"{'fail':>5} {'ratio':>6} {'wall s':>7}"
     print(head)

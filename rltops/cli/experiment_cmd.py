@@ -18,12 +18,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "in parallel, and write trials.csv, summary.json, table.md and graph1.png/.svg."
         ),
     )
-    p.add_argument("definition", metavar="NAME|FILE.toml", help="`paper` or an experiment file")
+    p.add_argument(
+        "definition",
+        metavar="NAME|FILE.toml",
+        help="a shipped definition (paper, hexapod, hexapod_two_beacons) or an experiment file",
+    )
     p.add_argument("--runs", type=positive, help="override the definition's runs")
     p.add_argument("--trials", type=positive, help="override every phase's trials")
     p.add_argument("--seed", type=int, help="override the definition's seed")
     p.add_argument("--jobs", type=positive, default=None, help="worker processes (default: cores)")
     p.add_argument("--learner", choices=_LEARNERS, help="override the learner of every phase")
+    p.add_argument(
+        "--step-cap", type=positive, metavar="N", help="override the primitive steps per trial"
+    )
     p.add_argument(
         "--param",
         action="append",
@@ -54,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
         learner=args.learner,
         params=tuple(args.param) if args.param is not None else None,
         only=[n.strip() for n in args.only.split(",") if n.strip()] if args.only else None,
+        step_cap=args.step_cap,
     )
     if args.resume and args.out and args.resume != args.out:
         raise UsageError("give either --out or --resume (the folder to finish), not both")

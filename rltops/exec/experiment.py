@@ -31,6 +31,7 @@ atomically, which is what makes Ctrl-C safe and ``--resume`` possible.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -69,6 +70,7 @@ __all__ = [
     "PhaseSpec",
     "find_definition",
     "load_experiment",
+    "ordering_check",
     "parse_experiment",
     "run_experiment",
 ]
@@ -278,6 +280,13 @@ def parse_experiment(
     paper = data.get("paper", {})
     if not isinstance(paper, dict):
         raise _bad(path, "`paper` must be a table")
+    ordering = paper.get("ordering")
+    if ordering is not None:
+        if not isinstance(ordering, list) or len(ordering) < 2:
+            raise _bad(path, "paper.ordering must list at least two configurations, highest first")
+        unknown = [str(n) for n in ordering if str(n) not in known]
+        if unknown:
+            raise _bad(path, f"paper.ordering names no configuration: {', '.join(unknown)}")
     return ExperimentSpec(
         str(data["name"]),
         str(data.get("title", data["name"])),
@@ -339,6 +348,7 @@ def with_overrides(
     learner: str | None = None,
     params: tuple[tuple[str, ParamValue], ...] | None = None,
     only: Sequence[str] | None = None,
+    step_cap: int | None = None,
 ) -> ExperimentSpec:
     """The same experiment with command-line overrides (``trials`` sets every phase's).
 
@@ -368,6 +378,8 @@ def with_overrides(
                     cfg = replace(cfg, learner=learner, learner_params=params or ())
                 elif params is not None:
                     cfg = replace(cfg, learner_params=params)
+                if step_cap is not None:
+                    cfg = replace(cfg, step_cap=step_cap)
             except RltopsError as exc:
                 raise UsageError(
                     f"configuration {c.name} ({c.label}): {exc}; leave it out with --only"
@@ -715,8 +727,11 @@ def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
     ratio = _first20_ratio(result, spec)
     if ratio is not None:
         summary["first_20_ratio"] = ratio
+    ordering = ordering_check(result)
+    if ordering:
+        summary["ordering"] = ordering
     atomic_write_text(files[1], json.dumps(summary, indent=2) + "\n")
-    atomic_write_text(files[2], _table(spec, rows, by, ratio))
+    atomic_write_text(files[2], _table(spec, rows, by, ratio, ordering))
     if plot:
         files.extend(plot_graph(result, folder / "graph1"))
     return files
@@ -745,6 +760,52 @@ def _first20_ratio(result: ExperimentResult, spec: ExperimentSpec) -> dict[str, 
     }
 
 
+def ordering_check(result: ExperimentResult) -> list[dict[str, Any]]:
+    """Test the claimed order of the final cumulative steps (``paper.ordering``), pair by pair.
+
+    For each neighbouring pair (higher, lower) of the claim: the difference of
+    the mean cumulative steps at the last trial, its 95 % interval (normal
+    approximation, unpaired standard errors), and a verdict — ``holds`` when
+    the interval is above zero, ``reversed`` when below, ``unresolved`` when it
+    contains zero.  ``runs_needed`` estimates how many runs per configuration
+    would put the interval clear of zero at the measured difference.
+    """
+    claim = result.spec.paper.get("ordering")
+    if not isinstance(claim, list):
+        return []
+    finals: dict[str, np.ndarray] = {}
+    for name in map(str, claim):
+        steps = result.recorded_steps(name)
+        if steps.size:
+            finals[name] = steps.sum(axis=1).astype(float)
+    out: list[dict[str, Any]] = []
+    names = [str(n) for n in claim]
+    for hi, lo in itertools.pairwise(names):
+        if hi not in finals or lo not in finals:
+            continue
+        a, b = finals[hi], finals[lo]
+        diff = float(a.mean() - b.mean())
+        se = math.sqrt(_se(a) ** 2 + _se(b) ** 2)
+        low, high = diff - 1.96 * se, diff + 1.96 * se
+        verdict = "holds" if low > 0 else "reversed" if high < 0 else "unresolved"
+        runs = min(len(a), len(b))
+        needed = None
+        if diff != 0 and se > 0:
+            needed = math.ceil(runs * (1.96 * se / abs(diff)) ** 2)
+        out.append(
+            {
+                "higher": hi,
+                "lower": lo,
+                "difference": diff,
+                "ci95": [low, high],
+                "verdict": verdict,
+                "runs": runs,
+                "runs_needed": needed,
+            }
+        )
+    return out
+
+
 def _fmt(value: Any, digits: int = 0) -> str:
     if value is None:
         return "—"
@@ -758,6 +819,7 @@ def _table(
     rows: list[dict[str, Any]],
     by: dict[str, Any],
     ratio: dict[str, Any] | None,
+    ordering: Sequence[Mapping[str, Any]] = (),
 ) -> str:
     paper_first = spec.paper.get("first_20", {})
     out = [
@@ -793,6 +855,25 @@ def _table(
             + (f"; paper: {paper}" if paper is not None else "")
             + ".",
         ]
+    if ordering:
+        out += [
+            "",
+            "Claimed order of the cumulative steps at the last trial, pair by pair "
+            "(difference of means, 95 % CI):",
+            "",
+        ]
+        for o in ordering:
+            lo, hi = o["ci95"]
+            need = o["runs_needed"]
+            extra = ""
+            if o["verdict"] == "unresolved" and o["difference"] < 0:
+                extra = "; the measured difference goes against the claim, within noise"
+            elif o["verdict"] == "unresolved" and need is not None:
+                extra = f"; about {need:,} runs would resolve a difference this size"
+            out.append(
+                f"- {o['higher']} > {o['lower']}: {o['difference']:+,.0f} "
+                f"({lo:+,.0f} to {hi:+,.0f}) — **{o['verdict']}** at {o['runs']} runs{extra}"
+            )
     notes = spec.paper.get("notes")
     if isinstance(notes, list):
         out += ["", *[f"- {n}" for n in notes]]

@@ -11,7 +11,9 @@ import pytest
 from rltops.cli import main
 from rltops.errors import UsageError
 from rltops.exec.experiment import (
+    ExperimentResult,
     load_experiment,
+    ordering_check,
     parse_experiment,
     run_experiment,
     with_overrides,
@@ -130,3 +132,74 @@ def test_only_and_on_policy_learners() -> None:
     assert [c.name for c in kept.configs] == ["1a", "1b", "2"]
     with pytest.raises(UsageError, match="keep both"):
         with_overrides(spec, only=["2"])
+
+
+def test_summary_tests_the_claimed_ordering(small: tuple[Path, Path]) -> None:
+    summary = json.loads((small[0] / "summary.json").read_text())
+    pairs = [(o["higher"], o["lower"]) for o in summary["ordering"]]
+    assert pairs == [("1a", "1b"), ("1b", "2"), ("2", "3")]
+    for o in summary["ordering"]:
+        lo, hi = o["ci95"]
+        assert lo <= o["difference"] <= hi
+        assert o["verdict"] in {"holds", "reversed", "unresolved"}
+        assert o["runs"] == 3
+    assert "Claimed order" in (small[0] / "table.md").read_text()
+
+
+def _fake_result(finals: dict[str, list[int]]) -> ExperimentResult:
+    """One trial per run whose steps are the given final cumulative counts."""
+    text = 'name = "x"\ndomain = "d.tops"\n'
+    for name in finals:
+        text += f'[[configs]]\nname = "{name}"\nphases = [{{ goal = "g" }}]\n'
+    text += "[paper]\nordering = [" + ", ".join(f'"{n}"' for n in finals) + "]\n"
+    spec = parse_experiment(text, "x.toml", base_dir=".")
+    runs = {
+        name: [
+            {"run": i, "phases": [{"record": True, "steps": [v], "greedy": None}]}
+            for i, v in enumerate(values)
+        ]
+        for name, values in finals.items()
+    }
+    return ExperimentResult(spec, Path("."), runs, 0.0)
+
+
+def test_ordering_verdicts_follow_the_interval() -> None:
+    result = _fake_result({"a": [100, 102, 98, 101], "b": [50, 52, 49, 51], "c": [51, 48, 55, 50]})
+    checks = ordering_check(result)
+    assert [o["verdict"] for o in checks] == ["holds", "unresolved"]
+    assert checks[0]["difference"] == pytest.approx(49.75)
+    # b − c = 50.5 − 51 = −0.5: against the claim, within noise
+    assert checks[1]["difference"] == pytest.approx(-0.5)
+    reversed_ = ordering_check(_fake_result({"b": [50, 52, 49, 51], "a": [100, 102, 98, 101]}))
+    assert reversed_[0]["verdict"] == "reversed"
+
+
+def test_ordering_must_name_configurations() -> None:
+    text = 'name = "x"\ndomain = "d.tops"\n[[configs]]\nname = "a"\nphases = [{ goal = "g" }]\n'
+    with pytest.raises(UsageError, match=r"paper\.ordering names no configuration: zz"):
+        parse_experiment(text + '[paper]\nordering = ["a", "zz"]\n', "x.toml", base_dir=".")
+    with pytest.raises(UsageError, match="at least two"):
+        parse_experiment(text + '[paper]\nordering = ["a"]\n', "x.toml", base_dir=".")
+
+
+@pytest.mark.parametrize("name", ["paper", "hexapod", "hexapod_two_beacons"])
+def test_shipped_definitions_parse(name: str) -> None:
+    spec = load_experiment(name)
+    assert spec.name == name
+    assert Path(spec.domain_path).is_file()
+    claim = spec.paper.get("ordering")
+    assert isinstance(claim, list) and set(claim) <= {c.name for c in spec.configs}
+
+
+@pytest.mark.parametrize("name", ["hexapod", "hexapod_two_beacons"])
+def test_hexapod_definitions_run_through_the_same_machinery(name: str, tmp_path: Path) -> None:
+    pytest.importorskip("pybullet", reason="the hexapod needs pybullet (the `hexapod` extra)")
+    out = tmp_path / name
+    args = ["experiment", name, "--runs", "1", "--trials", "2", "--step-cap", "4"]
+    assert main([*args, "--jobs", "1", "--no-plot", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    spec = load_experiment(name)
+    assert [c["config"] for c in summary["configs"]] == [c.name for c in spec.configs]
+    lines = (out / "trials.csv").read_text().splitlines()[1:]
+    assert lines and all(int(line.split(",")[5]) <= 4 for line in lines)
+    assert "step_cap = 4" in (out / "experiment.toml").read_text()
