@@ -5,8 +5,9 @@ dock, domains/hexapod.tops) against a monolithic learner, N runs × T trials
 each, with a step cap per trial; it records primitives per trial, success (the
 goal reached within the cap) per 25-trial block, and after learning the greedy
 (ε = 0) success and length from 50 fixed held-out starts, the same for every
-run and method.  The walk experiment learns domains/hexapod_walk.tops and
-measures the greedy distance over 10 simulated seconds every 25 trials.
+run and method.  The walk experiment learns domains/hexapod_walk.tops (ε = 0.2,
+``--walk-epsilon``) and measures the greedy distance over 10 simulated seconds
+every 25 trials; ``--runs 0`` runs the walk experiment alone.
 
     .venv/bin/python benchmarks/hexapod.py --runs 3 --trials 200 --jobs 2 \\
         --walk-runs 3 --walk-trials 200 --out out/hexapod --img docs/img
@@ -55,6 +56,7 @@ class Job:
     learner: str
     held_out: int = 50
     greedy_cap: int = 150
+    epsilon: float = 0.1
 
 
 @dataclass
@@ -64,7 +66,8 @@ class Outcome:
     capped: list[bool] = field(default_factory=list)
     greedy_reached: int = 0
     greedy_lengths: list[int] = field(default_factory=list)
-    walk: list[tuple[int, int, float]] = field(default_factory=list)  # trials, primitives, m
+    walk: list[tuple[int, int, float, float]] = field(default_factory=list)
+    """Per checkpoint: trials, learning primitives, greedy 10 s distance (m), wall seconds."""
     seconds: float = 0.0
     primitives: int = 0
     physics_steps: int = 0
@@ -94,7 +97,10 @@ def run_job(job: Job) -> Outcome:
         goal = "at_beacon"
     env = make_environment(domain)
     cfg = ExecutorConfig(
-        learner=job.learner, step_cap=job.step_cap, monolithic=job.kind == "monolithic"
+        learner=job.learner,
+        step_cap=job.step_cap,
+        monolithic=job.kind == "monolithic",
+        epsilon=job.epsilon,
     )
     ex = PlanExecutor(domain, goal, env, cfg, rng=np.random.default_rng(child))
     p0, ph0 = env.primitives, env.physics_steps
@@ -105,7 +111,8 @@ def run_job(job: Job) -> Outcome:
         out.capped.append(rec.capped)
         learn_prims += rec.steps
         if job.kind == "walk" and (i + 1) % BLOCK == 0:
-            out.walk.append((i + 1, learn_prims, walk_distance(ex, seconds=10.0)))
+            distance = walk_distance(ex, seconds=10.0)
+            out.walk.append((i + 1, learn_prims, distance, time.perf_counter() - t0))
     if job.kind != "walk":
         for placement in held_out_starts(env, ex.goal.condition, job.held_out):
             ep = greedy_episode(ex, env.reset_to(placement), max_steps=job.greedy_cap)
@@ -132,14 +139,14 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = ["method,run,trial,steps,capped"]
     greedy_rows = ["method,run,held_out,reached,mean_length"]
-    walk_rows = ["run,trials,primitives,greedy_distance_10s_m"]
+    walk_rows = ["run,trials,primitives,greedy_distance_10s_m,wall_s"]
     by: dict[str, list[Outcome]] = {}
     for o in outcomes:
         by.setdefault(o.job.kind, []).append(o)
         for t, (s, c) in enumerate(zip(o.steps, o.capped, strict=True), 1):
             rows.append(f"{o.job.kind},{o.job.run},{t},{s},{int(c)}")
         if o.job.kind == "walk":
-            walk_rows += [f"{o.job.run},{t},{p},{d:.4f}" for t, p, d in o.walk]
+            walk_rows += [f"{o.job.run},{t},{p},{d:.4f},{w:.1f}" for t, p, d, w in o.walk]
         else:
             mean_len = float(np.mean(o.greedy_lengths)) if o.greedy_lengths else math.nan
             greedy_rows.append(
@@ -195,6 +202,21 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
                 f"| {t} | {prims:.0f} | {np.mean(dists):.2f} ({min(dists):.2f}–{max(dists):.2f}) |"
                 f" {sum(d > 0.3 for d in dists)}/{len(ws)} |"
             )
+        print(
+            "\n| walk run | "
+            + " | ".join(f"{t} trials" for t, *_ in ws[0].walk)
+            + " | first > 0.3 m |"
+        )
+        print("| --- |" + " --- |" * (len(ws[0].walk) + 1))
+        for o in ws:
+            first = next(((t, p, w) for t, p, d, w in o.walk if d > 0.3), None)
+            where = (
+                f"{first[0]} trials, {first[1]:,} primitives, {first[2]:.0f} s"
+                if first
+                else "never"
+            )
+            cells = " | ".join(f"{d:.2f} m" for _, _, d, _ in o.walk)
+            print(f"| {o.job.run} | {cells} | {where} |")
     _plot(by, img_dir)
 
 
@@ -241,8 +263,8 @@ def _plot(by: dict[str, list[Outcome]], img_dir: Path) -> None:
         fig, ax = plt.subplots(figsize=(5.5, 4), dpi=110)
         for o in by["walk"]:
             ax.plot(
-                [p for _, p, _ in o.walk],
-                [d for _, _, d in o.walk],
+                [p for _, p, _, _ in o.walk],
+                [d for _, _, d, _ in o.walk],
                 "o-",
                 alpha=0.7,
                 label=f"run {o.job.run}",
@@ -268,6 +290,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--walk-runs", type=int, default=0)
     ap.add_argument("--walk-trials", type=int, default=200)
     ap.add_argument("--walk-step-cap", type=int, default=400)
+    ap.add_argument(
+        "--walk-epsilon",
+        type=float,
+        default=0.2,
+        help="ε of the walk runs (default 0.2; Experiment 1 keeps the paper's 0.1)",
+    )
     ap.add_argument("--learner", default="c-trace")
     ap.add_argument("--held-out", type=int, default=50)
     ap.add_argument("--greedy-cap", type=int, default=150)
@@ -301,6 +329,7 @@ def main(argv: list[str] | None = None) -> int:
             args.walk_runs,
             args.walk_step_cap,
             args.learner,
+            epsilon=args.walk_epsilon,
         )
         for r in range(args.walk_runs)
     ]

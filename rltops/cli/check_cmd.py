@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
 from rltops.errors import RltopsError
+
+if TYPE_CHECKING:
+    from rltops.model import Domain
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -15,6 +19,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Parse, resolve and ground each file; print a summary or every error found.",
     )
     p.add_argument("files", nargs="+", metavar="FILE", help=".tops domain files")
+    p.add_argument(
+        "--env",
+        action="store_true",
+        help="also build each domain's environment and check it evaluates every dynamic "
+        "predicate (the hexapod's starts PyBullet)",
+    )
     p.set_defaults(func=run)
 
 
@@ -38,8 +48,32 @@ def run(args: argparse.Namespace) -> int:
                 (len(domain.goals), "goal"),
             )
         )
+        if args.env:
+            try:
+                counts += "; " + _environment(domain)
+            except RltopsError as exc:
+                print(str(exc), file=sys.stderr)
+                failed = True
+                continue
         print(f"{path}: ok — domain {domain.name}: {counts}")
     return 1 if failed else 0
+
+
+def _environment(domain: Domain) -> str:
+    """Build the environment as ``learn`` would (errors point at the environment line)."""
+    from rltops.envs import make_environment
+
+    if domain.environment is None:
+        return "no environment line"
+    env = make_environment(domain)
+    try:
+        n_states = getattr(env, "n_states", None)
+        size = f", {n_states:,} states" if isinstance(n_states, int) else ""
+        return f"environment {domain.environment.name}: {len(env.actions)} actions{size}"
+    finally:
+        close = getattr(env, "close", None)
+        if callable(close):
+            close()
 
 
 def _count(n: int, word: str) -> str:

@@ -68,7 +68,8 @@ def run_measure(args: argparse.Namespace) -> int:
             env.reset_to(((2.0, 0.0),))
         print(f"  restore-based reset: {1e3 * (time.perf_counter() - t0):.3f} µs")
         obs = legs.reset(0)
-        gait = ["B_up", "A_back", "B_fore", "B_down", "A_up", "B_back", "A_fore", "A_down"]
+        # B up, A back, B fore, B down, A up, B back, A fore, A down
+        gait = ["B_lift", "A_swing", "B_swing", "B_lift", "A_lift", "B_swing", "A_swing", "A_lift"]
         t0 = time.perf_counter()
         for _ in range(args.cycles):
             for m in gait:

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from rltops.envs.hexapod import (
+    LEG_MOVES,
     BeaconTask,
     Bins,
     GaitParams,
@@ -81,10 +82,19 @@ def test_gait_unknown_primitive() -> None:
 def test_leg_configs_and_moves() -> None:
     assert {LegConfig.from_index(i).index for i in range(16)} == set(range(16))
     start = LegConfig()
-    assert start.after(0) == LegConfig(a_up=True, a_fore=True)  # A_up
-    assert start.after(7) == start  # B_back: B is back already
+    assert LEG_MOVES == ("A_lift", "A_swing", "B_lift", "B_swing")
+    assert start.after(0) == LegConfig(a_up=True, a_fore=True)  # A_lift
+    assert start.after(0).after(0) == start  # toggles: lifting a raised tripod lowers it
+    assert start.after(3) == LegConfig(b_fore=True)  # B_swing: B was back
+    for i in range(16):  # no move leaves the legs where they are; each is its own inverse
+        c = LegConfig.from_index(i)
+        after = [c.after(m).index for m in range(4)]
+        assert sorted(after) == sorted({i ^ 8, i ^ 4, i ^ 2, i ^ 1})
+        assert all(c.after(m).after(m) == c for m in range(4))
+    with pytest.raises(UsageError, match="not in range"):
+        start.after(4)
     spec, params = HexapodSpec(), GaitParams()
-    table = move_targets(spec, params, start, start.after(4))
+    table = move_targets(spec, params, start, start.after(2))
     assert table.shape == (params.move_steps, 18)
 
 
@@ -193,6 +203,27 @@ def test_turn_cycle_angle(env, turn: str, sign: int) -> None:  # type: ignore[no
     assert math.hypot(end.x - start.x, end.y - start.y) < 0.03
 
 
+@needs_pybullet
+def test_legs_toggles_walk_the_hand_written_tripod_gait() -> None:
+    """The eight-move tripod gait in toggles walks forward; every move changes the state."""
+    from rltops.envs.hexapod import HexapodEnv
+
+    legs = HexapodEnv(BeaconTask(beacons=(), mode="legs"))
+    try:
+        obs = legs.reset(0)
+        # B up, A back, B fore, B down, A up, B back, A fore, A down: back at the start pose
+        gait = ["B_lift", "A_swing", "B_swing", "B_lift", "A_lift", "B_swing", "A_swing", "A_lift"]
+        for m in gait:
+            before = obs.legs
+            obs = legs.step(legs.actions.index(m))
+            assert obs.legs != before
+        assert obs.legs == LegConfig().index
+        assert 0.1 <= obs.progress <= 0.35  # about 0.2 m per cycle
+        assert legs.atoms(obs) == frozenset({Atom("upright"), Atom("advanced")})
+    finally:
+        legs.close()
+
+
 def _episode(e, seed: int, actions: list[int]) -> list[tuple[float, ...]]:  # type: ignore[no-untyped-def]
     e.reset(seed)
     out = [e.sim.state_vector()]
@@ -245,7 +276,7 @@ def test_registry_builds_the_shipped_domains() -> None:
     try:
         assert one.n_states == 73 and one.actions == ("forward", "turn_left", "turn_right")
         assert two.n_states == 1 + 40 * 40 and two.task.beacons == ("food", "nest")
-        assert walk.n_states == 81 and len(walk.actions) == 8
+        assert walk.n_states == 81 and walk.actions == LEG_MOVES
         obs = walk.reset(0)
         assert walk.atoms(obs) == frozenset({Atom("upright")})
     finally:

@@ -4,7 +4,7 @@
 through :func:`from_binding`.  The observation is a :class:`HexapodObs`: the
 discrete state index a tabular Q-module uses, and beside it the continuous
 pose and features.  One primitive action is one gait cycle (``gait`` action
-set: 0.5 s of simulated time) or one tripod move (``legs``: 0.125 s).
+set: 0.5 s of simulated time) or one tripod move (``legs``: 0.2 s, one of four toggles).
 
 Resets restore a snapshot of the robot standing at the origin heading +x, and
 draw the beacons around it from the generator (``reset(seed)``), so a seeded

@@ -10,8 +10,10 @@ Two ways to move the legs:
   pushes +S → 0: three feet are always down.  A primitive sets a direction per
   side (forward: both +1; turning left: left −1, right +1).
 * **tripod moves** (the ``legs`` action set, 0.2 s each): each tripod is *up* or *down* and
-  *fore* or *back*; a move changes one of the four bits and the legs go
-  there linearly over the move.
+  *fore* or *back*; a move toggles one of the four bits (``A_lift`` raises a
+  lowered tripod A or lowers a raised one, ``A_swing`` swings it fore ↔ back)
+  and the legs go there linearly over the move.  Every move changes the
+  configuration: there is no move that leaves the legs where they are.
 
 Targets are an array ``(control steps, joints)`` in
 :func:`~rltops.envs.hexapod.urdf.joint_names` order: coxa (+ = foot forward is
@@ -49,17 +51,11 @@ GAIT_PRIMITIVES: dict[str, tuple[float, float]] = {
 }
 """Stance direction of the (left, right) legs per primitive."""
 
-LEG_MOVES: tuple[str, ...] = (
-    "A_up",
-    "A_down",
-    "A_fore",
-    "A_back",
-    "B_up",
-    "B_down",
-    "B_fore",
-    "B_back",
-)
-"""The ``legs`` action set: set one bit of one tripod's configuration."""
+LEG_MOVES: tuple[str, ...] = ("A_lift", "A_swing", "B_lift", "B_swing")
+"""The ``legs`` action set: toggle one bit of one tripod's configuration (up ↔ down,
+fore ↔ back).  Toggles rather than "set up" / "set down" moves, because a set move
+is a no-op in half the configurations (measured in docs/hexapod.md: greedy walks
+stuck repeating one)."""
 
 
 @dataclass(frozen=True)
@@ -167,18 +163,18 @@ class LegConfig:
         return cls(bool(index & 8), bool(index & 4), bool(index & 2), bool(index & 1))
 
     def after(self, move: int) -> LegConfig:
-        """The configuration after move ``move`` (an index into :data:`LEG_MOVES`)."""
-        tripod, what = divmod(move, 4)
+        """The configuration after move ``move`` (an index into :data:`LEG_MOVES`): one bit flipped."""
+        if not 0 <= move < len(LEG_MOVES):
+            raise UsageError(f"leg move {move} is not in range(0, {len(LEG_MOVES)})")
         a_up, a_fore, b_up, b_fore = self.a_up, self.a_fore, self.b_up, self.b_fore
-        if tripod == 0:
-            if what < 2:
-                a_up = what == 0
-            else:
-                a_fore = what == 2
-        elif what < 2:
-            b_up = what == 0
+        if move == 0:
+            a_up = not a_up
+        elif move == 1:
+            a_fore = not a_fore
+        elif move == 2:
+            b_up = not b_up
         else:
-            b_fore = what == 2
+            b_fore = not b_fore
         return LegConfig(a_up, a_fore, b_up, b_fore)
 
 
