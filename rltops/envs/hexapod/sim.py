@@ -20,13 +20,38 @@ import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-import pybullet as pb
 
 from rltops.envs.hexapod.spec import HexapodSpec
 from rltops.envs.hexapod.urdf import urdf_text
 from rltops.errors import UsageError
+
+
+def _quiet_import() -> object:
+    """Import pybullet without the "pybullet build time: …" line its C code writes to stderr."""
+    import sys
+
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # stderr is not a real file (captured)
+        import pybullet
+
+        return pybullet
+    sys.stderr.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w", encoding="utf-8") as devnull:
+            os.dup2(devnull.fileno(), fd)
+            import pybullet
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+    return pybullet
+
+
+pb: Any = _quiet_import()
 
 __all__ = ["PHYSICS_HZ", "Pose", "Simulator"]
 
