@@ -497,8 +497,14 @@ class ExperimentResult:
                     out.append(GreedySummary(**ph["greedy"]))
         return out
 
-    def capped(self, config: str) -> int:
-        return sum(sum(ph["capped"]) for run in self.runs.get(config, []) for ph in run["phases"])
+    def capped(self, config: str, *, recorded_only: bool = False) -> int:
+        """Trials cut by the step cap, in every phase (or in the recorded ones only)."""
+        return sum(
+            sum(ph["capped"])
+            for run in self.runs.get(config, [])
+            for ph in run["phases"]
+            if ph["record"] or not recorded_only
+        )
 
 
 def _existing(out: Path, spec: ExperimentSpec) -> dict[tuple[str, int], dict[str, Any]]:
@@ -669,6 +675,7 @@ def config_summary(result: ExperimentResult, config: ConfigSpec) -> dict[str, An
     if steps.size == 0:
         return out
     n_trials = steps.shape[1]
+    out["trials"] = n_trials
     first = steps[:, : min(20, n_trials)].sum(axis=1)
     cum = np.cumsum(steps, axis=1)
     out["first_20_mean"] = float(first.mean())
@@ -678,21 +685,22 @@ def config_summary(result: ExperimentResult, config: ConfigSpec) -> dict[str, An
             out[f"cumulative_{t}_mean"] = float(cum[:, t - 1].mean())
     out[f"cumulative_{n_trials}_mean"] = float(cum[:, -1].mean())
     out["capped_trials"] = result.capped(config.name)
+    out["capped_recorded_trials"] = result.capped(config.name, recorded_only=True)
+    mean_len = steps.mean(axis=0)
+    window = min(20, n_trials)
+    moving = np.convolve(mean_len, np.ones(window) / window, mode="valid")
+    # the ε-greedy plateau: within 10 % of the mean length over the last 100 trials
+    plateau = float(mean_len[-min(100, n_trials) :].mean())
+    settled = np.nonzero(moving <= 1.1 * plateau)[0]
+    out["plateau_mean_length"] = plateau
+    out["settled_trial"] = int(settled[0] + window) if settled.size else None
+    out["last_20_mean_length"] = float(mean_len[-window:].mean())
     greedy = result.greedy(config.name)
     if greedy:
         optimal = greedy[0].mean_optimal_all
         out["optimal_mean_trial_length"] = optimal
-        mean_len = steps.mean(axis=0)
-        window = 20
-        moving = np.convolve(mean_len, np.ones(window) / window, mode="valid")
         within = np.nonzero(moving <= 1.1 * optimal)[0]
         out["converged_trial"] = int(within[0] + window) if within.size else None
-        # the ε-greedy plateau: within 10 % of the mean length over the last 100 trials
-        plateau = float(mean_len[-min(100, n_trials) :].mean())
-        settled = np.nonzero(moving <= 1.1 * plateau)[0]
-        out["plateau_mean_length"] = plateau
-        out["settled_trial"] = int(settled[0] + window) if settled.size else None
-        out["last_20_mean_length"] = float(mean_len[-window:].mean())
         out["greedy_reached_all_runs"] = sum(g.reached == g.states for g in greedy)
         out["greedy_mean_length"] = float(np.mean([g.mean_length for g in greedy]))
         out["greedy_ratio"] = float(np.mean([g.mean_length / g.mean_optimal_all for g in greedy]))
@@ -758,6 +766,18 @@ def _first20_ratio(result: ExperimentResult, spec: ExperimentSpec) -> dict[str, 
         "ci95": [r * math.exp(-1.96 * rel), r * math.exp(1.96 * rel)],
         "paper": spec.paper.get("first_20_ratio"),
     }
+
+
+def _getter(key: str, digits: int = 0) -> Callable[[dict[str, Any]], str]:
+    return lambda row: _fmt(row.get(key), digits)
+
+
+def _capped_cell(row: Mapping[str, Any]) -> str:
+    """Capped trials of the recorded phases, and of all phases when an unrecorded one had some."""
+    recorded, every = row.get("capped_recorded_trials"), row.get("capped_trials")
+    if recorded is None or recorded == every:
+        return _fmt(every)
+    return f"{_fmt(recorded)} ({_fmt(every)} in all phases)"
 
 
 def ordering_check(result: ExperimentResult) -> list[dict[str, Any]]:
@@ -827,23 +847,42 @@ def _table(
         "",
         f"{spec.runs} runs per configuration, seed {spec.seed}; steps are primitive actions.",
         "",
-        "| config | | first 20 trials (mean ± s.e.) | paper | cumulative @200 | cumulative @400 "
-        "| converged (20-trial mean ≤ 1.1 × optimal) | settled (≤ 1.1 × plateau) "
-        "| last-20 mean length | optimal | greedy / optimal | capped |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    last = max((int(r.get("trials", 0)) for r in rows), default=0)
+    checkpoints = sorted({t for t in (200, 400) if t < last} | ({last} if last else set()))
+    tabular = any("optimal_mean_trial_length" in r for r in rows)
+    columns: list[tuple[str, Callable[[dict[str, Any]], str]]] = []
+    if isinstance(paper_first, dict) and paper_first:
+        columns.append(("paper", lambda r: _fmt(paper_first.get(r["config"]))))
+    columns += [(f"cumulative @{cp}", _getter(f"cumulative_{cp}_mean")) for cp in checkpoints]
+    if tabular:
+        columns.append(
+            ("converged (20-trial mean ≤ 1.1 × optimal)", lambda r: _fmt(r.get("converged_trial")))
+        )
+    columns += [
+        ("settled (≤ 1.1 × plateau)", lambda r: _fmt(r.get("settled_trial"))),
+        ("last-20 mean length", lambda r: _fmt(r.get("last_20_mean_length"), 1)),
+    ]
+    if tabular:
+        columns += [
+            ("optimal", lambda r: _fmt(r.get("optimal_mean_trial_length"), 1)),
+            ("greedy / optimal", lambda r: _fmt(r.get("greedy_ratio"), 2)),
+        ]
+    columns.append(("capped", _capped_cell))
+    out += [
+        "| config | | first 20 trials (mean ± s.e.) | " + " | ".join(h for h, _ in columns) + " |",
+        "| --- | --- | ---: |" + " ---: |" * len(columns),
     ]
     for r in rows:
         if "first_20_mean" not in r:
-            out.append(f"| {r['config']} | {r['label']} | (no finished runs) | | | | | | | | | |")
+            out.append(
+                f"| {r['config']} | {r['label']} | (no finished runs) |" + " |" * len(columns)
+            )
             continue
-        pf = paper_first.get(r["config"]) if isinstance(paper_first, dict) else None
+        cells = " | ".join(cell(r) for _, cell in columns)
         out.append(
             f"| {r['config']} | {r['label']} | {_fmt(r['first_20_mean'])} ± {_fmt(r['first_20_se'])} "
-            f"| {_fmt(pf)} | {_fmt(r.get('cumulative_200_mean'))} | {_fmt(r.get('cumulative_400_mean'))} "
-            f"| {_fmt(r.get('converged_trial'))} | {_fmt(r.get('settled_trial'))} "
-            f"| {_fmt(r.get('last_20_mean_length'), 1)} "
-            f"| {_fmt(r.get('optimal_mean_trial_length'), 1)} | {_fmt(r.get('greedy_ratio'), 2)} "
-            f"| {_fmt(r.get('capped_trials'))} |"
+            f"| {cells} |"
         )
     if ratio is not None:
         lo, hi = ratio["ci95"]

@@ -203,3 +203,9 @@ def test_hexapod_definitions_run_through_the_same_machinery(name: str, tmp_path:
     lines = (out / "trials.csv").read_text().splitlines()[1:]
     assert lines and all(int(line.split(",")[5]) <= 4 for line in lines)
     assert "step_cap = 4" in (out / "experiment.toml").read_text()
+    header = (out / "table.md").read_text().splitlines()[4]
+    assert "cumulative @2 |" in header  # the last trial, when runs are shorter than 200
+    assert "optimal" not in header  # no BFS distances on the hexapod: no greedy columns
+    assert "paper" not in header  # the definition quotes no published figures
+    rows = {c["config"]: c for c in summary["configs"]}
+    assert all(r["capped_recorded_trials"] <= r["capped_trials"] for r in rows.values())
