@@ -955,7 +955,7 @@ def plot_graph(result: ExperimentResult, stem: Path) -> list[Path]:
             )
     ax.set_xlabel("trial")
     ax.set_ylabel("cumulative trial length (primitive steps)")
-    ax.set_title(f"{result.spec.title} — mean of {result.spec.runs} runs, 95 % bands")
+    ax.set_title(f"{result.spec.title}\nmean of {result.spec.runs} runs, 95 % bands", fontsize=10)
     ax.grid(True, color="0.92")
     ax.legend(frameon=False, loc="upper left")
     fig.tight_layout()
