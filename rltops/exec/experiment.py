@@ -62,6 +62,7 @@ from rltops.fileio import atomic_write_bytes, atomic_write_text
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue
 from rltops.model import Domain
+from rltops.resources import shipped_experiment, shipped_experiments
 
 __all__ = [
     "ConfigSpec",
@@ -316,21 +317,20 @@ def _order(configs: Sequence[ConfigSpec], path: str = "") -> list[list[ConfigSpe
 
 
 def find_definition(name: str) -> Path:
-    """``paper`` → the shipped ``experiments/paper.toml``; anything else is a path."""
+    """A path, or a name: ``experiments/NAME.toml`` here, else a shipped definition (``paper``)."""
     direct = Path(name)
-    if direct.suffix == ".toml" or direct.exists():
-        if not direct.is_file():
-            raise UsageError(f"no experiment file {name}")
+    if direct.is_file():
         return direct
-    candidates = [
-        Path.cwd() / "experiments" / f"{name}.toml",
-        Path(__file__).resolve().parents[2] / "experiments" / f"{name}.toml",
-    ]
-    for c in candidates:
-        if c.is_file():
-            return c
+    if direct.suffix == ".toml" or len(direct.parts) > 1:
+        raise UsageError(f"no experiment file {name}")
+    local = Path.cwd() / "experiments" / f"{name}.toml"
+    if local.is_file():
+        return local
+    if name in shipped_experiments():
+        return shipped_experiment(name)
     raise UsageError(
-        f"no experiment named {name!r} (looked for {', '.join(str(c) for c in candidates)})"
+        f"no experiment named {name!r}: no {local}, and the shipped ones are "
+        f"{', '.join(shipped_experiments())}"
     )
 
 
