@@ -187,13 +187,14 @@ def test_learn_refuses_a_domain_without_environment() -> None:
 
 
 def test_end_to_end_five_rooms_greedy_policy_after_400_trials(domain: rltops.Domain) -> None:
-    """Issue 4's end-to-end check on seed 0 (the first seed; see docs/learning.md for seeds 0-5).
+    """Issue 4's end-to-end check, seed 0, with the paper's settings (ε = 0.1).
 
     Measured: from all 384 cells outside room 4 the greedy policy reaches it,
     every path within 3 × its BFS distance, mean length 1.52 × the mean BFS
-    distance.  The issue's 1.2 × target is not reached by any learner at 400
-    trials (zero tables + fixed β lock in the first routes found); the bound
-    asserted here is the measured value with a little room.
+    distance.  With ε = 0.1 no learner reaches the 1.2 × bar robustly after
+    400 trials: it is limited by what exploration has tried (docs/learning.md),
+    so the bound asserted here is the measured value with a little room; the
+    next test meets the bar with more exploration.
     """
     result = learn(domain, "room4", ExecutorConfig(), trials=400, runs=1, seed=0)
     greedy = result.runs[0].greedy
@@ -203,3 +204,21 @@ def test_end_to_end_five_rooms_greedy_policy_after_400_trials(domain: rltops.Dom
     assert greedy.reached == greedy.states
     assert greedy.within_3x == greedy.states
     assert greedy.mean_length / greedy.mean_optimal_all < 1.6
+
+
+def test_end_to_end_five_rooms_meets_the_greedy_bar_with_more_exploration(
+    domain: rltops.Domain,
+) -> None:
+    """Issue 4's bar — every cell within 3 × its BFS distance, mean ≤ 1.2 × — with ε = 0.7.
+
+    Same learner (C-Trace, max_segment = 10), β and γ as the paper; only the
+    exploration rate is raised.  Measured over seeds 0-59 (benchmarks/
+    ctrace_variants.py --ties random): mean ratio 1.05, 59 of 60 seeds meet
+    both bars; seed 0 gives 1.04.
+    """
+    result = learn(domain, "room4", ExecutorConfig(epsilon=0.7), trials=400, runs=1, seed=0)
+    greedy = result.runs[0].greedy
+    assert greedy is not None
+    assert result.capped == 0
+    assert greedy.reached == greedy.within_3x == greedy.states == 384
+    assert greedy.mean_length <= 1.2 * greedy.mean_optimal_all
