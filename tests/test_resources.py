@@ -46,3 +46,20 @@ def test_experiments_by_name_from_any_folder(
     assert find_definition("paper") == local / "paper.toml"  # the working directory's first
     with pytest.raises(UsageError, match="no experiment file sub/paper"):
         find_definition("sub/paper")
+
+
+def test_a_missing_domain_file_points_at_the_shipped_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import rltops
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(UsageError) as err:
+        rltops.load("domains/five_rooms.tops")
+    assert str(err.value) == (
+        "cannot read domains/five_rooms.tops: No such file or directory "
+        f"(the shipped domain five_rooms is {resources.shipped_domain('five_rooms')})"
+    )
+    with pytest.raises(UsageError) as err:
+        rltops.load("mine.tops")
+    assert str(err.value) == "cannot read mine.tops: No such file or directory"

@@ -36,8 +36,18 @@ def load(path: str | os.PathLike[str]) -> Domain:
     try:
         root = parse_file(p)
     except OSError as exc:
-        raise UsageError(f"cannot read {p}: {exc.strerror or exc}") from None
+        raise UsageError(f"cannot read {p}: {exc.strerror or exc}{_shipped_hint(p)}") from None
     return resolve_files(p, parse_file, root)
+
+
+def _shipped_hint(path: str) -> str:
+    """Point at a shipped domain of the same name (say, from an installed wheel with no checkout)."""
+    from rltops.resources import shipped_domain, shipped_domains
+
+    stem = os.path.basename(path).removesuffix(".tops")
+    if stem not in shipped_domains():
+        return ""
+    return f" (the shipped domain {stem} is {shipped_domain(stem)})"
 
 
 def loads(text: str, name: str = "<string>") -> Domain:
