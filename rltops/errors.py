@@ -37,10 +37,19 @@ class Diagnostic:
     span: Span
     message: str
     source_line: str = field(default="", compare=False)
+    severity: str = field(default="error", compare=False)
+    notes: tuple[Diagnostic, ...] = field(default=(), compare=False)
+    """Follow-up places, rendered after this one (e.g. where its file was imported)."""
 
     def render(self) -> str:
-        """``path:line:col: error: message``, the source line, and a caret under the token."""
-        head = f"{self.span.path}:{self.span.line}:{self.span.column}: error: {self.message}"
+        """``path:line:col: error: message``, the source line, a caret under the token, then notes."""
+        text = self._render_one()
+        return "\n".join([text, *(n.render() for n in self.notes)])
+
+    def _render_one(self) -> str:
+        head = (
+            f"{self.span.path}:{self.span.line}:{self.span.column}: {self.severity}: {self.message}"
+        )
         if not self.source_line:
             return head
         line = self.source_line.rstrip("\r\n")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import difflib
 import os
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from rltops.errors import Diagnostic, SourceError, Span
 from rltops.lang.ast import (
@@ -924,6 +924,7 @@ def resolve_files(root_path: str, load_file: FileLoader, root: FileNode | None =
     units: list[_Unit] = []
     extra: list[Diagnostic] = []
     done: set[str] = set()
+    imported_at: dict[str, tuple[Diagnostic, str]] = {}  # file → (its import line, importer)
 
     def visit(node: FileNode, stack: list[str]) -> None:
         unit = _Unit(node, node.source.split("\n"))
@@ -945,6 +946,11 @@ def resolve_files(root_path: str, load_file: FileLoader, root: FileNode | None =
                 continue
             if key in done:
                 continue
+            if target not in imported_at:
+                here = Diagnostic(
+                    unit.span(decl.loc), "imported from here", unit.line(decl.loc.line), "note"
+                )
+                imported_at[target] = (here, node.path)
             try:
                 child = load_file(target)
             except OSError as exc:
@@ -969,5 +975,23 @@ def resolve_files(root_path: str, load_file: FileLoader, root: FileNode | None =
         root = load_file(root_path)
     root_key = os.path.realpath(root_path) if not root_path.startswith("<") else root_path
     visit(root, [root_key])
-    with paused_gc():
-        return _Resolver(units, extra).run()
+    try:
+        with paused_gc():
+            return _Resolver(units, extra).run()
+    except SourceError as exc:
+        if not imported_at:
+            raise
+        raise SourceError([_with_import_chain(d, imported_at) for d in exc.diagnostics]) from None
+
+
+def _with_import_chain(
+    diag: Diagnostic, imported_at: dict[str, tuple[Diagnostic, str]]
+) -> Diagnostic:
+    """``diag`` followed by where its file was imported, and where that file was, up to the root."""
+    notes: list[Diagnostic] = []
+    path, seen = diag.span.path, set()
+    while path in imported_at and path not in seen:
+        seen.add(path)
+        here, path = imported_at[path]
+        notes.append(here)
+    return replace(diag, notes=tuple(notes)) if notes else diag

@@ -125,3 +125,28 @@ def test_all_semantic_errors_come_from_one_run(in_diag: Path) -> None:
         rltops.load("all_semantic_errors.tops")
     assert len(info.value.diagnostics) >= 10
     assert len({d.span.line for d in info.value.diagnostics}) >= 8
+
+
+def test_an_error_two_imports_deep_names_the_whole_chain(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("main.tops").write_text('domain main\nimport "lib/mid.tops"\n', encoding="utf-8")
+    Path("lib").mkdir()
+    Path("lib/mid.tops").write_text('# middle\nimport "deep.tops"\n', encoding="utf-8")
+    Path("lib/deep.tops").write_text("predicate room(r: Nowhere)\n", encoding="utf-8")
+    with pytest.raises(SourceError) as info:
+        rltops.load("main.tops")
+    assert str(info.value) == (
+        "lib/deep.tops:1:19: error: unknown type 'Nowhere'\n"
+        "predicate room(r: Nowhere)\n"
+        "                  ^~~~~~~\n"
+        "lib/mid.tops:2:1: note: imported from here\n"
+        'import "deep.tops"\n'
+        "^~~~~~~~~~~~~~~~~~\n"
+        "main.tops:2:1: note: imported from here\n"
+        'import "lib/mid.tops"\n'
+        "^~~~~~~~~~~~~~~~~~~~~"
+    )
+    # the error itself is still the first line, at its own file and position
+    assert info.value.first.span.path == "lib/deep.tops"
