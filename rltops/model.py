@@ -16,11 +16,12 @@ Semantics (STRIPS, as used by the planner):
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Literal as TypingLiteral
+from typing import TypeVar
 
 from rltops.errors import Span, UsageError
 
@@ -214,6 +215,20 @@ class Environment:
         return default
 
 
+_T = TypeVar("_T")
+
+
+def _lookup(
+    domain: Domain, table: Mapping[str, _T], name: str, what: str, listing: str | None = None
+) -> _T:
+    """``table[name]``, or an error naming the domain (and, with ``listing``, what there is)."""
+    try:
+        return table[name]
+    except KeyError:
+        known = f" ({listing}: {', '.join(table) or 'none'})" if listing else ""
+        raise UsageError(f"domain {domain.name!r} has no {what} {name!r}{known}") from None
+
+
 @dataclass(frozen=True)
 class Domain:
     """A resolved, grounded domain: the single input of planning, learning and execution."""
@@ -258,42 +273,21 @@ class Domain:
         return frozenset(p.name for p in self.predicates if p.static)
 
     def predicate(self, name: str) -> Predicate:
-        try:
-            return self._predicates[name]
-        except KeyError:
-            raise UsageError(f"domain {self.name!r} has no predicate {name!r}") from None
+        return _lookup(self, self._predicates, name, "predicate")
 
     def type(self, name: str) -> TypeDef:
-        try:
-            return self._types[name]
-        except KeyError:
-            raise UsageError(f"domain {self.name!r} has no type {name!r}") from None
+        return _lookup(self, self._types, name, "type")
 
     def top(self, name: str) -> Top:
-        try:
-            return self._tops[name]
-        except KeyError:
-            raise UsageError(f"domain {self.name!r} has no TOP {name!r}") from None
+        return _lookup(self, self._tops, name, "TOP")
 
     def goal(self, name: str) -> Goal:
         """The goal called ``name``; the error lists the goals there are."""
-        try:
-            return self._goals[name]
-        except KeyError:
-            known = ", ".join(g.name for g in self.goals) or "none"
-            raise UsageError(
-                f"domain {self.name!r} has no goal {name!r} (goals: {known})"
-            ) from None
+        return _lookup(self, self._goals, name, "goal", listing="goals")
 
     def init(self, name: str) -> Init:
         """The initial state called ``name``; the error lists the ones there are."""
-        try:
-            return self._inits[name]
-        except KeyError:
-            known = ", ".join(i.name for i in self.inits) or "none"
-            raise UsageError(
-                f"domain {self.name!r} has no initial state {name!r} (initial states: {known})"
-            ) from None
+        return _lookup(self, self._inits, name, "initial state", listing="initial states")
 
     def ground_atoms(self, predicate: str) -> tuple[Atom, ...]:
         """Every ground atom of a predicate, in type order."""
