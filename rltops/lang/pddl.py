@@ -36,7 +36,7 @@ import itertools
 import os
 import re
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Container, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cache
 from importlib import resources
@@ -511,24 +511,39 @@ class _Reader:
             return
         self.domain_name = name.text
         self.domain_loc = name.loc
-        order = {":requirements": 0, ":types": 1, ":constants": 2, ":predicates": 3}
         # sections are read in their logical order so a :predicates before :types still works
+        order = (":requirements", ":types", ":constants", ":predicates")
+        self.read_sections(sections, order, self.domain_section, unique=order)
+
+    def read_sections(
+        self,
+        sections: Sequence[_Node],
+        order: Sequence[str],
+        handle: Callable[[str, _List], None],
+        *,
+        unique: Container[str] | None,
+    ) -> set[str]:
+        """Hand each section to ``handle``: those named in ``order`` first, in that order, then
+        the rest as written.  A second section of a ``unique`` key (``None``: of any key) is an
+        error.  Returns the keys read."""
+        rank = {key: i for i, key in enumerate(order)}
         parsed: list[tuple[int, int, str, _List]] = []
         for i, node in enumerate(sections):
             try:
                 key, sec = self.section(node)
             except _Fail:
                 continue
-            parsed.append((order.get(key, 4), i, key, sec))
-        seen: dict[str, _List] = {}
+            parsed.append((rank.get(key, len(order)), i, key, sec))
+        seen: set[str] = set()
         for _, _, key, sec in sorted(parsed, key=lambda p: (p[0], p[1])):
             try:
-                if key in order and key in seen:
+                if key in seen and (unique is None or key in unique):
                     raise self.fail(sec.loc, f"second `({key} …)` section")
-                seen[key] = sec
-                self.domain_section(key, sec)
+                seen.add(key)
+                handle(key, sec)
             except _Fail:
                 continue
+        return seen
 
     def domain_section(self, key: str, sec: _List) -> None:
         if key == ":requirements":
@@ -833,23 +848,8 @@ class _Reader:
         except _Fail:
             return
         self.problem_name = name.text
-        order = {":domain": 0, ":requirements": 1, ":objects": 2, ":init": 3, ":goal": 4}
-        parsed: list[tuple[int, int, str, _List]] = []
-        for i, node in enumerate(sections):
-            try:
-                key, sec = self.section(node)
-            except _Fail:
-                continue
-            parsed.append((order.get(key, 5), i, key, sec))
-        seen: set[str] = set()
-        for _, _, key, sec in sorted(parsed, key=lambda p: (p[0], p[1])):
-            try:
-                if key in seen:
-                    raise self.fail(sec.loc, f"second `({key} …)` section")
-                seen.add(key)
-                self.problem_section(key, sec)
-            except _Fail:
-                continue
+        order = (":domain", ":requirements", ":objects", ":init", ":goal")
+        seen = self.read_sections(sections, order, self.problem_section, unique=None)
         if ":goal" not in seen and not self.diags:
             self.error(
                 _Loc(name.loc.line, name.loc.column, name.loc.end_line, name.loc.end_column),
