@@ -782,7 +782,7 @@ def ground_schema(
 
     def emit() -> None:
         pre, post, effects = subst(dynamic_pre), subst(schema.post), subst(schema.effects)
-        if _coherent(pre, post, effects, exclusive):
+        if coherent(pre, post, effects, exclusive):
             args = tuple(env[n] for n in names)
             name = f"{schema.name}({','.join(args)})"
             out.append(Top(name, schema.name, args, pre, post, effects))
@@ -835,25 +835,9 @@ def _ground_plain(
         elif (lit.atom in facts) != lit.positive:
             return []
     post, effects = tuple(dict.fromkeys(schema.post)), tuple(dict.fromkeys(schema.effects))
-    if not _coherent(tuple(pre), post, effects, exclusive):
+    if not coherent(tuple(pre), post, effects, exclusive):
         return []
     return [Top(schema.name, schema.name, (), tuple(pre), post, effects)]
-
-
-def _coherent(
-    pre: tuple[Literal, ...],
-    post: tuple[Literal, ...],
-    effects: tuple[Literal, ...],
-    exclusive: frozenset[str],
-) -> bool:
-    """Whether a ground TOP makes sense: consistent conditions, effects that keep the post."""
-    if not (_consistent(pre, exclusive) and _consistent(post, exclusive)):
-        return False
-    if effects:
-        made = {(lit.atom, lit.positive) for lit in post}
-        if any((lit.atom, not lit.positive) in made for lit in effects):
-            return False
-    return True
 
 
 def coherent(
@@ -862,8 +846,14 @@ def coherent(
     effects: tuple[Literal, ...],
     exclusive: frozenset[str],
 ) -> bool:
-    """Whether a ground TOP is kept by grounding (see :func:`ground_schema`)."""
-    return _coherent(pre, post, effects, exclusive)
+    """Whether a ground TOP is kept by grounding: consistent conditions, effects that keep the post."""
+    if not (_consistent(pre, exclusive) and _consistent(post, exclusive)):
+        return False
+    if effects:
+        made = {(lit.atom, lit.positive) for lit in post}
+        if any((lit.atom, not lit.positive) in made for lit in effects):
+            return False
+    return True
 
 
 def consistent_literals(lits: tuple[Literal, ...], exclusive: frozenset[str]) -> bool:
