@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from rltops.cli.args import goal_name, learner_param, positive
 from rltops.errors import UsageError
-
-if TYPE_CHECKING:
-    from rltops.exec import PlanExecutor
 
 _LEARNERS = ("c-trace", "q", "q-lambda", "sarsa-lambda")
 
@@ -212,18 +209,10 @@ def run_run(args: argparse.Namespace) -> int:
         where = xy(s) if callable(xy) else s
         print(f"{i:4d}  {where}  {top}")
     status = "reached the goal" if path.reached else "did NOT reach the goal"
-    print(f"{path.length} steps: {status} {goal}{_optimum(env, executor, start)}")
+    dist = executor.goal_distances()
+    shortest = f" (shortest path: {dist[start]} steps)" if dist and dist[start] >= 0 else ""
+    print(f"{path.length} steps: {status} {goal}{shortest}")
     return 0 if path.reached else 1
-
-
-def _optimum(env: Any, executor: PlanExecutor, start: int) -> str:
-    """`` (shortest path: N steps)`` when the environment knows BFS distances, else nothing."""
-    distances_to = getattr(env, "distances_to", None)
-    if not callable(distances_to):
-        return ""
-    goal_states = [s for s in range(env.n_states) if executor.goal_holds(s)]
-    d = distances_to(goal_states)[start]
-    return f" (shortest path: {d} steps)" if d >= 0 else ""
 
 
 def _start_state(env: Any, text: str) -> int:

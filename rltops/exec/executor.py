@@ -176,6 +176,7 @@ class PlanExecutor:
         self._eval_rng = np.random.default_rng(int(seeds[-1]))  # greedy evaluation's ties
         self.modules: list[QModule | None] = [None] * len(self.tops)
         self.learners: list[Learner | None] = [None] * len(self.tops)
+        self._greedy_modules: dict[int, QModule] = {}  # read by greedy evaluation of unrun TOPs
         self._tabular = isinstance(env, TabularEnv)
         n = env.n_states
         self._info = _StateInfo(
@@ -468,6 +469,15 @@ class PlanExecutor:
         s = self._observe_state(observation)
         return self._greedy(s, step, max_steps, ties, stop_on_repeat=False, before=before)
 
+    def goal_distances(self) -> list[int] | None:
+        """Every state's shortest distance to the goal (−1: unreachable), when the environment
+        can tell (a tabular one with ``distances_to``); else None."""
+        env = self.env
+        distances_to = getattr(env, "distances_to", None)
+        if not isinstance(env, TabularEnv) or not callable(distances_to):
+            return None
+        return list(distances_to([s for s in range(env.n_states) if self.goal_holds(s)]))
+
     def greedy_choice(
         self, observation: Any, *, ties: TypingLiteral["random", "first"] = "first"
     ) -> tuple[str, int] | None:
@@ -496,10 +506,14 @@ class PlanExecutor:
         module = self.modules[k]
         if module is not None:
             return module
-        sig = ModuleSignature.for_top(self.tops[k], self.domain.environment, self.env)
-        self.library.check(sig)
-        found = self.library.get(sig.top)
-        return found if found is not None else QModule.for_signature(sig, epsilon=0.0)
+        module = self._greedy_modules.get(k)
+        if module is None:  # looked up (or made) once, not at every greedy step
+            sig = ModuleSignature.for_top(self.tops[k], self.domain.environment, self.env)
+            self.library.check(sig)
+            found = self.library.get(sig.top)
+            module = found if found is not None else QModule.for_signature(sig, epsilon=0.0)
+            self._greedy_modules[k] = module
+        return module
 
     def _greedy(
         self,

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import TabularEnv, make_environment
+from rltops.envs import make_environment
 from rltops.errors import UsageError
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
 from rltops.fileio import atomic_write_text
@@ -163,11 +163,9 @@ def _load_library(root: str | None, run: int) -> QLibrary:
 
 def greedy_summary(executor: PlanExecutor) -> GreedySummary | None:
     """Greedy paths from every non-goal state, when the environment knows BFS distances."""
-    env = executor.env
-    if not isinstance(env, TabularEnv) or not hasattr(env, "distances_to"):
+    dist = executor.goal_distances()
+    if dist is None:
         return None
-    goal_states = [s for s in range(env.n_states) if executor.goal_holds(s)]
-    dist = env.distances_to(goal_states)
     lengths: list[int] = []
     optimal: list[int] = []
     everyone: list[int] = []
