@@ -731,7 +731,6 @@ def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
         "configs": rows,
         "paper": dict(spec.paper),
     }
-    by = {r["config"]: r for r in rows}
     ratio = _first20_ratio(result, spec)
     if ratio is not None:
         summary["first_20_ratio"] = ratio
@@ -739,7 +738,7 @@ def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
     if ordering:
         summary["ordering"] = ordering
     atomic_write_text(files[1], json.dumps(summary, indent=2) + "\n")
-    atomic_write_text(files[2], _table(spec, rows, by, ratio, ordering))
+    atomic_write_text(files[2], _table(spec, rows, ratio, ordering))
     if plot:
         files.extend(plot_graph(result, folder / "graph1"))
     return files
@@ -837,7 +836,6 @@ def _fmt(value: Any, digits: int = 0) -> str:
 def _table(
     spec: ExperimentSpec,
     rows: list[dict[str, Any]],
-    by: dict[str, Any],
     ratio: dict[str, Any] | None,
     ordering: Sequence[Mapping[str, Any]] = (),
 ) -> str:
@@ -856,17 +854,15 @@ def _table(
         columns.append(("paper", lambda r: _fmt(paper_first.get(r["config"]))))
     columns += [(f"cumulative @{cp}", _getter(f"cumulative_{cp}_mean")) for cp in checkpoints]
     if tabular:
-        columns.append(
-            ("converged (20-trial mean ≤ 1.1 × optimal)", lambda r: _fmt(r.get("converged_trial")))
-        )
+        columns.append(("converged (20-trial mean ≤ 1.1 × optimal)", _getter("converged_trial")))
     columns += [
-        ("settled (≤ 1.1 × plateau)", lambda r: _fmt(r.get("settled_trial"))),
-        ("last-20 mean length", lambda r: _fmt(r.get("last_20_mean_length"), 1)),
+        ("settled (≤ 1.1 × plateau)", _getter("settled_trial")),
+        ("last-20 mean length", _getter("last_20_mean_length", 1)),
     ]
     if tabular:
         columns += [
-            ("optimal", lambda r: _fmt(r.get("optimal_mean_trial_length"), 1)),
-            ("greedy / optimal", lambda r: _fmt(r.get("greedy_ratio"), 2)),
+            ("optimal", _getter("optimal_mean_trial_length", 1)),
+            ("greedy / optimal", _getter("greedy_ratio", 2)),
         ]
     columns.append(("capped", _capped_cell))
     out += [
