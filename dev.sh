@@ -30,7 +30,8 @@ setup() {
             echo "dev.sh: installing Debian's graphviz for the dot program" >&2
             local sudo=""
             if [ "$(id -u)" != 0 ] && command -v sudo >/dev/null 2>&1; then sudo="sudo"; fi
-            $sudo apt-get update -qq >/dev/null && $sudo apt-get install -y -qq graphviz >/dev/null \
+            $sudo env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null \
+                && $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq graphviz >/dev/null \
                 || echo "dev.sh: could not install graphviz; pictures other than DOT are skipped" >&2
         else
             echo "dev.sh: no apt-get; install Graphviz for SVG/PNG pictures" >&2
