@@ -469,6 +469,14 @@ class PlanExecutor:
         s = self._observe_state(observation)
         return self._greedy(s, step, max_steps, ties, stop_on_repeat=False, before=before)
 
+    def greedy_lengths(self, starts: Sequence[int]) -> list[int]:
+        """The greedy path length from each start (−1 where it does not reach the goal)."""
+        out = []
+        for s in starts:
+            path = self.greedy_path(s)
+            out.append(path.length if path.reached else -1)
+        return out
+
     def goal_distances(self) -> list[int] | None:
         """Every state's shortest distance to the goal (−1: unreachable), when the environment
         can tell (a tabular one with ``distances_to``); else None."""

@@ -166,22 +166,20 @@ def greedy_summary(executor: PlanExecutor) -> GreedySummary | None:
     dist = executor.goal_distances()
     if dist is None:
         return None
+    starts = [s for s, d in enumerate(dist) if d > 0]
+    if not starts:
+        return None
+    everyone = [dist[s] for s in starts]
     lengths: list[int] = []
     optimal: list[int] = []
-    everyone: list[int] = []
     within = 0
-    for s, d in enumerate(dist):
-        if d <= 0:
-            continue
-        everyone.append(d)
-        path = executor.greedy_path(s)
-        if path.reached:
-            lengths.append(path.length)
+    for s, length in zip(starts, executor.greedy_lengths(starts), strict=True):
+        if length >= 0:
+            d = dist[s]
+            lengths.append(length)
             optimal.append(d)
-            if path.length <= 3 * d:
+            if length <= 3 * d:
                 within += 1
-    if not everyone:
-        return None
     mean_len = float(np.mean(lengths)) if lengths else math.nan
     mean_opt = float(np.mean(optimal)) if optimal else math.nan
     return GreedySummary(
