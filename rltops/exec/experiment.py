@@ -22,24 +22,24 @@ paper's experiment 2 re-uses experiment 1b's behaviours run by run)::
     start_from = "1b"
     phases = [{ goal = "room3" }]
 
-Every (configuration, run) is one job; its randomness comes from
-``SeedSequence(seed, spawn_key=(crc32(config name), run))``, so results do not
-depend on ``jobs`` or on which jobs ran before.  Each finished job writes its
-trials (``runs/<config>/run-NNN.json``) and its Q-library (``qlib/<config>/run-NNN``)
-atomically, which is what makes Ctrl-C safe and ``--resume`` possible.
+Every (configuration, run) is one job of :func:`rltops.exec.jobs.run_jobs`; its
+randomness comes from ``SeedSequence(seed, spawn_key=(crc32(config name), run))``,
+so results do not depend on ``jobs`` or on which jobs ran before.  Each finished
+job writes its trials (``runs/<config>/run-NNN.json``, a :class:`RunRecord`) and
+its Q-library (``qlib/<config>/run-NNN``) atomically, which is what makes Ctrl-C
+(or SIGTERM) safe and ``--resume`` possible.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
 import os
 import time
 import tomllib
-import zlib
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -49,26 +49,22 @@ import numpy as np
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, PlanExecutor
-from rltops.exec.learn import (
-    GreedySummary,
-    _context,
-    _Progress,
-    _worker_init,
-    default_jobs,
-    greedy_summary,
-    stop_pool,
-)
-from rltops.fileio import atomic_write_bytes, atomic_write_text
+from rltops.exec.jobs import Tick, default_jobs, keyed_seed, progress_bar, run_jobs
+from rltops.exec.learn import GreedySummary, greedy_summary
+from rltops.fileio import atomic_write_text
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue
 from rltops.model import Domain
+from rltops.render.plots import plot_graph
 from rltops.resources import shipped_experiment, shipped_experiments
 
 __all__ = [
     "ConfigSpec",
     "ExperimentResult",
     "ExperimentSpec",
+    "PhaseRecord",
     "PhaseSpec",
+    "RunRecord",
     "find_definition",
     "load_experiment",
     "ordering_check",
@@ -400,6 +396,77 @@ def with_overrides(
 
 
 @dataclass(frozen=True)
+class PhaseRecord:
+    """One finished phase of a run: its goal, every trial's steps and cap flag, its greedy summary."""
+
+    goal: str
+    record: bool
+    steps: tuple[int, ...]
+    capped: tuple[bool, ...]
+    greedy: GreedySummary | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The phase as it is stored in ``run-NNN.json``."""
+        return {
+            "goal": self.goal,
+            "record": self.record,
+            "steps": list(self.steps),
+            "capped": [int(c) for c in self.capped],
+            "greedy": None if self.greedy is None else asdict(self.greedy),
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> PhaseRecord:
+        """A phase read back from :meth:`to_json`'s form."""
+        greedy = data["greedy"]
+        return cls(
+            str(data["goal"]),
+            bool(data["record"]),
+            tuple(int(n) for n in data["steps"]),
+            tuple(bool(c) for c in data["capped"]),
+            None if greedy is None else GreedySummary(**greedy),
+        )
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One finished (configuration, run): what ``runs/<config>/run-NNN.json`` holds."""
+
+    config: str
+    run: int
+    seconds: float
+    phases: tuple[PhaseRecord, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """The run as it is stored in ``run-NNN.json`` (``json.dumps`` of this, one line)."""
+        return {
+            "config": self.config,
+            "run": self.run,
+            "seconds": self.seconds,
+            "phases": [ph.to_json() for ph in self.phases],
+        }
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> RunRecord:
+        """A run read back from :meth:`to_json`'s form (also as written by earlier versions)."""
+        return cls(
+            str(data["config"]),
+            int(data["run"]),
+            float(data["seconds"]),
+            tuple(PhaseRecord.from_json(ph) for ph in data["phases"]),
+        )
+
+    def __getitem__(self, key: str) -> Any:
+        """``record["run"]``: the JSON fields, for callers written when runs were dicts."""
+        return self.to_json()[key]
+
+    @property
+    def recorded_steps(self) -> list[int]:
+        """The steps of the recorded phases, one after the other: this run's curve."""
+        return [n for ph in self.phases if ph.record for n in ph.steps]
+
+
+@dataclass(frozen=True)
 class _Job:
     domain: Domain
     spec_name: str
@@ -407,10 +474,6 @@ class _Job:
     run: int
     seed: int
     out: str
-
-
-def _seed_for(seed: int, config: str, run: int) -> np.random.SeedSequence:
-    return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(config.encode("utf-8")), run))
 
 
 def _run_path(out: str | Path, config: str, run: int) -> Path:
@@ -421,16 +484,16 @@ def _lib_path(out: str | Path, config: str, run: int) -> Path:
     return Path(out) / "qlib" / config / f"run-{run:03d}"
 
 
-def _run_job(job: _Job) -> dict[str, Any]:
+def _run_job(job: _Job, tick: Tick) -> RunRecord:
     start = time.perf_counter()
-    seq = _seed_for(job.seed, job.config.name, job.run)
+    seq = keyed_seed(job.seed, job.config.name, job.run)
     phase_seeds = seq.spawn(len(job.config.phases))
     env = make_environment(job.domain)
     if job.config.start_from is not None:
         library = QLibrary.load(_lib_path(job.out, job.config.start_from, job.run))
     else:
         library = QLibrary()
-    phases: list[dict[str, Any]] = []
+    phases: list[PhaseRecord] = []
     for phase, pseed in zip(job.config.phases, phase_seeds, strict=True):
         executor = PlanExecutor(
             job.domain,
@@ -441,81 +504,87 @@ def _run_job(job: _Job) -> dict[str, Any]:
             rng=np.random.default_rng(pseed),
         )
         steps: list[int] = []
-        capped: list[int] = []
+        capped: list[bool] = []
         for _ in range(phase.trials):
             rec = executor.trial()
             steps.append(rec.steps)
-            capped.append(int(rec.capped))
+            capped.append(rec.capped)
         greedy = greedy_summary(executor) if phase.record else None
-        phases.append(
-            {
-                "goal": phase.goal,
-                "record": phase.record,
-                "steps": steps,
-                "capped": capped,
-                "greedy": None if greedy is None else asdict(greedy),
-            }
-        )
+        phases.append(PhaseRecord(phase.goal, phase.record, tuple(steps), tuple(capped), greedy))
     library.save(_lib_path(job.out, job.config.name, job.run))
-    result = {
-        "config": job.config.name,
-        "run": job.run,
-        "seconds": time.perf_counter() - start,
-        "phases": phases,
-    }
-    atomic_write_text(_run_path(job.out, job.config.name, job.run), json.dumps(result) + "\n")
+    result = RunRecord(job.config.name, job.run, time.perf_counter() - start, tuple(phases))
+    text = json.dumps(result.to_json()) + "\n"
+    atomic_write_text(_run_path(job.out, job.config.name, job.run), text)
     return result
 
 
 @dataclass
 class ExperimentResult:
-    """Finished runs by configuration; ``interrupted`` when Ctrl-C stopped it."""
+    """Finished runs by configuration (in run order); ``interrupted`` when Ctrl-C stopped it."""
 
     spec: ExperimentSpec
     out: Path
-    runs: dict[str, list[dict[str, Any]]]
+    runs: dict[str, list[RunRecord]]
     seconds: float
     interrupted: bool = False
     files: list[Path] = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        """Runs given as dicts (the JSON form, as before :class:`RunRecord`) become records."""
+        for name, runs in self.runs.items():
+            self.runs[name] = [
+                run if isinstance(run, RunRecord) else _record_from_mapping(name, run)
+                for run in runs
+            ]
+
     def recorded_steps(self, config: str) -> np.ndarray:
         """``runs × trials`` steps of the recorded phases of a configuration (run order)."""
-        rows = []
-        for run in sorted(self.runs.get(config, []), key=lambda r: int(r["run"])):
-            row: list[int] = []
-            for ph in run["phases"]:
-                if ph["record"]:
-                    row.extend(ph["steps"])
-            rows.append(row)
+        rows = [run.recorded_steps for run in sorted(self.runs.get(config, []), key=_run_no)]
         return np.array(rows, dtype=np.int64)
 
     def greedy(self, config: str) -> list[GreedySummary]:
-        out = []
-        for run in self.runs.get(config, []):
-            for ph in run["phases"]:
-                if ph["record"] and ph["greedy"] is not None:
-                    out.append(GreedySummary(**ph["greedy"]))
-        return out
+        """The greedy summaries of a configuration's recorded phases, run by run."""
+        return [
+            ph.greedy
+            for run in self.runs.get(config, [])
+            for ph in run.phases
+            if ph.record and ph.greedy is not None
+        ]
 
     def capped(self, config: str, *, recorded_only: bool = False) -> int:
         """Trials cut by the step cap, in every phase (or in the recorded ones only)."""
         return sum(
-            sum(ph["capped"])
+            sum(ph.capped)
             for run in self.runs.get(config, [])
-            for ph in run["phases"]
-            if ph["record"] or not recorded_only
+            for ph in run.phases
+            if ph.record or not recorded_only
         )
 
 
-def _existing(out: Path, spec: ExperimentSpec) -> dict[tuple[str, int], dict[str, Any]]:
-    found: dict[tuple[str, int], dict[str, Any]] = {}
+def _record_from_mapping(config: str, data: Mapping[str, Any]) -> RunRecord:
+    """A record from a possibly partial dict: missing fields take neutral defaults."""
+    phases = [
+        {"goal": "", "record": True, "capped": [0] * len(ph["steps"]), "greedy": None, **ph}
+        for ph in data["phases"]
+    ]
+    return RunRecord.from_json({"config": config, "seconds": 0.0, **data, "phases": phases})
+
+
+def _run_no(run: RunRecord) -> int:
+    return run.run
+
+
+def _existing(out: Path, spec: ExperimentSpec) -> dict[tuple[str, int], RunRecord]:
+    found: dict[tuple[str, int], RunRecord] = {}
     for c in spec.configs:
         for r in range(spec.runs):
             p = _run_path(out, c.name, r)
             if p.is_file() and (_lib_path(out, c.name, r) / "manifest.json").is_file():
                 try:
-                    found[(c.name, r)] = json.loads(p.read_text(encoding="utf-8"))
-                except (OSError, json.JSONDecodeError):
+                    found[(c.name, r)] = RunRecord.from_json(
+                        json.loads(p.read_text(encoding="utf-8"))
+                    )
+                except (OSError, ValueError, KeyError, TypeError):
                     continue  # redone below
     return found
 
@@ -528,12 +597,14 @@ def run_experiment(
     resume: bool = False,
     progress: bool | None = None,
     plot: bool = True,
-    on_job: Callable[[dict[str, Any]], None] | None = None,
+    on_job: Callable[[RunRecord], None] | None = None,
 ) -> ExperimentResult:
     """Run every (configuration, run) not yet finished in ``out``, then write the reports.
 
     Without ``resume`` an ``out`` that already holds results of another
-    experiment definition is refused rather than mixed.
+    experiment definition is refused rather than mixed.  ``progress``: one bar
+    per configuration on stderr (``None``: when stderr is a terminal).  Ctrl-C
+    or SIGTERM stops it: the reports cover the finished runs, ``interrupted`` set.
     """
     from rltops.lang import load
 
@@ -557,20 +628,29 @@ def run_experiment(
     if domain.environment is None:
         raise UsageError(f"{spec.domain_path}: the domain has no `environment` line")
     done = _existing(folder, spec) if resume else {}
-    n_jobs = default_jobs() if jobs is None else max(1, jobs)
+    workers = default_jobs() if jobs is None else max(1, jobs)
     start = time.perf_counter()
     interrupted = False
-    pool: ProcessPoolExecutor | None = None
-    if n_jobs > 1:
-        pool = ProcessPoolExecutor(
-            max_workers=n_jobs, mp_context=_context(), initializer=_worker_init
-        )
-    bars = {
-        c.name: _Progress(f"{spec.name} {c.name:>4s} {c.label[:28]:28s}", spec.runs, progress)
-        for c in spec.configs
-    }
-    counts = {c.name: sum(1 for (n, _r) in done if n == c.name) for c in spec.configs}
-    try:
+    with contextlib.ExitStack() as stack:
+        bars = {
+            c.name: stack.enter_context(
+                progress_bar(
+                    f"{spec.name} {c.name:>4s} {c.label[:28]:28s}",
+                    spec.runs,
+                    progress,
+                    initial=sum(1 for (n, _r) in done if n == c.name),
+                    position=i,
+                )
+            )
+            for i, c in enumerate(spec.configs)
+        }
+
+        def finished(res: RunRecord) -> None:
+            done[(res.config, res.run)] = res
+            bars[res.config].update(1)
+            if on_job is not None:
+                on_job(res)
+
         for wave in _order(spec.configs):
             todo = [
                 _Job(domain, spec.name, c, r, spec.seed, str(folder))
@@ -578,36 +658,10 @@ def run_experiment(
                 for r in range(spec.runs)
                 if (c.name, r) not in done
             ]
-            for c in wave:
-                bars[c.name].update(counts[c.name])
-
-            def finished(res: dict[str, Any]) -> None:
-                done[(res["config"], int(res["run"]))] = res
-                counts[res["config"]] += 1
-                bars[res["config"]].update(counts[res["config"]])
-                if on_job is not None:
-                    on_job(res)
-
-            if pool is None:
-                for job in todo:
-                    finished(_run_job(job))
-            else:
-                futures: set[Future[dict[str, Any]]] = {pool.submit(_run_job, j) for j in todo}
-                while futures:
-                    ready, futures = wait(futures, return_when=FIRST_COMPLETED)
-                    for fut in ready:
-                        finished(fut.result())
-    except KeyboardInterrupt:
-        interrupted = True
-        if pool is not None:
-            stop_pool(pool)
-            pool = None
-    finally:
-        for bar in bars.values():
-            bar.close()
-        if pool is not None:
-            pool.shutdown()
-    runs: dict[str, list[dict[str, Any]]] = {c.name: [] for c in spec.configs}
+            if run_jobs(_run_job, todo, workers=workers, on_done=finished).interrupted:
+                interrupted = True
+                break
+    runs: dict[str, list[RunRecord]] = {c.name: [] for c in spec.configs}
     for (name, _r), res in sorted(done.items()):
         runs[name].append(res)
     result = ExperimentResult(spec, folder, runs, time.perf_counter() - start, interrupted)
@@ -713,10 +767,10 @@ def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
     folder = result.out
     lines = ["config,run,phase,goal,trial,steps,capped"]
     for c in spec.configs:
-        for run in sorted(result.runs.get(c.name, []), key=lambda r: int(r["run"])):
-            for i, ph in enumerate(run["phases"]):
-                for t, (steps, capped) in enumerate(zip(ph["steps"], ph["capped"], strict=True), 1):
-                    lines.append(f"{c.name},{run['run']},{i},{ph['goal']},{t},{steps},{capped}")
+        for run in sorted(result.runs.get(c.name, []), key=_run_no):
+            for i, ph in enumerate(run.phases):
+                for t, (steps, capped) in enumerate(zip(ph.steps, ph.capped, strict=True), 1):
+                    lines.append(f"{c.name},{run.run},{i},{ph.goal},{t},{steps},{int(capped)}")
     files = [folder / "trials.csv", folder / "summary.json", folder / "table.md"]
     atomic_write_text(files[0], "\n".join(lines) + "\n")
     rows = [config_summary(result, c) for c in spec.configs]
@@ -740,7 +794,11 @@ def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
     atomic_write_text(files[1], json.dumps(summary, indent=2) + "\n")
     atomic_write_text(files[2], _table(spec, rows, ratio, ordering))
     if plot:
-        files.extend(plot_graph(result, folder / "graph1"))
+        title = f"{spec.title}\nmean of {spec.runs} runs, 95 % bands"
+        recorded = [result.recorded_steps(c.name) for c in spec.configs]
+        curves = [np.cumsum(s, axis=1) if s.size else s for s in recorded]
+        labels = [f"({c.name}) {c.label}" for c in spec.configs]
+        files.extend(plot_graph(curves, labels, title, folder / "graph1"))
     return files
 
 
@@ -913,54 +971,3 @@ def _table(
     if isinstance(notes, list):
         out += ["", *[f"- {n}" for n in notes]]
     return "\n".join(out) + "\n"
-
-
-def plot_graph(result: ExperimentResult, stem: Path) -> list[Path]:
-    """Graph 1: cumulative trial length against trial, mean over runs with 95 % bands."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return []
-    import io
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.6), dpi=130)
-    styles = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
-    greys = ["0.0", "0.25", "0.45", "0.6", "0.3", "0.5"]
-    for i, c in enumerate(result.spec.configs):
-        steps = result.recorded_steps(c.name)
-        if steps.size == 0:
-            continue
-        cum = np.cumsum(steps, axis=1)
-        mean = cum.mean(axis=0)
-        x = np.arange(1, cum.shape[1] + 1)
-        ax.plot(
-            x,
-            mean,
-            color=greys[i % len(greys)],
-            ls=styles[i % len(styles)],
-            lw=1.5,
-            label=f"({c.name}) {c.label}",
-        )
-        if cum.shape[0] > 1:
-            half = 1.96 * cum.std(axis=0, ddof=1) / math.sqrt(cum.shape[0])
-            ax.fill_between(
-                x, mean - half, mean + half, color=greys[i % len(greys)], alpha=0.15, lw=0
-            )
-    ax.set_xlabel("trial")
-    ax.set_ylabel("cumulative trial length (primitive steps)")
-    ax.set_title(f"{result.spec.title}\nmean of {result.spec.runs} runs, 95 % bands", fontsize=10)
-    ax.grid(True, color="0.92")
-    ax.legend(frameon=False, loc="upper left")
-    fig.tight_layout()
-    paths = []
-    for fmt in ("png", "svg"):
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt)
-        path = stem.with_suffix(f".{fmt}")
-        atomic_write_bytes(path, buf.getvalue())
-        paths.append(path)
-    plt.close(fig)
-    return paths

@@ -4,20 +4,17 @@ Run ``r`` draws all its randomness from child ``r`` of
 ``numpy.random.SeedSequence(seed)``, so a run's trials are the same whether it
 runs alone, first or last, in this process or in a worker: results never depend
 on ``jobs``.  Each finished run's Q-library is saved (atomically) as soon as it
-is done, so an interrupted job keeps every finished run.
+is done, so an interrupted job keeps every finished run.  Processes, progress
+and Ctrl-C are :mod:`rltops.exec.jobs`'s.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import multiprocessing
 import os
-import signal
-import sys
 import time
-from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,16 +24,20 @@ import numpy as np
 from rltops.envs import make_environment
 from rltops.errors import UsageError
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
+from rltops.exec.jobs import Tick, default_jobs, progress_bar, run_jobs, run_seed, stop_pool
 from rltops.fileio import atomic_write_text
 from rltops.learning import QLibrary
 from rltops.model import Domain, Goal
+from rltops.render.plots import plot_curve
 
 __all__ = [
     "GreedySummary",
     "LearningResult",
     "RunResult",
+    "default_jobs",  # lives in rltops.exec.jobs; still importable from here
     "learn",
     "library_dir",
+    "stop_pool",  # likewise
     "write_outputs",
 ]
 
@@ -62,6 +63,7 @@ class GreedySummary:
 
     @property
     def all_reached(self) -> bool:
+        """Whether the greedy policy reached the goal from every state."""
         return self.reached == self.states
 
 
@@ -96,6 +98,7 @@ class LearningResult:
 
     @property
     def capped(self) -> int:
+        """Trials cut by the step cap, over every run."""
         return sum(t.capped for r in self.runs for t in r.trials)
 
     def summary(self) -> dict[str, Any]:
@@ -202,65 +205,27 @@ class _Job:
     evaluate: bool
 
 
-def _run_one(job: _Job, progress: Callable[[int], None] | None = None) -> RunResult:
+def _run_one(job: _Job, tick: Tick) -> RunResult:
     start = time.perf_counter()
-    child = np.random.SeedSequence(job.seed).spawn(job.runs_total)[job.run]
     env = make_environment(job.domain)
     library = _load_library(job.load, job.run)
     executor = PlanExecutor(
-        job.domain, job.goal, env, job.config, library=library, rng=np.random.default_rng(child)
+        job.domain,
+        job.goal,
+        env,
+        job.config,
+        library=library,
+        rng=np.random.default_rng(run_seed(job.seed, job.run, job.runs_total)),
     )
     records: list[TrialRecord] = []
-    for i in range(job.trials):
+    for _ in range(job.trials):
         records.append(executor.trial())
-        if progress is not None:
-            progress(i + 1)
+        tick()
     greedy = greedy_summary(executor) if job.evaluate else None
     if job.save is not None:
         library.save(library_dir(job.save, job.run))
     seconds = time.perf_counter() - start
     return RunResult(job.run, records, seconds, greedy, library if job.keep_library else None)
-
-
-def _worker_init() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C means
-
-
-def default_jobs() -> int:
-    return max(
-        1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-    )
-
-
-class _Progress:
-    """A one-line progress bar on a terminal's stderr; silent otherwise."""
-
-    def __init__(self, label: str, total: int, enabled: bool | None = None) -> None:
-        self.label = label
-        self.total = total
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
-        self._last = -1.0
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        if done < self.total and now - self._last < 0.1:
-            return
-        self._last = now
-        width = 30
-        filled = int(width * done / max(self.total, 1))
-        bar = "█" * filled + "·" * (width - filled)
-        sys.stderr.write(f"\r{self.label} {bar} {done}/{self.total}")
-        if done >= self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled and self._last >= 0:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-            self._last = -1.0
 
 
 def learn(
@@ -286,7 +251,8 @@ def learn(
     ``jobs``: worker processes (``None``: one per core); results do not depend on it.
     ``evaluate``: after learning, follow the greedy policy from every state (tabular
     environments with BFS distances) and summarise it against the optimum.
-    A Ctrl-C stops the job: the finished runs are returned, ``interrupted`` set.
+    ``progress``: a bar of trials on stderr (``None``: when stderr is a terminal).
+    A Ctrl-C (or SIGTERM) stops the job: the finished runs are returned, ``interrupted`` set.
     """
     cfg = config or ExecutorConfig()
     goal_name = goal if isinstance(goal, str) else goal.name
@@ -297,9 +263,8 @@ def learn(
         raise UsageError(
             f"domain {domain.name} has no `environment` line: learning needs a world to act in"
         )
-    n_jobs = default_jobs() if jobs is None else max(1, jobs)
     result = LearningResult(domain.name, goal_name, cfg, seed, trials)
-    jobs_list = [
+    todo = [
         _Job(
             domain,
             goal_name,
@@ -316,64 +281,30 @@ def learn(
         for r in range(runs)
     ]
     start = time.perf_counter()
-    done: dict[int, RunResult] = {}
-    label = f"{domain.name}:{goal_name}"
-    try:
-        if n_jobs == 1 or runs == 1:
-            for job in jobs_list:
-                bar = _Progress(f"{label} run {job.run + 1}/{runs}", trials, progress)
-                res = _run_one(job, bar.update)
-                done[job.run] = res
-                if on_run is not None:
-                    on_run(res)
-        else:
-            bar = _Progress(f"{label} runs", runs, progress)
-            _parallel(jobs_list, n_jobs, done, bar, on_run)
-    except KeyboardInterrupt:
-        result.interrupted = True
-    result.runs = [done[r] for r in sorted(done)]
+    finished = 0
+    with progress_bar(f"{domain.name}:{goal_name}", runs * trials, progress, unit="trial") as bar:
+
+        def done(res: RunResult) -> None:
+            nonlocal finished
+            finished += 1
+            bar.update(finished * trials - bar.n)  # a worker's run arrives whole
+            if on_run is not None:
+                on_run(res)
+
+        def tick() -> None:
+            bar.update(1)
+
+        outcome = run_jobs(
+            _run_one,
+            todo,
+            workers=default_jobs() if jobs is None else max(1, jobs),
+            on_done=done,
+            on_tick=tick,
+        )
+    result.runs = sorted(outcome.results, key=lambda r: r.run)
+    result.interrupted = outcome.interrupted
     result.seconds = time.perf_counter() - start
     return result
-
-
-def _context() -> multiprocessing.context.BaseContext:
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-
-
-def stop_pool(pool: ProcessPoolExecutor) -> None:
-    """Cancel what has not started and end the workers now (Ctrl-C, or an error)."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        proc.terminate()
-
-
-def _parallel(
-    jobs: Sequence[_Job],
-    n_jobs: int,
-    done: dict[int, RunResult],
-    bar: _Progress,
-    on_run: Callable[[RunResult], None] | None,
-) -> None:
-    pool = ProcessPoolExecutor(max_workers=n_jobs, mp_context=_context(), initializer=_worker_init)
-    futures: dict[Future[RunResult], int] = {}
-    try:
-        for job in jobs:
-            futures[pool.submit(_run_one, job)] = job.run
-        pending = set(futures)
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                res = fut.result()
-                done[res.run] = res
-                if on_run is not None:
-                    on_run(res)
-                bar.update(len(done))
-    except BaseException:
-        stop_pool(pool)
-        raise
-    pool.shutdown()
 
 
 def write_outputs(
@@ -393,45 +324,11 @@ def write_outputs(
     atomic_write_text(written[0], "\n".join(lines) + "\n")
     atomic_write_text(written[1], json.dumps(result.summary(), indent=2) + "\n")
     if plot and result.runs:
-        png = plot_curve(result, folder / "curve.png")
+        cfg = result.config
+        label = f"{result.goal} ({cfg.learner}{', monolithic' if cfg.monolithic else ''}"
+        label += ", concurrent)" if cfg.concurrent else ")"
+        title = f"{result.domain}: {len(result.runs)} runs × {result.trials} trials"
+        png = plot_curve(np.cumsum(result.steps, axis=1), label, title, folder / "curve.png")
         if png is not None:
             written.append(png)
     return written
-
-
-def plot_curve(result: LearningResult, path: Path) -> Path | None:
-    """Cumulative trial length against trial: mean over runs with a 95 % band (Graph 1's form)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return None
-    from rltops.fileio import atomic_write_bytes
-
-    cum = np.cumsum(result.steps, axis=1)
-    mean = cum.mean(axis=0)
-    x = np.arange(1, cum.shape[1] + 1)
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
-    label = f"{result.goal} ({result.config.learner}{', monolithic' if result.config.monolithic else ''}"
-    label += ", concurrent)" if result.config.concurrent else ")"
-    ax.plot(x, mean, color="black", lw=1.4, label=label)
-    if cum.shape[0] > 1:
-        half = 1.96 * cum.std(axis=0, ddof=1) / math.sqrt(cum.shape[0])
-        ax.fill_between(
-            x, mean - half, mean + half, color="0.75", alpha=0.6, lw=0, label="95 % band"
-        )
-    ax.set_xlabel("trial")
-    ax.set_ylabel("cumulative primitive steps")
-    ax.set_title(f"{result.domain}: {len(result.runs)} runs × {result.trials} trials")
-    ax.grid(True, color="0.9")
-    ax.legend(frameon=False)
-    fig.tight_layout()
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-    return path
