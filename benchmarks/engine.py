@@ -39,6 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 import rltops  # noqa: E402
 from rltops.envs import make_environment  # noqa: E402
+from rltops.errors import RltopsError  # noqa: E402
 from rltops.exec import ExecutorConfig, PlanExecutor  # noqa: E402
 from rltops.model import Domain  # noqa: E402
 
@@ -95,15 +96,15 @@ def make_config(learner: str, mode: str, engine: Any) -> ExecutorConfig:
     return ExecutorConfig(**kwargs)
 
 
-def one_run(domain: Domain, cfg: ExecutorConfig, seed: int, trials: int) -> tuple[int, float]:
-    """A fresh executor learning for ``trials`` trials: (primitive steps, seconds)."""
+def one_run(domain: Domain, cfg: ExecutorConfig, seed: int, trials: int) -> tuple[int, float, Any]:
+    """A fresh executor learning for ``trials`` trials: (primitive steps, seconds, its engine)."""
     env = make_environment(domain)
     ex = PlanExecutor(domain, GOAL, env, cfg, rng=np.random.default_rng(seed))
     steps = 0
     t0 = time.perf_counter()
     for _ in range(trials):
         steps += ex.trial().steps
-    return steps, time.perf_counter() - t0
+    return steps, time.perf_counter() - t0, getattr(ex, "engine", None)
 
 
 def measure_engine(
@@ -114,13 +115,16 @@ def measure_engine(
         one_run(domain, cfg, 10_000, trials)  # warm-up: compiles or loads the kernel
         per_step: list[float] = []
         total = 0
+        used = None
         for seed in range(runs):
-            steps, secs = one_run(domain, cfg, seed, trials)
+            steps, secs, used = one_run(domain, cfg, seed, trials)
             per_step.append(1e9 * secs / max(steps, 1))
             total += steps
-    except (ImportError, TypeError, NotImplementedError) as exc:
+    except (ImportError, TypeError, NotImplementedError, RltopsError) as exc:
         return Measured(None, note=f"unavailable: {type(exc).__name__}: {exc}")
-    return Measured(statistics.median(per_step), total)
+    # an engine that resolved to another one (a fallback) says so
+    note = f"ran on {used}" if engine is not None and used is not None and used != engine else ""
+    return Measured(statistics.median(per_step), total, note)
 
 
 # -- the C loop ----------------------------------------------------------------------------
@@ -264,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
                         py = results[("python", learner, mode)]
                         same_work = (args.runs, args.trials) == (args.py_runs, args.py_trials)
                         if same_work and m.steps and m.steps == py.steps:
-                            m = Measured(m.ns_per_step, m.steps, "same steps as python")
+                            note = "; ".join(filter(None, (m.note, "same steps as python")))
+                            m = Measured(m.ns_per_step, m.steps, note)
                     results[(name, learner, mode)] = m
                     print(row(label, m, c_ns), flush=True)
         if py_note:
