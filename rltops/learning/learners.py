@@ -14,17 +14,20 @@ without a terminal (goal reached by another TOP, step cap, another TOP chosen):
 the learner then bootstraps from max_a Q(s_next).  A transition that does not
 start where the previous one ended also closes the previous episode that way.
 
-Update rules and the C-Trace derivation are in ``docs/learning.md``.
+The update rules themselves are :mod:`rltops.learning.rules`, written once
+over flat arrays: these classes hold one module's share of those arrays, and
+the trial loop (:mod:`rltops.exec.kernel`) calls the same rules for every
+module of a run.  The rules and the C-Trace derivation are in
+``docs/learning.md``.
 """
 
 from __future__ import annotations
 
-import math
-import sys
-from abc import ABC, abstractmethod
 from typing import ClassVar
 
 from rltops.errors import UsageError
+from rltops.learning import rules as R
+from rltops.learning.arrays import LearnerArrays, LearnerSpec
 from rltops.learning.qmodule import DEFAULT_BETA, DEFAULT_GAMMA, QModule
 
 __all__ = [
@@ -36,6 +39,7 @@ __all__ = [
     "SarsaLambda",
     "WatkinsQLambda",
     "learner_class",
+    "learner_settings",
     "make_learner",
     "require_off_policy",
 ]
@@ -54,8 +58,8 @@ def _unit(name: str, value: float, *, open_low: bool = False) -> float:
     return float(value)
 
 
-class Learner(ABC):
-    """One learning rule attached to one Q-module; subclasses give the rule.
+class Learner:
+    """One learning rule attached to one Q-module; subclasses name the rule and its parameters.
 
     ``on_policy`` learners assume the actions they see are their own module's
     ε-greedy choices, so they cannot learn concurrently (paper, section 6).
@@ -63,6 +67,7 @@ class Learner(ABC):
 
     name: ClassVar[str]
     title: ClassVar[str]
+    kind: ClassVar[int]
     on_policy: ClassVar[bool] = False
 
     def __init__(
@@ -71,18 +76,34 @@ class Learner(ABC):
         self.module = module
         self.beta = _unit("beta", beta, open_low=True)
         self.gamma = _unit("gamma", gamma)
-        self._q = module.q
         self._n_actions = module.n_actions
         module.learner = self.describe()
+        self._arrays = LearnerArrays(self.spec(), 1, module.n_states, module.n_actions, 64)
+        module.adopt(self._arrays.table(0))
 
-    @abstractmethod
+    def spec(self) -> LearnerSpec:
+        """The rule and its parameters as the trial loop reads them."""
+        return LearnerSpec(self.kind, self.beta, self.gamma)
+
     def observe(self, s: int, a: int, r: float, s_next: int, terminal: bool) -> None:
         """Learn from one transition of this module's TOP (action ``a`` taken in ``s``)."""
+        arrays = self._arrays
+        if arrays.module_len(0) >= arrays.capacity:
+            arrays = self._arrays = arrays.grown()
+            self.module.adopt(arrays.table(0))
+        m = self.module
+        R.observe(
+            arrays.floats.py, arrays.ints.py, 0, m.n_states, m.n_actions, s, a, float(r),
+            s_next, bool(terminal),
+        )  # fmt: skip
 
-    def end_episode(self) -> None:  # noqa: B027 - a no-op for learners with nothing pending
+    def end_episode(self) -> None:
         """Close the open episode without a terminal: bootstrap from max_a Q(s_next)."""
+        m, arrays = self.module, self._arrays
+        R.end_episode(arrays.floats.py, arrays.ints.py, 0, m.n_states, m.n_actions)
 
     def params(self) -> dict[str, ParamValue]:
+        """The parameters, as saved in a Q-library manifest."""
         return {"beta": self.beta, "gamma": self.gamma}
 
     def describe(self) -> dict[str, str | ParamValue]:
@@ -102,13 +123,7 @@ class QLearning(Learner):
 
     name = "q"
     title = "Q-learning"
-
-    def observe(self, s: int, a: int, r: float, s_next: int, terminal: bool) -> None:
-        row = self._q[s]
-        if terminal:
-            row[a] += self.beta * (r - row[a])
-        else:
-            row[a] += self.beta * (r + self.gamma * max(self._q[s_next]) - row[a])
+    kind = R.Q_LEARNING
 
 
 class CTrace(Learner):
@@ -149,6 +164,7 @@ class CTrace(Learner):
 
     name = "c-trace"
     title = "C-Trace"
+    kind = R.C_TRACE
 
     def __init__(
         self,
@@ -170,11 +186,22 @@ class CTrace(Learner):
         self.lam = _unit("lam", lam)
         self.correct_taken = bool(correct_taken)
         super().__init__(module, beta=beta, gamma=gamma)
-        self._keys: list[int] = []  # s * n_actions + a of each transition in the open segment
-        self._rewards: list[float] = []
-        self._next = -1
+
+    def spec(self) -> LearnerSpec:
+        """C-Trace's kind and variants as the trial loop reads them."""
+        return LearnerSpec(
+            self.kind,
+            self.beta,
+            self.gamma,
+            lam=self.lam,
+            every_visit=self.every_visit,
+            cut_ties=self.cut_ties,
+            correct_taken=self.correct_taken,
+            max_segment=self.max_segment,
+        )
 
     def params(self) -> dict[str, ParamValue]:
+        """The parameters, the variants only when they are on, as saved in a manifest."""
         out: dict[str, ParamValue] = {**super().params(), "every_visit": self.every_visit}
         if self.cut_ties:
             out["cut_ties"] = True
@@ -188,79 +215,15 @@ class CTrace(Learner):
     @property
     def segment_length(self) -> int:
         """Transitions waiting in the open segment."""
-        return len(self._keys)
-
-    def observe(self, s: int, a: int, r: float, s_next: int, terminal: bool) -> None:
-        keys = self._keys
-        if keys:
-            if s != self._next:
-                self._close(max(self._q[self._next]))
-            else:
-                row = self._q[s]
-                m = max(row)
-                if row[a] < m or (self.cut_ties and row.count(m) > 1):
-                    self._close(row[a] if self.correct_taken else m)
-        keys.append(s * self._n_actions + a)
-        self._rewards.append(r)
-        if terminal:
-            self._close(0.0)
-        else:
-            self._next = s_next
-            if len(keys) == self.max_segment:
-                self._close(max(self._q[s_next]))
-
-    def end_episode(self) -> None:
-        if self._keys:
-            self._close(max(self._q[self._next]))
-
-    def _close(self, seed: float) -> None:
-        """Apply the segment's corrected returns, seeded with ``seed``, and empty it."""
-        keys, rewards = self._keys, self._rewards
-        q, beta, gamma, width = self._q, self.beta, self.gamma, self._n_actions
-        g = seed
-        lam = self.lam
-        if lam < 1.0:
-            # one-step bootstraps max Q(s_{i+1}) from the table as it is before this close
-            boots = [max(q[k // width]) for k in keys[1:]]
-            returns: list[float] = [0.0] * len(keys)
-            for i in range(len(keys) - 1, -1, -1):
-                if i < len(boots):
-                    g = (1.0 - lam) * boots[i] + lam * g
-                g = rewards[i] + gamma * g
-                returns[i] = g
-            pairs = zip(reversed(keys), reversed(returns), strict=True)
-        else:
-            rets: list[float] = []
-            for r in reversed(rewards):
-                g = r + gamma * g
-                rets.append(g)
-            pairs = zip(reversed(keys), rets, strict=True)
-        if self.every_visit:
-            for key, g in pairs:
-                s, a = divmod(key, width)
-                row = q[s]
-                row[a] += beta * (g - row[a])
-        else:
-            first: dict[int, float] = {}
-            for key, g in pairs:
-                first[key] = g  # written last for the earliest visit
-            for key, g in first.items():
-                s, a = divmod(key, width)
-                row = q[s]
-                row[a] += beta * (g - row[a])
-        keys.clear()
-        rewards.clear()
-
-
-_Trace = dict[int, tuple[list[float], int, int]]
+        return self._arrays.module_len(0)
 
 
 class _TraceLearner(Learner):
     """Replacing eligibility traces (Singh & Sutton, 1996), stored by last visit time.
 
-    With replacing traces the trace of a pair is (γλ)^(t − last visit), so a
-    dict from pair to (row, action, visit time), oldest first, is the whole
-    trace; pairs whose weight fell below ``trace_cutoff`` are dropped.
+    With replacing traces the trace of a pair is (γλ)^(t − last visit), so the
+    pairs and their visit times are the whole trace; a pair leaves once its
+    weight fell below ``trace_cutoff``.
     """
 
     def __init__(
@@ -277,50 +240,16 @@ class _TraceLearner(Learner):
             raise UsageError(f"trace_cutoff must be in (0, 1), not {trace_cutoff}")
         self.trace_cutoff = float(trace_cutoff)
         super().__init__(module, beta=beta, gamma=gamma)
-        decay = self.gamma * self.lam
-        self._decay = decay
-        if decay <= 0.0:
-            self._horizon = 1
-        elif decay >= 1.0:
-            self._horizon = sys.maxsize
-        else:
-            self._horizon = max(1, math.ceil(math.log(self.trace_cutoff) / math.log(decay)))
-        self._pw = [decay**d for d in range(min(self._horizon, 64))]
-        self._trace: _Trace = {}
-        self._t = 0
-        self._next = -1
+
+    def spec(self) -> LearnerSpec:
+        """The trace rule's kind, λ and cut-off as the trial loop reads them."""
+        return LearnerSpec(
+            self.kind, self.beta, self.gamma, lam=self.lam, trace_cutoff=self.trace_cutoff
+        )
 
     def params(self) -> dict[str, ParamValue]:
+        """The parameters, as saved in a Q-library manifest."""
         return {**super().params(), "lam": self.lam, "trace_cutoff": self.trace_cutoff}
-
-    def _backup(self, s: int, a: int, target: float, last: bool) -> None:
-        """Visit (s, a), move every traced pair by β δ e with δ = target − Q(s,a), then age."""
-        tr = self._trace
-        row = self._q[s]
-        t = self._t
-        key = s * self._n_actions + a
-        if key in tr:
-            del tr[key]
-        tr[key] = (row, a, t)
-        bd = self.beta * (target - row[a])
-        if len(tr) == 1:
-            row[a] += bd
-        else:
-            pw = self._pw
-            for r_row, r_a, tk in tr.values():
-                r_row[r_a] += bd * pw[t - tk]
-        if last:
-            tr.clear()
-            self._t = 0
-            return
-        t += 1
-        self._t = t
-        oldest = next(iter(tr))
-        age = t - tr[oldest][2]
-        if age >= self._horizon:
-            del tr[oldest]
-        elif age >= len(self._pw):
-            self._pw.append(self._decay**age)
 
 
 class WatkinsQLambda(_TraceLearner):
@@ -332,22 +261,7 @@ class WatkinsQLambda(_TraceLearner):
 
     name = "q-lambda"
     title = "Watkins' Q(λ)"
-
-    def observe(self, s: int, a: int, r: float, s_next: int, terminal: bool) -> None:
-        if self._trace:
-            row = self._q[s]
-            if s != self._next or row[a] < max(row):
-                self._trace.clear()
-                self._t = 0
-        if terminal:
-            self._backup(s, a, r, True)
-        else:
-            self._backup(s, a, r + self.gamma * max(self._q[s_next]), False)
-            self._next = s_next
-
-    def end_episode(self) -> None:
-        self._trace.clear()
-        self._t = 0
+    kind = R.Q_LAMBDA
 
 
 class SarsaLambda(_TraceLearner):
@@ -359,46 +273,8 @@ class SarsaLambda(_TraceLearner):
 
     name = "sarsa-lambda"
     title = "SARSA(λ)"
+    kind = R.SARSA_LAMBDA
     on_policy = True
-
-    def __init__(
-        self,
-        module: QModule,
-        *,
-        beta: float = DEFAULT_BETA,
-        gamma: float = DEFAULT_GAMMA,
-        lam: float = 0.9,
-        trace_cutoff: float = 1e-3,
-    ) -> None:
-        super().__init__(module, beta=beta, gamma=gamma, lam=lam, trace_cutoff=trace_cutoff)
-        self._pending = False
-        self._ps = 0
-        self._pa = 0
-        self._pr = 0.0
-
-    def observe(self, s: int, a: int, r: float, s_next: int, terminal: bool) -> None:
-        if self._pending:
-            if s == self._next:
-                self._backup(self._ps, self._pa, self._pr + self.gamma * self._q[s][a], False)
-            else:
-                self._flush()
-        if terminal:
-            self._backup(s, a, r, True)
-            self._pending = False
-        else:
-            self._pending = True
-            self._ps, self._pa, self._pr = s, a, r
-            self._next = s_next
-
-    def _flush(self) -> None:
-        self._backup(self._ps, self._pa, self._pr + self.gamma * max(self._q[self._next]), True)
-        self._pending = False
-
-    def end_episode(self) -> None:
-        if self._pending:
-            self._flush()
-        self._trace.clear()
-        self._t = 0
 
 
 LEARNERS: dict[str, type[Learner]] = {
@@ -413,6 +289,12 @@ def learner_class(name: str) -> type[Learner]:
     except KeyError:
         known = ", ".join(LEARNERS)
         raise UsageError(f"unknown learner {name!r} (learners: {known})") from None
+
+
+def learner_settings(name: str, **params: ParamValue) -> tuple[LearnerSpec, dict[str, str | ParamValue]]:
+    """A learner's rule as the trial loop reads it, and its manifest description (checked)."""
+    learner = make_learner(name, QModule(1, 1, epsilon=0.0, rng=0), **params)
+    return learner.spec(), learner.describe()
 
 
 def make_learner(name: str, module: QModule, **params: ParamValue) -> Learner:

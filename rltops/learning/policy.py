@@ -16,6 +16,7 @@ from typing import Protocol, runtime_checkable
 from rltops.errors import UsageError
 from rltops.learning.learners import Learner, ParamValue
 from rltops.learning.qmodule import QModule
+from rltops.learning.rules import Q_LEARNING
 
 __all__ = ["FrozenLearner", "Policy", "PolicyModule"]
 
@@ -78,11 +79,17 @@ class FrozenLearner(Learner):
 
     name = "frozen"
     title = "no learning (external policy)"
+    kind = Q_LEARNING  # never run: observe and end_episode do nothing
 
     def __init__(self, module: QModule) -> None:
         super().__init__(module)
 
     def observe(self, s: int, a: int, r: float, s_next: int, terminal: bool) -> None:
+        """Ignore the transition: an external policy does not learn here."""
+        return None
+
+    def end_episode(self) -> None:
+        """Nothing is pending."""
         return None
 
     def params(self) -> dict[str, ParamValue]:

@@ -1,10 +1,10 @@
 """The Q-module of one RL-TOP: a Q table, its identity, and ε-greedy action choice.
 
-The table is a list of rows of Python floats, not a numpy array, because the
-executor touches one row per step and indexing numpy per element costs ten
-times more than a list; :meth:`QModule.to_array` converts for saving.  Random
-numbers come from the module's own ``numpy.random.Generator``, drawn in blocks
-so that a step costs a list lookup rather than a call into numpy.
+The table is a float64 numpy array.  While a plan executor runs, the table is
+a view into the executor's flat Q buffer (:meth:`QModule.adopt`), so what the
+trial loop learns is the module's table without a copy.  The module's own
+ε-greedy choice (:meth:`QModule.act`) is for code outside the executor: the
+trial loop draws its numbers from the run's one stream.
 """
 
 from __future__ import annotations
@@ -114,8 +114,8 @@ def _generator(rng: np.random.Generator | int | None) -> np.random.Generator:
 class QModule:
     """A Q table ``n_states × n_actions`` (zero unless given) with ε-greedy control.
 
-    ``q[s][a]`` is the hot-path view; learners update its rows in place, so the
-    row lists keep their identity for the module's whole life.
+    ``q[s, a]`` is Q(s, a); learners and the trial loop update it in place
+    (see :meth:`adopt` for how an executor shares it).
     """
 
     def __init__(
@@ -144,7 +144,7 @@ class QModule:
         self.n_actions = n_actions
         self.signature = signature
         self.name = name if name is not None else (signature.top if signature else "")
-        self.q: list[list[float]] = [[0.0] * n_actions for _ in range(n_states)]
+        self.q: np.ndarray = np.zeros((n_states, n_actions), dtype=np.float64)
         if q is not None:
             self.load_array(np.asarray(q, dtype=np.float64))
         self.learner: dict[str, str | float | bool] = {}
@@ -220,7 +220,7 @@ class QModule:
         if u < eps:
             a = int(u * self._scale)
             return a if a < self.n_actions else self.n_actions - 1
-        row = self.q[s]
+        row = self.q[s].tolist()
         m = max(row)
         c = row.count(m)
         if c == 1:
@@ -234,7 +234,7 @@ class QModule:
 
     def greedy(self, s: int) -> int:
         """A greedy action, ties broken at random by the module's generator."""
-        row = self.q[s]
+        row = self.q[s].tolist()
         m = max(row)
         if row.count(m) == 1:
             return row.index(m)
@@ -242,27 +242,28 @@ class QModule:
         return ties[int(self.uniform() * len(ties))]
 
     def greedy_actions(self, s: int) -> list[int]:
-        row = self.q[s]
+        """Every action of the argmax at ``s``."""
+        row = self.q[s].tolist()
         m = max(row)
         return [i for i, v in enumerate(row) if v == m]
 
     def is_greedy(self, s: int, a: int) -> bool:
         """Whether ``a`` is in the argmax set at ``s`` (ties count as greedy)."""
-        row = self.q[s]
+        row = self.q[s].tolist()
         return row[a] >= max(row)
 
     def value(self, s: int) -> float:
         """max_a Q(s, a)."""
-        return max(self.q[s])
+        return float(max(self.q[s].tolist()))
 
     # -- tables -------------------------------------------------------------------
 
     def to_array(self) -> np.ndarray:
         """A float64 copy of the table, ``shape == (n_states, n_actions)``."""
-        return np.array(self.q, dtype=np.float64).reshape(self.n_states, self.n_actions)
+        return np.array(self.q, dtype=np.float64, copy=True)
 
     def load_array(self, array: np.ndarray) -> None:
-        """Overwrite the table in place (rows keep their identity, so learners stay attached)."""
+        """Overwrite the table in place (the array keeps its identity, so learners stay attached)."""
         if array.shape != (self.n_states, self.n_actions):
             raise UsageError(
                 f"Q-module {self.name or '(unnamed)'}: table of shape {array.shape} does not fit "
@@ -270,8 +271,19 @@ class QModule:
             )
         if not np.all(np.isfinite(array)):
             raise UsageError(f"Q-module {self.name or '(unnamed)'}: table has NaN or infinity")
-        for row, new in zip(self.q, array.tolist(), strict=True):
-            row[:] = new
+        self.q[...] = array
+
+    def adopt(self, view: np.ndarray) -> None:
+        """Keep the table in ``view`` from now on (its values copied there): how an executor's
+        flat buffer and a learner share the module's table without copies."""
+        if view.shape != (self.n_states, self.n_actions):
+            raise UsageError(
+                f"Q-module {self.name or '(unnamed)'}: a view of shape {view.shape} cannot hold "
+                f"{self.n_states} states x {self.n_actions} actions"
+            )
+        if view is not self.q:
+            view[...] = self.q
+            self.q = view
 
     def copy(self, *, rng: np.random.Generator | int | None = None) -> QModule:
         """An independent module with the same table and signature (its own generator)."""

@@ -1,0 +1,417 @@
+"""The core of execution: the arrays one trial loop runs on, and the parts that fill them.
+
+mushroom-rl's ``Core`` is the model: an agent, an environment and one loop.
+Here the loop is :func:`rltops.exec.kernel.run` and the agent is three small
+parts, each with one job:
+
+* :class:`StateTables` — the reinforcement schema of every TOP (and the goal)
+  evaluated once per low-level state: ``goal[s]``, ``pre[s, k]`` (the
+  eligible set) and ``rew[s, k]`` (+1 / −1 / 0 on arriving in ``s``).
+* :class:`TRPolicy` — the TR-tree's active TOP per low-level state, cached by
+  high-level state, with lazy growth when a state is not covered.
+* the TOP executor and concurrent learning, which live in the kernel.
+
+:class:`Loop` owns the flat arrays and drives the kernel on the chosen
+:class:`Engine`: it answers the kernel's requests (a new block of uniform
+numbers, a tree to grow, a world to step) and turns a finished trial into a
+:class:`TrialRecord`.  Every random number of a run's trials comes from one
+stream of uniforms drawn in blocks from the run's generator, whichever engine
+runs, which is why the engines agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import enum
+import importlib.util
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rltops.envs import Env, TabularEnv
+from rltops.errors import RltopsError, UsageError
+from rltops.exec import kernel as K
+from rltops.learning.arrays import Buffer, LearnerArrays
+from rltops.learning.schema import condition_holds, reinforcement
+from rltops.model import Atom, Literal, Top
+from rltops.planning import ActiveKind, Status, TRTree
+
+__all__ = [
+    "UNIFORM_BLOCK",
+    "Engine",
+    "compiled_unavailable",
+    "Loop",
+    "StateTables",
+    "TRPolicy",
+    "TrialRecord",
+    "UniformStream",
+    "resolve_engine",
+]
+
+UNIFORM_BLOCK = 4096
+"""Uniform numbers drawn from a run's generator at a time (any size gives the same stream)."""
+
+
+class Engine(enum.Enum):
+    """Which engine runs the trial loop: both run the same algorithm, bit for bit."""
+
+    AUTO = "auto"
+    """Compiled where the world offers a transition table and numba is installed; else Python."""
+    PYTHON = "python"
+    """The loop interpreted by CPython: any environment."""
+    COMPILED = "compiled"
+    """The loop compiled by numba: tabular environments only."""
+
+
+def compiled_unavailable() -> str | None:
+    """Why the compiled engine cannot run on this machine (numba missing), or None."""
+    if importlib.util.find_spec("numba") is None:
+        return "numba is not installed (pip install 'rltops[fast]')"
+    return None
+
+
+def resolve_engine(engine: Engine, env: Env[Any]) -> Engine:
+    """The engine that will run: AUTO decided, COMPILED refused with the reason where it cannot."""
+    if engine is Engine.PYTHON:
+        return engine
+    reason = compiled_unavailable()
+    if not isinstance(env, TabularEnv):
+        reason = f"{type(env).__name__} offers no transition table (it is not a TabularEnv)"
+    if engine is Engine.COMPILED and reason is not None:
+        raise UsageError(f"the compiled engine cannot run here: {reason}; use --engine python")
+    return Engine.COMPILED if reason is None else Engine.PYTHON
+
+
+_COMPILED: Any = None
+
+
+def _compiled_entry() -> Any:
+    """The compiled kernel, compiled (or loaded from its cache) on first use."""
+    global _COMPILED
+    if _COMPILED is None:
+        from rltops.exec import compiled
+
+        compiled.compile_kernel()
+        _COMPILED = compiled.entry
+    return _COMPILED
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """What one trial did: primitive steps, whether the cap cut it, TOPs run, reward events."""
+
+    steps: int
+    capped: bool
+    tops_used: tuple[str, ...]
+    successes: int
+    failures: int
+
+
+class UniformStream:
+    """A run's uniform numbers in [0, 1), drawn in blocks from its generator."""
+
+    def __init__(self, rng: np.random.Generator, *, as_list: bool) -> None:
+        self._rng = rng
+        self._as_list = as_list
+        self.block: Any = []
+        self.pos = 0
+        self.refill()
+
+    def refill(self) -> None:
+        """Draw the next block (the stream does not depend on the block size)."""
+        block = self._rng.random(UNIFORM_BLOCK)
+        self.block = block.tolist() if self._as_list else block
+        self.pos = 0
+
+    def next(self) -> float:
+        """The next number of the stream (start states are drawn with it too)."""
+        if self.pos >= len(self.block):
+            self.refill()
+        u = float(self.block[self.pos])
+        self.pos += 1
+        return u
+
+    def choice(self, n: int) -> int:
+        """A uniform index in ``range(n)`` from one number of the stream."""
+        i = int(self.next() * n)
+        return i if i < n else n - 1
+
+
+class StateTables:
+    """The one reinforcement schema, for every TOP and the goal, as per-state tables.
+
+    Row ``s`` is filled the first time state ``s`` is seen (all at once on a
+    tabular world), from its high-level state; states with the same atoms
+    share one evaluation.
+    """
+
+    def __init__(
+        self,
+        tops: Sequence[Top],
+        goal: Sequence[Literal],
+        facts: frozenset[Atom],
+        n_states: int,
+        *,
+        monolithic: bool,
+    ) -> None:
+        self.tops = tuple(tops)
+        self.goal_condition = tuple(goal)
+        self.facts = facts
+        self.monolithic = monolithic
+        n_mod = len(self.tops)
+        self.n_modules = n_mod
+        self.goal = Buffer("b", n_states)
+        self.pre = Buffer("b", n_states * n_mod)
+        self.rew = Buffer("b", n_states * n_mod)
+        self.seen = bytearray(n_states)
+        self.atoms: list[frozenset[Atom] | None] = [None] * n_states
+        self._rows: dict[frozenset[Atom], tuple[int, bytes, bytes]] = {}
+
+    def row(self, atoms: frozenset[Atom]) -> tuple[int, bytes, bytes]:
+        """(goal holds, pre-image of each TOP, reinforcement on arriving) for a high-level state."""
+        got = self._rows.get(atoms)
+        if got is None:
+            facts = self.facts
+            goal = condition_holds(self.goal_condition, atoms, facts)
+            if self.monolithic:  # the paper's baseline: eligible everywhere, +1 at the goal only
+                pre = [True]
+                rew = [1 if goal else 0]
+            else:
+                pre = [condition_holds(t.pre, atoms, facts) for t in self.tops]
+                post = [condition_holds(t.post, atoms, facts) for t in self.tops]
+                rew = [reinforcement(p, q) for p, q in zip(pre, post, strict=True)]
+            got = (int(goal), bytes(map(int, pre)), bytes(r & 0xFF for r in rew))
+            self._rows[atoms] = got
+        return got
+
+    def see(self, s: int, atoms: frozenset[Atom]) -> None:
+        """Fill row ``s`` from its atoms."""
+        goal, pre, rew = self.row(atoms)
+        n = self.n_modules
+        self.goal.py[s] = goal
+        self.pre.np[s * n : (s + 1) * n] = np.frombuffer(pre, dtype=np.int8)
+        self.rew.np[s * n : (s + 1) * n] = np.frombuffer(rew, dtype=np.int8)
+        self.atoms[s] = atoms
+        self.seen[s] = 1
+
+    def rewards(self, s: int) -> tuple[int, ...]:
+        """Each TOP's reinforcement for arriving in ``s`` (seen)."""
+        n = self.n_modules
+        return tuple(int(v) for v in self.rew.np[s * n : (s + 1) * n])
+
+
+class TRPolicy:
+    """The active TOP per low-level state: the TR-tree's shallowest true node, cached.
+
+    Codes follow the kernel: a TOP's index, :data:`~rltops.exec.kernel.GOAL`
+    (the root holds), or :data:`~rltops.exec.kernel.UNKNOWN` (not covered yet:
+    the kernel asks, and :meth:`resolve` grows the tree).  Without a tree
+    (monolithic) the one module runs everywhere outside the goal.
+    """
+
+    def __init__(
+        self, tree: TRTree | None, tops: Sequence[Top], tables: StateTables, n_states: int
+    ) -> None:
+        self.tree = tree
+        self.tables = tables
+        self._index = {t.name: i for i, t in enumerate(tops)}
+        self.active = Buffer("q", n_states, fill=K.UNKNOWN)
+        self._codes: dict[frozenset[Atom], int] = {}
+        self.growths = 0
+        """How often a trial met a state the tree did not cover and the tree grew."""
+
+    def code(self, atoms: frozenset[Atom]) -> int:
+        """The active code of a high-level state (UNKNOWN when the tree does not cover it)."""
+        got = self._codes.get(atoms)
+        if got is None:
+            tree = self.tree
+            if tree is None:
+                got = K.GOAL if self.tables.row(atoms)[0] else 0
+            else:
+                act = tree.active(atoms)
+                if act.kind is ActiveKind.GOAL_ACHIEVED:
+                    got = K.GOAL
+                elif not act.covered:
+                    got = K.UNKNOWN
+                elif act.top is None:
+                    got = K.UNCOVERED_STATE
+                else:
+                    got = self._index[act.top.name]
+            self._codes[atoms] = got
+        return got
+
+    def see(self, s: int, atoms: frozenset[Atom]) -> None:
+        """Fill state ``s``'s entry."""
+        self.active.py[s] = self.code(atoms)
+
+    def resolve(self, s: int) -> None:
+        """State ``s`` is not covered: grow the tree to cover it and refresh every entry."""
+        tree = self.tree
+        atoms = self.tables.atoms[s]
+        assert tree is not None and atoms is not None
+        before = tree.stats().nodes
+        result = tree.grow(atoms)
+        if result.status not in (Status.SOLVED, Status.GOAL_ALREADY_TRUE):
+            raise RltopsError(
+                f"the plan does not cover the state {sorted(map(str, atoms))} "
+                f"and the planner cannot extend it: {result.message}"
+            )
+        self.growths += 1
+        if tree.stats().nodes != before:
+            self._codes.clear()  # a grown tree may offer shallower nodes to states seen before
+        code = self.code(atoms)
+        self._codes[atoms] = K.UNCOVERED_STATE if code == K.UNKNOWN else code
+        seen = self.tables.seen
+        table = self.active.py
+        for t, t_atoms in enumerate(self.tables.atoms):
+            if seen[t] and t_atoms is not None:
+                table[t] = self.code(t_atoms)
+
+
+@dataclass(frozen=True)
+class LoopOptions:
+    """How the loop runs: learning or greedy, concurrency, TOP reselection, exploration."""
+
+    learn: bool = True
+    concurrent: bool = False
+    keep_running: bool = False
+    epsilon: float = 0.1
+    ties_first: bool = False
+    record: bool = False
+    stop_on_repeat: bool = False
+
+
+class Loop:
+    """One trial loop over an environment on one engine: the kernel and everything it reads."""
+
+    def __init__(
+        self,
+        env: Env[Any],
+        tables: StateTables,
+        policy: TRPolicy,
+        learners: LearnerArrays,
+        engine: Engine,
+    ) -> None:
+        self.env = env
+        self.tables = tables
+        self.policy = policy
+        self.learners = learners
+        self.engine = resolve_engine(engine, env)
+        self.tabular = isinstance(env, TabularEnv)
+        n_mod = tables.n_modules
+        n_states = env.n_states
+        self.n_modules = n_mod
+        self.n_states = n_states
+        self.n_actions = len(env.actions)
+        table = Buffer("q", len(env.next_state) if isinstance(env, TabularEnv) else 1)
+        if isinstance(env, TabularEnv):
+            table.np[:] = np.asarray(env.next_state, dtype=np.int64)
+        self.table = table
+        self.policy_actions = Buffer("q", n_mod * n_states, fill=-1)
+        self.frozen = Buffer("b", n_mod)
+        self.made = Buffer("b", n_mod)
+        self.used = Buffer("q", n_mod)
+        self.used_mark = Buffer("q", n_mod)
+        self.visited = Buffer("q", n_states)
+        self.path_states = Buffer("q", 1)
+        self.path_tops = Buffer("q", 1)
+        self._stamp = 0
+        if self.engine is Engine.COMPILED:
+            self._run = _compiled_entry()
+        else:
+            self._run = K.run_batch
+    def see(self, s: int, atoms: frozenset[Atom]) -> None:
+        """Fill every table's row of state ``s``."""
+        self.tables.see(s, atoms)
+        self.policy.see(s, atoms)
+
+    def see_all(self) -> None:
+        """A tabular world: fill every state's rows now (from its high-level state)."""
+        env = self.env
+        assert isinstance(env, TabularEnv)
+        for s in range(self.n_states):
+            self.see(s, env.state_atoms(s))
+
+    def observe(self, observation: Any) -> int:
+        """The state index of an observation, its rows filled."""
+        s = self.env.state_index(observation)
+        if not self.tables.seen[s]:
+            self.see(s, self.env.atoms(observation))
+        return s
+
+    def batch(
+        self,
+        options: LoopOptions,
+        stream: UniformStream,
+        *,
+        cap: int,
+        starts: Sequence[int],
+        n: int | None = None,
+    ) -> np.ndarray:
+        """Run ``n`` trials, each from a start drawn from ``starts`` (or, without ``n``, one
+        from each of ``starts``); one row per trial as :func:`rltops.exec.kernel.run_batch`
+        writes it."""
+        draw = n is not None
+        count = n if n is not None else len(starts)
+        width = K.OUT_SIZE + self.n_modules
+        out = Buffer("q", count * width)
+        start_buf = Buffer("q", len(starts))
+        start_buf.np[:] = np.asarray(starts, dtype=np.int64)
+        st = Buffer("q", K.ST_SIZE)
+        st.py[K.ST_FRESH] = 1
+        st.py[K.ST_STAMP] = self._stamp
+        cf = Buffer("q", K.CF_SIZE)
+        c = cf.py
+        c[K.CF_N_MODULES] = self.n_modules
+        c[K.CF_N_STATES] = self.n_states
+        c[K.CF_N_ACTIONS] = self.n_actions
+        c[K.CF_LEARN] = int(options.learn)
+        c[K.CF_CONCURRENT] = int(options.concurrent)
+        c[K.CF_KEEP_RUNNING] = int(options.keep_running)
+        c[K.CF_TABULAR] = int(self.tabular)
+        c[K.CF_TIES_FIRST] = int(options.ties_first)
+        c[K.CF_RECORD] = int(options.record)
+        c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
+        c[K.CF_CAP] = cap
+        c[K.CF_DRAW_START] = int(draw)
+        fs = Buffer("d", K.FS_SIZE)
+        eps = options.epsilon
+        fs.py[K.FS_EPSILON] = eps
+        fs.py[K.FS_SCALE] = self.n_actions / eps if eps > 0 else 0.0
+        fs.py[K.FS_INV] = 1.0 / (1.0 - eps) if eps < 1 else 0.0
+        if options.record and len(self.path_states.py) < cap + 1:
+            self.path_states = Buffer("q", cap + 1)
+            self.path_tops = Buffer("q", cap + 1)
+        shared = (
+            self.table, self.tables.goal, self.policy.active, self.tables.pre, self.tables.rew,
+            self.policy_actions, self.frozen, self.made, self.used, self.used_mark, self.visited,
+            self.path_states, self.path_tops,
+        )  # fmt: skip
+        view = "np" if self.engine is Engine.COMPILED else "py"
+        head = [getattr(b, view) for b in (start_buf, out, st, cf, fs, *shared)]
+        tail = [getattr(self.learners.floats, view), getattr(self.learners.ints, view)]
+        run = self._run
+        env = self.env
+        episodic = not self.tabular and hasattr(env, "episode_over")
+        stp = st.py
+        while True:
+            stp[K.ST_UPOS] = stream.pos
+            event = run(count, *head, stream.block, *tail)
+            stream.pos = stp[K.ST_UPOS]
+            if event == K.DONE:
+                break
+            if event == K.NEED_UNIFORMS:
+                stream.refill()
+            elif event == K.NEED_ACTIVE:
+                self.policy.resolve(stp[K.ST_S])
+            elif event == K.NEED_STEP:
+                obs = env.step(stp[K.ST_ACTION])
+                stp[K.ST_NEXT] = self.observe(obs)
+                if episodic and getattr(env, "episode_over", False):
+                    # the episode ended here: learn this step, then stop (capped)
+                    stp[K.ST_CAP] = stp[K.ST_STEPS] + 1
+            else:
+                raise RltopsError(f"no TOP of the plan applies in low-level state {stp[K.ST_S]}")
+        self._stamp = stp[K.ST_STAMP]
+        return out.np.reshape(count, width)

@@ -1,0 +1,392 @@
+"""The trial loop: the one loop every engine, every learner and greedy evaluation run.
+
+:func:`run` is a plain Python function over flat arrays (see
+:mod:`rltops.learning.rules` for the layout of ``fb``/``ib``, the Q-tables and
+the learners' state).  The Python
+engine calls it as it is; the compiled engine calls the numba compilation of
+this very function (:mod:`rltops.exec.compiled`).  It runs until the trial
+ends or until it needs something only Python has, then returns an event and
+leaves everything needed to resume in ``st``:
+
+``NEED_UNIFORMS``
+    the block of uniform numbers is used up: draw the next block, resume.
+``NEED_ACTIVE``
+    the TR-tree does not cover the state ``st[ST_S]``: grow it, refill the
+    active table, resume.
+``NEED_STEP``
+    a world without a transition table: step it with ``st[ST_ACTION]``, put
+    the new state in ``st[ST_NEXT]`` (its tables filled in), resume.
+``UNCOVERED``
+    no node of the tree (even grown) applies in ``st[ST_S]``.
+``DONE``
+    the goal holds, the tree says the goal is achieved, or the step cap hit.
+
+Each step: the active TOP from the table (re-read every step, or kept until it
+terminates), one uniform number for the TOP executor's ε-greedy choice with
+random ties, the step, the schema's reinforcement for every TOP from the
+``rew`` table, the concurrent fan-out over the TOPs whose pre-image held,
+and the learners' updates.
+"""
+
+from __future__ import annotations
+
+from rltops.learning.rules import Array, end_episode, observe, row_max
+
+__all__ = [
+    "CF_CONCURRENT",
+    "CF_KEEP_RUNNING",
+    "CF_LEARN",
+    "CF_RECORD",
+    "CF_STOP_ON_REPEAT",
+    "CF_TABULAR",
+    "CF_TIES_FIRST",
+    "DONE",
+    "FS_EPSILON",
+    "FS_INV",
+    "FS_SCALE",
+    "GOAL",
+    "NEED_ACTIVE",
+    "NEED_STEP",
+    "NEED_UNIFORMS",
+    "UNCOVERED",
+    "UNKNOWN",
+    "run",
+    "run_batch",
+]
+
+# events
+DONE = 0
+NEED_UNIFORMS = 1
+NEED_ACTIVE = 2
+NEED_STEP = 3
+UNCOVERED = 4
+
+# active-table codes (>= 0: a TOP's index)
+GOAL = -1
+UNCOVERED_STATE = -2
+UNKNOWN = -3
+
+# loop state st[...]
+ST_S = 0  # the current state
+ST_CUR = 1  # the running TOP (-1: none)
+ST_STEPS = 2
+ST_CAP = 3
+ST_PHASE = 4
+ST_ACTION = 5
+ST_NEXT = 6
+ST_UPOS = 7  # position in the block of uniforms
+ST_SUCCESSES = 8
+ST_FAILURES = 9
+ST_USED = 10  # TOPs run this trial, in order, in used[]
+ST_STAMP = 11  # this trial's stamp in used_mark[] / visited[]
+ST_TOP = 12  # the TOP acting in the step under way
+ST_INDEX = 13  # run_batch: the trial (or path) under way
+ST_FRESH = 14  # run_batch: the next trial has not started yet
+ST_SIZE = 15
+
+PHASE_CHOOSE = 0
+PHASE_AWAIT = 1
+
+# configuration cf[...]
+CF_N_MODULES = 0
+CF_N_STATES = 1
+CF_N_ACTIONS = 2
+CF_LEARN = 3
+CF_CONCURRENT = 4
+CF_KEEP_RUNNING = 5
+CF_TABULAR = 6
+CF_TIES_FIRST = 7
+CF_RECORD = 8
+CF_STOP_ON_REPEAT = 9
+CF_CAP = 10  # primitive steps per trial (or greedy path) at most
+CF_DRAW_START = 11  # draw each trial's start uniformly from starts[] (else starts[i])
+CF_SIZE = 12
+
+# run_batch's output, one row of OUT_SIZE + n_modules per trial
+OUT_STEPS = 0
+OUT_END = 1  # the state the trial ended in
+OUT_SUCCESSES = 2
+OUT_FAILURES = 3
+OUT_CAP = 4  # the cap in force at the end (an episode that ended itself lowers it)
+OUT_USED = 5  # how many TOPs ran; their indices follow, in order
+OUT_SIZE = 6
+
+# floats fs[...]
+FS_EPSILON = 0
+FS_SCALE = 1  # n_actions / ε
+FS_INV = 2  # 1 / (1 − ε)
+FS_SIZE = 3
+
+
+def _act(
+    q: Array,
+    base: int,
+    n_actions: int,
+    u: float,
+    eps: float,
+    scale: float,
+    inv: float,
+    ties_first: bool,
+) -> int:
+    """The TOP executor: ε-greedy on one row, one uniform ``u`` deciding everything.
+
+    ``u < ε`` explores, and ``u / ε`` is then uniform and picks the action;
+    otherwise ``(u − ε) / (1 − ε)`` is uniform and picks among the greedy
+    actions (or the first of them with ``ties_first``).
+    """
+    if u < eps:
+        a = int(u * scale)
+        return a if a < n_actions else n_actions - 1
+    m = row_max(q, base, n_actions)
+    c = 0
+    first = -1
+    for j in range(n_actions):
+        if q[base + j] == m:
+            if first < 0:
+                first = j
+            c += 1
+    if c == 1 or ties_first:
+        return first
+    i = int((u - eps) * inv * c)
+    if i >= c:
+        i = c - 1
+    for j in range(n_actions):
+        if q[base + j] == m:
+            if i == 0:
+                return j
+            i -= 1
+    return first
+
+
+def run(
+    st: Array,
+    cf: Array,
+    fs: Array,
+    table: Array,
+    goal: Array,
+    active: Array,
+    pre: Array,
+    rew: Array,
+    policy: Array,
+    frozen: Array,
+    made: Array,
+    used: Array,
+    used_mark: Array,
+    visited: Array,
+    path_states: Array,
+    path_tops: Array,
+    uniforms: Array,
+    fb: Array,
+    ib: Array,
+) -> int:
+    """Run (or resume) one trial until it ends or needs Python; returns the event."""
+    n_mod = cf[CF_N_MODULES]
+    n_s = cf[CF_N_STATES]
+    n_a = cf[CF_N_ACTIONS]
+    learn = cf[CF_LEARN] != 0
+    concurrent = cf[CF_CONCURRENT] != 0
+    keep_running = cf[CF_KEEP_RUNNING] != 0
+    tabular = cf[CF_TABULAR] != 0
+    ties_first = cf[CF_TIES_FIRST] != 0
+    record = cf[CF_RECORD] != 0
+    stop_on_repeat = cf[CF_STOP_ON_REPEAT] != 0
+    eps = fs[FS_EPSILON]
+    scale = fs[FS_SCALE]
+    inv = fs[FS_INV]
+    n_u = len(uniforms)
+
+    s = st[ST_S]
+    cur = st[ST_CUR]
+    steps = st[ST_STEPS]
+    cap = st[ST_CAP]
+    phase = st[ST_PHASE]
+    upos = st[ST_UPOS]
+    successes = st[ST_SUCCESSES]
+    failures = st[ST_FAILURES]
+    n_used = st[ST_USED]
+    trial_stamp = st[ST_STAMP]
+    k = st[ST_TOP]
+    a = st[ST_ACTION]
+    event = DONE
+    while True:
+        if phase == PHASE_CHOOSE:
+            # nothing below changes any state until the last possible return to Python
+            if goal[s] != 0:
+                break
+            if steps >= cap:
+                break
+            if keep_running and cur >= 0:
+                k = cur
+            else:
+                k = active[s]
+                if k < 0:
+                    if k == UNKNOWN:
+                        event = NEED_ACTIVE
+                        break
+                    if k == UNCOVERED_STATE and learn:
+                        event = UNCOVERED
+                    break  # GOAL: the tree says the goal is achieved
+            pol = policy[k * n_s + s]
+            if pol < 0 and not (ties_first and eps == 0.0) and upos >= n_u:
+                event = NEED_UNIFORMS
+                break
+            if k != cur:
+                if cur >= 0 and learn and not concurrent and frozen[cur] == 0:
+                    end_episode(fb, ib, cur, n_s, n_a)
+                cur = k
+                if used_mark[k] != trial_stamp:
+                    used_mark[k] = trial_stamp
+                    used[n_used] = k
+                    n_used += 1
+            if learn:
+                made[k] = 1
+            if pol >= 0:
+                a = pol
+            elif ties_first and eps == 0.0:
+                a = _act(fb, (k * n_s + s) * n_a, n_a, 0.0, 0.0, 0.0, 1.0, True)
+            else:
+                a = _act(
+                    fb, (k * n_s + s) * n_a, n_a, uniforms[upos], eps, scale, inv, ties_first
+                )
+                upos += 1
+            if record:
+                path_tops[steps] = k
+            if not tabular:
+                phase = PHASE_AWAIT
+                event = NEED_STEP
+                break
+            s2 = table[s * n_a + a]
+        else:  # PHASE_AWAIT: Python stepped the world and wrote the new state
+            s2 = st[ST_NEXT]
+            cap = st[ST_CAP]
+            phase = PHASE_CHOOSE
+        steps += 1
+        r = rew[s2 * n_mod + k]
+        if learn:
+            if concurrent:
+                for j in range(n_mod):
+                    if j != k and pre[s * n_mod + j] != 0 and frozen[j] == 0:
+                        rj = rew[s2 * n_mod + j]
+                        observe(fb, ib, j, n_s, n_a, s, a, float(rj), s2, rj != 0)
+            if frozen[k] == 0:
+                observe(fb, ib, k, n_s, n_a, s, a, float(r), s2, r != 0)
+        if r != 0:
+            if r > 0:
+                successes += 1
+            else:
+                failures += 1
+            cur = -1
+        s = s2
+        if record:
+            path_states[steps] = s
+        if stop_on_repeat:
+            if visited[s] == trial_stamp:
+                break
+            visited[s] = trial_stamp
+    if event == DONE and learn:
+        if concurrent:
+            for j in range(n_mod):
+                if made[j] != 0 and frozen[j] == 0:
+                    end_episode(fb, ib, j, n_s, n_a)
+        elif cur >= 0 and frozen[cur] == 0:
+            end_episode(fb, ib, cur, n_s, n_a)
+    st[ST_S] = s
+    st[ST_CUR] = cur
+    st[ST_STEPS] = steps
+    st[ST_CAP] = cap
+    st[ST_PHASE] = phase
+    st[ST_UPOS] = upos
+    st[ST_SUCCESSES] = successes
+    st[ST_FAILURES] = failures
+    st[ST_USED] = n_used
+    st[ST_TOP] = k
+    st[ST_ACTION] = a
+    return event
+
+
+def run_batch(
+    n: int,
+    starts: Array,
+    out: Array,
+    st: Array,
+    cf: Array,
+    fs: Array,
+    table: Array,
+    goal: Array,
+    active: Array,
+    pre: Array,
+    rew: Array,
+    policy: Array,
+    frozen: Array,
+    made: Array,
+    used: Array,
+    used_mark: Array,
+    visited: Array,
+    path_states: Array,
+    path_tops: Array,
+    uniforms: Array,
+    fb: Array,
+    ib: Array,
+) -> int:
+    """Run (or resume) trials ``st[ST_INDEX] .. n − 1``, each from its start, into ``out``.
+
+    A trial starts at ``starts[i]``, or (``CF_DRAW_START``) at a start drawn
+    with one uniform number, ``starts[⌊u · len(starts)⌋]``; its row of ``out``
+    is written when it ends.  Any event but DONE returns with the trial under
+    way kept in ``st``, to be resumed by calling again.
+    """
+    n_mod = cf[CF_N_MODULES]
+    width = OUT_SIZE + n_mod
+    i = st[ST_INDEX]
+    while i < n:
+        if st[ST_FRESH] != 0:
+            if cf[CF_DRAW_START] != 0:
+                upos = st[ST_UPOS]
+                if upos >= len(uniforms):
+                    return NEED_UNIFORMS
+                n_starts = len(starts)
+                j = int(uniforms[upos] * n_starts)
+                s0 = starts[j if j < n_starts else n_starts - 1]
+                st[ST_UPOS] = upos + 1
+            else:
+                s0 = starts[i]
+            st[ST_S] = s0
+            st[ST_CUR] = -1
+            st[ST_STEPS] = 0
+            st[ST_CAP] = cf[CF_CAP]
+            st[ST_PHASE] = PHASE_CHOOSE
+            st[ST_SUCCESSES] = 0
+            st[ST_FAILURES] = 0
+            st[ST_USED] = 0
+            st[ST_STAMP] += 1
+            st[ST_FRESH] = 0
+            if cf[CF_STOP_ON_REPEAT] != 0:
+                visited[s0] = st[ST_STAMP]
+            if cf[CF_RECORD] != 0:
+                path_states[0] = s0
+        event = run(
+            st, cf, fs, table, goal, active, pre, rew, policy, frozen, made, used, used_mark,
+            visited, path_states, path_tops, uniforms, fb, ib,
+        )  # fmt: skip
+        if event != DONE:
+            st[ST_INDEX] = i
+            return event
+        row = i * width
+        out[row + OUT_STEPS] = st[ST_STEPS]
+        out[row + OUT_END] = st[ST_S]
+        out[row + OUT_SUCCESSES] = st[ST_SUCCESSES]
+        out[row + OUT_FAILURES] = st[ST_FAILURES]
+        out[row + OUT_CAP] = st[ST_CAP]
+        n_used = st[ST_USED]
+        out[row + OUT_USED] = n_used
+        for j in range(n_used):
+            out[row + OUT_SIZE + j] = used[j]
+        i += 1
+        st[ST_FRESH] = 1
+    st[ST_INDEX] = i
+    return DONE
+
+
+JITTABLE = (_act, run, run_batch)
+INLINE = (_act,)
+"""The kernel's helpers the compiled engine registers with numba before compiling :func:`run`."""

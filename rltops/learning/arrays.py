@@ -1,0 +1,166 @@
+"""The flat buffers the learners' rules and the trial loop run on, and one learner's share.
+
+A :class:`Buffer` is one allocation seen two ways: an ``array.array`` (the
+Python engine indexes it as fast as a list) and a numpy array on the same
+memory (the compiled engine, saving, and every reader).  :class:`LearnerArrays`
+holds every module's Q-table and learner state in the layout of
+:mod:`rltops.learning.rules`.
+"""
+
+from __future__ import annotations
+
+import array
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from rltops.learning import rules as R
+
+__all__ = ["Buffer", "LearnerArrays", "LearnerSpec"]
+
+PW_LIMIT = 1_000_000
+"""Trace weights kept by age at most (ages past it take the last weight, < 10⁻⁶ of the first
+unless γλ is within 10⁻⁵ of 1)."""
+
+
+class Buffer:
+    """A flat typed buffer seen two ways: ``array.array`` (Python engine) and numpy (compiled)."""
+
+    __slots__ = ("py", "np")
+
+    def __init__(self, typecode: str, n: int, fill: float = 0) -> None:
+        size = array.array(typecode).itemsize
+        self.py = array.array(typecode, bytes(size * max(n, 1)))
+        self.np: np.ndarray = np.frombuffer(self.py, dtype=self.py.typecode)
+        if fill:
+            self.np[:] = fill
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """A learner as the kernel reads it: kind, float and int parameters, trace weights."""
+
+    kind: int
+    beta: float
+    gamma: float
+    lam: float = 1.0
+    every_visit: bool = False
+    cut_ties: bool = False
+    correct_taken: bool = False
+    max_segment: int = 0
+    trace_cutoff: float = 1e-3
+
+    def horizon(self) -> int:
+        """Ages at which a replacing trace's weight (γλ)^age falls below the cut-off."""
+        decay = self.gamma * self.lam
+        if decay <= 0.0:
+            return 1
+        if decay >= 1.0:
+            return sys.maxsize
+        return max(1, math.ceil(math.log(self.trace_cutoff) / math.log(decay)))
+
+
+class LearnerArrays:
+    """Every module's Q-table and learner state in the two buffers of :mod:`rltops.learning.rules`."""
+
+    def __init__(
+        self, spec: LearnerSpec, n_modules: int, n_states: int, n_actions: int, capacity: int
+    ) -> None:
+        """``capacity``: the longest episode a module can have (a trial's step cap)."""
+        self.spec = spec
+        self.n_modules = n_modules
+        self.n_states = n_states
+        self.n_actions = n_actions
+        self.episode_capacity = capacity
+        pairs = n_states * n_actions
+        traced = spec.kind in (R.Q_LAMBDA, R.SARSA_LAMBDA)
+        ctrace = spec.kind == R.C_TRACE
+        horizon = spec.horizon()
+        if traced:
+            cap = min(horizon, pairs) + 1
+        elif ctrace:
+            cap = min(spec.max_segment, capacity) if spec.max_segment > 0 else capacity
+        else:
+            cap = 1
+        self.capacity = cap
+        decay = spec.gamma * spec.lam
+        n_pw = min(horizon, capacity + 1, PW_LIMIT) if traced and decay < 1.0 else 1
+        # int buffer: header, per-module ints, keys, times, first-visit marks, stamp
+        o_mi = R.I_HEADER
+        o_keys = o_mi + n_modules * R.MI
+        o_times = o_keys + n_modules * cap
+        o_mark = o_times + (n_modules * cap if traced else 0)
+        o_stamp = o_mark + (pairs if ctrace else 0)
+        # float buffer: Q-tables, parameters, SARSA's pending rewards, segment rewards, returns,
+        # trace weights
+        o_fp = n_modules * pairs
+        o_mf = o_fp + R.FP_SIZE
+        o_values = o_mf + n_modules * R.MF
+        o_ret = o_values + (n_modules * cap if ctrace else 0)
+        o_pw = o_ret + (cap if ctrace else 0)
+        self.ints = Buffer("q", o_stamp + 1)
+        self.floats = Buffer("d", o_pw + n_pw)
+        ib = self.ints.py
+        ib[R.IP_KIND] = spec.kind
+        ib[R.IP_EVERY_VISIT] = int(spec.every_visit)
+        ib[R.IP_CUT_TIES] = int(spec.cut_ties)
+        ib[R.IP_CORRECT_TAKEN] = int(spec.correct_taken)
+        ib[R.IP_MAX_SEGMENT] = spec.max_segment
+        ib[R.IP_HORIZON] = min(horizon, 2**62)
+        ib[R.IP_CAP] = cap
+        ib[R.IO_MI] = o_mi
+        ib[R.IO_KEYS] = o_keys
+        ib[R.IO_TIMES] = o_times
+        ib[R.IO_MARK] = o_mark
+        ib[R.IO_STAMP] = o_stamp
+        ib[R.IO_FP] = o_fp
+        ib[R.IO_MF] = o_mf
+        ib[R.IO_VALUES] = o_values
+        ib[R.IO_RET] = o_ret
+        ib[R.IO_PW] = o_pw
+        ib[R.IP_NPW] = n_pw
+        fb = self.floats.py
+        fb[o_fp + R.FP_BETA] = spec.beta
+        fb[o_fp + R.FP_GAMMA] = spec.gamma
+        fb[o_fp + R.FP_LAM] = spec.lam
+        for d in range(n_pw):
+            fb[o_pw + d] = 1.0 if decay >= 1.0 else decay**d
+
+    def table(self, k: int) -> np.ndarray:
+        """Module ``k``'s Q-table, ``n_states × n_actions``, a view that the loop writes into."""
+        pairs = self.n_states * self.n_actions
+        return self.floats.np[k * pairs : (k + 1) * pairs].reshape(self.n_states, self.n_actions)
+
+    def module_len(self, k: int) -> int:
+        """Entries in module ``k``'s open segment or trace."""
+        return int(self.ints.py[self.ints.py[R.IO_MI] + k * R.MI + R.MI_LEN])
+
+    def grown(self) -> LearnerArrays:
+        """The same state with twice the room per module (one module only: a learner object's
+        segment, which no step cap bounds)."""
+        assert self.n_modules == 1
+        spec = self.spec
+        bigger = LearnerArrays(
+            spec, 1, self.n_states, self.n_actions, max(2 * self.capacity, 2)
+        )
+        old_i, new_i = self.ints.np, bigger.ints.np
+        old_f, new_f = self.floats.np, bigger.floats.np
+        pairs = self.n_states * self.n_actions
+        new_f[:pairs] = old_f[:pairs]
+        mi, cap = int(old_i[R.IO_MI]), self.capacity
+        new_i[mi : mi + R.MI] = old_i[mi : mi + R.MI]
+        for region in (R.IO_KEYS, R.IO_TIMES):
+            o, n = int(old_i[region]), int(new_i[region])
+            if int(old_i[region + 1]) > o:  # the region exists
+                new_i[n : n + cap] = old_i[o : o + cap]
+        o, n = int(old_i[R.IO_MARK]), int(new_i[R.IO_MARK])
+        new_i[n : n + (int(old_i[R.IO_STAMP]) - o) + 1] = old_i[o : int(old_i[R.IO_STAMP]) + 1]
+        for region in (R.IO_MF, R.IO_VALUES):
+            o, n = int(old_i[region]), int(new_i[region])
+            size = int(old_i[region + 1]) - o
+            new_f[n : n + min(size, cap if region == R.IO_VALUES else size)] = old_f[
+                o : o + min(size, cap if region == R.IO_VALUES else size)
+            ]
+        return bigger

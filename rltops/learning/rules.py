@@ -1,0 +1,419 @@
+"""The learners' update rules, written once over flat arrays for every engine.
+
+Every rule here is a plain Python function over flat arrays and scalars, and
+nothing else: no objects, no dicts, no exceptions.  The Python engine runs
+them as they are (on ``array.array`` buffers, whose item access is as quick as
+a list's); the compiled engine (:mod:`rltops.exec.compiled`) hands the same
+functions to numba, which compiles them into the trial kernel.  One source is
+what makes the two engines give bit-identical tables.
+
+Layout, for ``K`` modules over ``S`` states and ``A`` actions, in two flat
+buffers (two, not a dozen: numba counts references to every array a call
+passes, and at a few calls per step that would cost more than the learning):
+
+``fb`` (float64)
+    ``fb[0 : K·S·A]`` is every Q-table: module ``k``'s Q(s, a) is
+    ``fb[(k·S + s)·A + a]``; then β, γ, λ at ``ib[IO_FP]``, SARSA's pending
+    rewards, C-Trace's segment rewards and returns, and the trace weights
+    (γλ)^d by age ``d`` (ages past its end take its last weight: with γλ = 1
+    it is ``[1.0]``; otherwise it reaches the horizon, where a pair leaves).
+``ib`` (int64)
+    the learner's parameters (``IP_*``) and the offsets of every region
+    (``IO_*``); then per-module state (``MI`` ints each: segment or trace
+    length, the next state expected, the trace's clock, SARSA's pending
+    pair), the per-module buffers of ``cap`` entries (C-Trace's open segment
+    of pair keys ``s·A + a``, or a trace's pair keys and visit times), and
+    first-visit stamps (``S·A``) with the current stamp.
+
+The rules are the ones ``docs/learning.md`` derives; :mod:`rltops.learning.learners`
+wraps them as objects for one module at a time.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "C_TRACE",
+    "FP_BETA",
+    "FP_GAMMA",
+    "FP_LAM",
+    "IO_FP",
+    "IP_CAP",
+    "IP_CORRECT_TAKEN",
+    "IP_CUT_TIES",
+    "IP_EVERY_VISIT",
+    "IP_HORIZON",
+    "IP_KIND",
+    "IP_MAX_SEGMENT",
+    "MI",
+    "MI_LEN",
+    "Q_LAMBDA",
+    "Q_LEARNING",
+    "SARSA_LAMBDA",
+    "end_episode",
+    "observe",
+    "row_max",
+]
+
+# learner kinds (ib[IP_KIND])
+C_TRACE = 0
+Q_LEARNING = 1
+Q_LAMBDA = 2
+SARSA_LAMBDA = 3
+
+# the int header: parameters, then offsets of every region
+IP_KIND = 0
+IP_EVERY_VISIT = 1
+IP_CUT_TIES = 2
+IP_CORRECT_TAKEN = 3
+IP_MAX_SEGMENT = 4
+IP_HORIZON = 5
+IP_CAP = 6  # entries per module in the segment / trace buffers
+IO_MI = 7
+IO_KEYS = 8
+IO_TIMES = 9
+IO_MARK = 10
+IO_STAMP = 11
+IO_FP = 12  # offsets into fb
+IO_MF = 13
+IO_VALUES = 14
+IO_RET = 15
+IO_PW = 16
+IP_NPW = 17  # trace weights kept
+I_HEADER = 18
+
+# float parameters, at fb[ib[IO_FP] + ...]
+FP_BETA = 0
+FP_GAMMA = 1
+FP_LAM = 2
+FP_SIZE = 3
+
+# per-module ints, at ib[ib[IO_MI] + k·MI + ...]
+MI_LEN = 0  # entries in the open segment or trace
+MI_NEXT = 1  # the state the last transition led to
+MI_CLOCK = 2  # the trace's clock t
+MI_PENDING = 3  # SARSA: a transition waits for the next action
+MI_PS = 4
+MI_PA = 5
+MI = 6
+MF = 1  # per-module floats, at fb[ib[IO_MF] + k·MF]: SARSA's pending reward
+
+Array = Any
+"""A flat buffer: ``array.array`` on the Python engine, a numpy array on the compiled one."""
+
+
+def row_max(q: Array, base: int, n: int) -> float:
+    """max over ``q[base : base + n]``, the first maximum as Python's ``max`` returns it."""
+    m = q[base]
+    for i in range(1, n):
+        v = q[base + i]
+        if v > m:
+            m = v
+    return m  # type: ignore[no-any-return]
+
+
+def _count(q: Array, base: int, n: int, m: float) -> int:
+    c = 0
+    for i in range(n):
+        if q[base + i] == m:
+            c += 1
+    return c
+
+
+# -- C-Trace ----------------------------------------------------------------------------------
+
+
+def _ctrace_close(fb: Array, ib: Array, k: int, n_states: int, n_actions: int, seed: float) -> None:
+    """Apply the open segment's corrected returns, seeded with ``seed``, and empty it."""
+    mk = ib[IO_MI] + k * MI
+    n = ib[mk + MI_LEN]
+    off = ib[IO_KEYS] + k * ib[IP_CAP]
+    voff = ib[IO_VALUES] + k * ib[IP_CAP]
+    ro = ib[IO_RET]
+    fo = ib[IO_FP]
+    qoff = k * n_states * n_actions
+    beta = fb[fo + FP_BETA]
+    gamma = fb[fo + FP_GAMMA]
+    lam = fb[fo + FP_LAM]
+    g = seed
+    if lam < 1.0:
+        # one-step bootstraps max Q(s_{i+1}) read from the table as it is before this close
+        for i in range(n - 1, -1, -1):
+            if i < n - 1:
+                nxt = ib[off + i + 1] // n_actions
+                g = (1.0 - lam) * row_max(fb, qoff + nxt * n_actions, n_actions) + lam * g
+            g = fb[voff + i] + gamma * g
+            fb[ro + i] = g
+    else:
+        for i in range(n - 1, -1, -1):
+            g = fb[voff + i] + gamma * g
+            fb[ro + i] = g
+    if ib[IP_EVERY_VISIT] != 0:
+        for i in range(n - 1, -1, -1):  # latest visit first
+            j = qoff + ib[off + i]
+            fb[j] += beta * (fb[ro + i] - fb[j])
+    else:
+        so = ib[IO_STAMP]
+        ib[so] += 1
+        st = ib[so]
+        mo = ib[IO_MARK]
+        for i in range(n):  # earliest visit first: each pair moves once, toward that return
+            key = ib[off + i]
+            if ib[mo + key] != st:
+                ib[mo + key] = st
+                j = qoff + key
+                fb[j] += beta * (fb[ro + i] - fb[j])
+    ib[mk + MI_LEN] = 0
+
+
+def _ctrace_observe(
+    fb: Array,
+    ib: Array,
+    k: int,
+    n_states: int,
+    n_actions: int,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    terminal: bool,
+) -> None:
+    """Close the segment at a non-greedy action (or a gap), then append the transition."""
+    qoff = k * n_states * n_actions
+    mk = ib[IO_MI] + k * MI
+    if ib[mk + MI_LEN] > 0:
+        nxt = ib[mk + MI_NEXT]
+        if s != nxt:
+            _ctrace_close(
+                fb, ib, k, n_states, n_actions, row_max(fb, qoff + nxt * n_actions, n_actions)
+            )
+        else:
+            base = qoff + s * n_actions
+            m = row_max(fb, base, n_actions)
+            qa = fb[base + a]
+            if qa < m or (ib[IP_CUT_TIES] != 0 and _count(fb, base, n_actions, m) > 1):
+                _ctrace_close(
+                    fb, ib, k, n_states, n_actions, qa if ib[IP_CORRECT_TAKEN] != 0 else m
+                )
+    n = ib[mk + MI_LEN]
+    ib[ib[IO_KEYS] + k * ib[IP_CAP] + n] = s * n_actions + a
+    fb[ib[IO_VALUES] + k * ib[IP_CAP] + n] = r
+    n += 1
+    ib[mk + MI_LEN] = n
+    if terminal:
+        _ctrace_close(fb, ib, k, n_states, n_actions, 0.0)
+    else:
+        ib[mk + MI_NEXT] = s_next
+        if n == ib[IP_MAX_SEGMENT]:
+            _ctrace_close(
+                fb, ib, k, n_states, n_actions, row_max(fb, qoff + s_next * n_actions, n_actions)
+            )
+
+
+# -- eligibility traces (Watkins' Q(λ), SARSA(λ)) ----------------------------------------------
+
+
+def _backup(
+    fb: Array,
+    ib: Array,
+    k: int,
+    n_states: int,
+    n_actions: int,
+    s: int,
+    a: int,
+    target: float,
+    last: bool,
+) -> None:
+    """Visit (s, a) (replacing trace), move every traced pair by β δ (γλ)^age, then age the trace.
+
+    With replacing traces a pair's trace is (γλ)^(t − last visit), so pair keys
+    and visit times are the whole trace; the oldest pair leaves once its age
+    reaches the horizon where its weight fell below the cut-off.
+    """
+    mk = ib[IO_MI] + k * MI
+    off = ib[IO_KEYS] + k * ib[IP_CAP]
+    toff = ib[IO_TIMES] + k * ib[IP_CAP]
+    qoff = k * n_states * n_actions
+    n = ib[mk + MI_LEN]
+    t = ib[mk + MI_CLOCK]
+    key = s * n_actions + a
+    found = -1
+    for i in range(n):
+        if ib[off + i] == key:
+            found = i
+            break
+    if found >= 0:
+        ib[toff + found] = t
+    else:
+        ib[off + n] = key
+        ib[toff + n] = t
+        n += 1
+    j = qoff + key
+    bd = fb[ib[IO_FP] + FP_BETA] * (target - fb[j])
+    if n == 1:
+        fb[j] += bd
+    else:
+        po = ib[IO_PW]
+        last_w = ib[IP_NPW] - 1
+        for i in range(n):
+            age = t - ib[toff + i]
+            fb[qoff + ib[off + i]] += bd * fb[po + (age if age < last_w else last_w)]
+    if last:
+        ib[mk + MI_LEN] = 0
+        ib[mk + MI_CLOCK] = 0
+        return
+    t += 1
+    oldest = 0
+    for i in range(1, n):
+        if ib[toff + i] < ib[toff + oldest]:
+            oldest = i
+    if t - ib[toff + oldest] >= ib[IP_HORIZON]:
+        n -= 1
+        ib[off + oldest] = ib[off + n]
+        ib[toff + oldest] = ib[toff + n]
+    ib[mk + MI_LEN] = n
+    ib[mk + MI_CLOCK] = t
+
+
+def _clear_trace(ib: Array, k: int) -> None:
+    mk = ib[IO_MI] + k * MI
+    ib[mk + MI_LEN] = 0
+    ib[mk + MI_CLOCK] = 0
+
+
+def _qlambda_observe(
+    fb: Array,
+    ib: Array,
+    k: int,
+    n_states: int,
+    n_actions: int,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    terminal: bool,
+) -> None:
+    """Watkins' Q(λ): cut the trace at a non-greedy action or a gap, then back up δ of Q."""
+    mk = ib[IO_MI] + k * MI
+    qoff = k * n_states * n_actions
+    if ib[mk + MI_LEN] > 0:
+        base = qoff + s * n_actions
+        if s != ib[mk + MI_NEXT] or fb[base + a] < row_max(fb, base, n_actions):
+            _clear_trace(ib, k)
+    if terminal:
+        _backup(fb, ib, k, n_states, n_actions, s, a, r, True)
+    else:
+        boot = row_max(fb, qoff + s_next * n_actions, n_actions)
+        target = r + fb[ib[IO_FP] + FP_GAMMA] * boot
+        _backup(fb, ib, k, n_states, n_actions, s, a, target, False)
+        ib[mk + MI_NEXT] = s_next
+
+
+def _sarsa_flush(fb: Array, ib: Array, k: int, n_states: int, n_actions: int) -> None:
+    """Back up the pending transition as a truncation: r + γ max Q(s')."""
+    mk = ib[IO_MI] + k * MI
+    nxt = ib[mk + MI_NEXT]
+    boot = row_max(fb, (k * n_states + nxt) * n_actions, n_actions)
+    target = fb[ib[IO_MF] + k * MF] + fb[ib[IO_FP] + FP_GAMMA] * boot
+    _backup(fb, ib, k, n_states, n_actions, ib[mk + MI_PS], ib[mk + MI_PA], target, True)
+    ib[mk + MI_PENDING] = 0
+
+
+def _sarsa_observe(
+    fb: Array,
+    ib: Array,
+    k: int,
+    n_states: int,
+    n_actions: int,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    terminal: bool,
+) -> None:
+    """SARSA(λ): the pending transition's target is r + γ Q(s', a') with a' taken now."""
+    mk = ib[IO_MI] + k * MI
+    if ib[mk + MI_PENDING] != 0:
+        if s == ib[mk + MI_NEXT]:
+            q_next = fb[(k * n_states + s) * n_actions + a]
+            target = fb[ib[IO_MF] + k * MF] + fb[ib[IO_FP] + FP_GAMMA] * q_next
+            _backup(fb, ib, k, n_states, n_actions, ib[mk + MI_PS], ib[mk + MI_PA], target, False)
+        else:
+            _sarsa_flush(fb, ib, k, n_states, n_actions)
+    if terminal:
+        _backup(fb, ib, k, n_states, n_actions, s, a, r, True)
+        ib[mk + MI_PENDING] = 0
+    else:
+        ib[mk + MI_PENDING] = 1
+        ib[mk + MI_PS] = s
+        ib[mk + MI_PA] = a
+        fb[ib[IO_MF] + k * MF] = r
+        ib[mk + MI_NEXT] = s_next
+
+
+# -- the two entry points ---------------------------------------------------------------------
+
+
+def observe(
+    fb: Array,
+    ib: Array,
+    k: int,
+    n_states: int,
+    n_actions: int,
+    s: int,
+    a: int,
+    r: float,
+    s_next: int,
+    terminal: bool,
+) -> None:
+    """Module ``k`` learns from one transition (``terminal``: its schema's reinforcement ≠ 0)."""
+    kind = ib[IP_KIND]
+    if kind == C_TRACE:
+        _ctrace_observe(fb, ib, k, n_states, n_actions, s, a, r, s_next, terminal)
+    elif kind == Q_LEARNING:
+        j = (k * n_states + s) * n_actions + a
+        fo = ib[IO_FP]
+        if terminal:
+            fb[j] += fb[fo + FP_BETA] * (r - fb[j])
+        else:
+            boot = row_max(fb, (k * n_states + s_next) * n_actions, n_actions)
+            fb[j] += fb[fo + FP_BETA] * (r + fb[fo + FP_GAMMA] * boot - fb[j])
+    elif kind == Q_LAMBDA:
+        _qlambda_observe(fb, ib, k, n_states, n_actions, s, a, r, s_next, terminal)
+    else:
+        _sarsa_observe(fb, ib, k, n_states, n_actions, s, a, r, s_next, terminal)
+
+
+def end_episode(fb: Array, ib: Array, k: int, n_states: int, n_actions: int) -> None:
+    """Module ``k`` stops being fed without a terminal: bootstrap what is open from max Q(s')."""
+    kind = ib[IP_KIND]
+    mk = ib[IO_MI] + k * MI
+    if kind == C_TRACE:
+        if ib[mk + MI_LEN] > 0:
+            seed = row_max(fb, (k * n_states + ib[mk + MI_NEXT]) * n_actions, n_actions)
+            _ctrace_close(fb, ib, k, n_states, n_actions, seed)
+    elif kind == Q_LAMBDA:
+        _clear_trace(ib, k)
+    elif kind == SARSA_LAMBDA:
+        if ib[mk + MI_PENDING] != 0:
+            _sarsa_flush(fb, ib, k, n_states, n_actions)
+        _clear_trace(ib, k)
+
+
+JITTABLE = (
+    row_max,
+    _count,
+    _ctrace_close,
+    _ctrace_observe,
+    _backup,
+    _clear_trace,
+    _qlambda_observe,
+    _sarsa_flush,
+    _sarsa_observe,
+    observe,
+    end_episode,
+)
+"""Every function the compiled engine registers with numba, callees first."""
+INLINE = (row_max, _count, observe, _ctrace_observe)
+"""The small ones it inlines where they are called."""
