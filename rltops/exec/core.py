@@ -53,7 +53,7 @@ UNIFORM_BLOCK = 4096
 """Uniform numbers drawn from a run's generator at a time (any size gives the same stream)."""
 
 
-class Engine(enum.Enum):
+class Engine(enum.StrEnum):
     """Which engine runs the trial loop: both run the same algorithm, bit for bit."""
 
     AUTO = "auto"
@@ -271,12 +271,11 @@ class TRPolicy:
 
 @dataclass(frozen=True)
 class LoopOptions:
-    """How the loop runs: learning or greedy, concurrency, TOP reselection, exploration."""
+    """How the loop runs: learning or greedy, concurrency, TOP reselection, ties, paths."""
 
     learn: bool = True
     concurrent: bool = False
     keep_running: bool = False
-    epsilon: float = 0.1
     ties_first: bool = False
     record: bool = False
     stop_on_repeat: bool = False
@@ -347,13 +346,11 @@ class Loop:
         *,
         cap: int,
         starts: Sequence[int],
-        n: int | None = None,
+        epsilons: Sequence[float],
     ) -> np.ndarray:
-        """Run ``n`` trials, each from a start drawn from ``starts`` (or, without ``n``, one
-        from each of ``starts``); one row per trial as :func:`rltops.exec.kernel.run_batch`
-        writes it."""
-        draw = n is not None
-        count = n if n is not None else len(starts)
+        """Run one trial from each of ``starts``, each module exploring with its ε of
+        ``epsilons``; one row per trial as :func:`rltops.exec.kernel.run_batch` writes it."""
+        count = len(starts)
         width = K.OUT_SIZE + self.n_modules
         out = Buffer("q", count * width)
         start_buf = Buffer("q", len(starts))
@@ -374,12 +371,11 @@ class Loop:
         c[K.CF_RECORD] = int(options.record)
         c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
         c[K.CF_CAP] = cap
-        c[K.CF_DRAW_START] = int(draw)
-        fs = Buffer("d", K.FS_SIZE)
-        eps = options.epsilon
-        fs.py[K.FS_EPSILON] = eps
-        fs.py[K.FS_SCALE] = self.n_actions / eps if eps > 0 else 0.0
-        fs.py[K.FS_INV] = 1.0 / (1.0 - eps) if eps < 1 else 0.0
+        fs = Buffer("d", K.FS_SIZE * self.n_modules)
+        for k, eps in enumerate(epsilons):
+            fs.py[k * K.FS_SIZE + K.FS_EPSILON] = eps
+            fs.py[k * K.FS_SIZE + K.FS_SCALE] = self.n_actions / eps if eps > 0 else 0.0
+            fs.py[k * K.FS_SIZE + K.FS_INV] = 1.0 / (1.0 - eps) if eps < 1 else 0.0
         if options.record and len(self.path_states.py) < cap + 1:
             self.path_states = Buffer("q", cap + 1)
             self.path_tops = Buffer("q", cap + 1)

@@ -228,7 +228,6 @@ class PlanExecutor:
             learn=True,
             concurrent=cfg.concurrent,
             keep_running=cfg.reselect is Reselect.ON_TERMINATION,
-            epsilon=cfg.epsilon,
         )
         self.modules: list[QModule | None] = [None] * len(self.tops)
         """Each TOP's module once it has run (or, concurrent, from the start)."""
@@ -293,25 +292,45 @@ class PlanExecutor:
             if not isinstance(env, TabularEnv) or not hasattr(env, "set_state"):
                 raise UsageError("a fixed start state needs a tabular environment with set_state")
             env.set_state(start)
-            return self._records(self._loop.batch(self._learn, self._stream, cap=self.config.step_cap, starts=[start]))[0]
-        if isinstance(env, TabularEnv):
-            return self.trials(1)[0]
-        obs = env.reset(self._reset_rng, avoid=self.goal.condition)
-        s = self._loop.observe(obs)
-        rows = self._loop.batch(self._learn, self._stream, cap=self.config.step_cap, starts=[s])
-        return self._records(rows)[0]
+            rows = self._loop.batch(
+                self._learn, self._stream, cap=self.config.step_cap, starts=[start],
+                epsilons=self._epsilons(),
+            )  # fmt: skip
+            return self._records(rows)[0]
+        return self.trials(1)[0]
 
     def trials(self, n: int) -> list[TrialRecord]:
-        """``n`` trials, each from a random start outside the goal: in one call to the loop
-        on a tabular world, which is what makes the compiled engine fast."""
+        """``n`` trials, each from the environment's random start outside the goal.
+
+        On a tabular world the starts are drawn first and all ``n`` trials run
+        in one call to the loop, which is what makes the compiled engine fast;
+        a stepped world is reset before each trial.  Either way the starts come
+        from one generator of their own, so a world stepped or read from its
+        table gives the same trials.
+        """
         env = self.env
-        if not isinstance(env, TabularEnv):
-            return [self.trial() for _ in range(n)]
-        starts = env.start_states(self.goal.condition)
-        rows = self._loop.batch(
-            self._learn, self._stream, cap=self.config.step_cap, starts=starts, n=n
-        )
-        return self._records(rows)
+        cap = self.config.step_cap
+        if isinstance(env, TabularEnv):
+            goal = self.goal.condition
+            starts = [env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)]
+            rows = self._loop.batch(
+                self._learn, self._stream, cap=cap, starts=starts, epsilons=self._epsilons()
+            )
+            return self._records(rows)
+        records = []
+        for _ in range(n):
+            obs = env.reset(self._reset_rng, avoid=self.goal.condition)
+            s = self._loop.observe(obs)
+            rows = self._loop.batch(
+                self._learn, self._stream, cap=cap, starts=[s], epsilons=self._epsilons()
+            )
+            records.extend(self._records(rows))
+        return records
+
+    def _epsilons(self) -> list[float]:
+        """Each module's ε: the configuration's, or what its module says (it may be changed)."""
+        eps = self.config.epsilon
+        return [eps if m is None else m.epsilon for m in self.modules]
 
     def _records(self, rows: np.ndarray) -> list[TrialRecord]:
         self._take_made(learning=True)
@@ -377,7 +396,6 @@ class PlanExecutor:
             raise UsageError(f"unknown tie rule {ties!r} (choices: random, first)")
         return LoopOptions(
             learn=False,
-            epsilon=0.0,
             ties_first=ties == "first",
             record=record,
             stop_on_repeat=stop_on_repeat,
@@ -405,7 +423,10 @@ class PlanExecutor:
             raise UsageError("greedy evaluation from a given state needs a tabular environment")
         limit = env.n_states if max_steps is None else max_steps
         options = self._options(ties, record=True, stop_on_repeat=ties == "first")
-        row = self._loop.batch(options, self._eval_stream, cap=limit, starts=[start])[0]
+        zero = [0.0] * len(self.tops)
+        row = self._loop.batch(
+            options, self._eval_stream, cap=limit, starts=[start], epsilons=zero
+        )[0]
         self._take_made(learning=False)
         return self._path(row)
 
@@ -422,7 +443,10 @@ class PlanExecutor:
         if not isinstance(env, TabularEnv):
             raise UsageError("greedy evaluation from a given state needs a tabular environment")
         options = self._options("random", record=False, stop_on_repeat=False)
-        rows = self._loop.batch(options, self._eval_stream, cap=env.n_states, starts=starts)
+        zero = [0.0] * len(self.tops)
+        rows = self._loop.batch(
+            options, self._eval_stream, cap=env.n_states, starts=starts, epsilons=zero
+        )
         self._take_made(learning=False)
         goal = self._tables.goal.np
         return [

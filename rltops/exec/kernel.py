@@ -99,8 +99,7 @@ CF_TIES_FIRST = 7
 CF_RECORD = 8
 CF_STOP_ON_REPEAT = 9
 CF_CAP = 10  # primitive steps per trial (or greedy path) at most
-CF_DRAW_START = 11  # draw each trial's start uniformly from starts[] (else starts[i])
-CF_SIZE = 12
+CF_SIZE = 11
 
 # run_batch's output, one row of OUT_SIZE + n_modules per trial
 OUT_STEPS = 0
@@ -111,7 +110,7 @@ OUT_CAP = 4  # the cap in force at the end (an episode that ended itself lowers 
 OUT_USED = 5  # how many TOPs ran; their indices follow, in order
 OUT_SIZE = 6
 
-# floats fs[...]
+# floats fs[k * FS_SIZE + ...]: module k's exploration
 FS_EPSILON = 0
 FS_SCALE = 1  # n_actions / ε
 FS_INV = 2  # 1 / (1 − ε)
@@ -190,9 +189,6 @@ def run(
     ties_first = cf[CF_TIES_FIRST] != 0
     record = cf[CF_RECORD] != 0
     stop_on_repeat = cf[CF_STOP_ON_REPEAT] != 0
-    eps = fs[FS_EPSILON]
-    scale = fs[FS_SCALE]
-    inv = fs[FS_INV]
     n_u = len(uniforms)
 
     s = st[ST_S]
@@ -227,6 +223,7 @@ def run(
                         event = UNCOVERED
                     break  # GOAL: the tree says the goal is achieved
             pol = policy[k * n_s + s]
+            eps = fs[k * FS_SIZE + FS_EPSILON]
             if pol < 0 and not (ties_first and eps == 0.0) and upos >= n_u:
                 event = NEED_UNIFORMS
                 break
@@ -245,6 +242,8 @@ def run(
             elif ties_first and eps == 0.0:
                 a = _act(fb, (k * n_s + s) * n_a, n_a, 0.0, 0.0, 0.0, 1.0, True)
             else:
+                scale = fs[k * FS_SIZE + FS_SCALE]
+                inv = fs[k * FS_SIZE + FS_INV]
                 a = _act(
                     fb, (k * n_s + s) * n_a, n_a, uniforms[upos], eps, scale, inv, ties_first
                 )
@@ -328,28 +327,18 @@ def run_batch(
     fb: Array,
     ib: Array,
 ) -> int:
-    """Run (or resume) trials ``st[ST_INDEX] .. n − 1``, each from its start, into ``out``.
+    """Run (or resume) trials ``st[ST_INDEX] .. n − 1``, trial ``i`` from ``starts[i]``.
 
-    A trial starts at ``starts[i]``, or (``CF_DRAW_START``) at a start drawn
-    with one uniform number, ``starts[⌊u · len(starts)⌋]``; its row of ``out``
-    is written when it ends.  Any event but DONE returns with the trial under
-    way kept in ``st``, to be resumed by calling again.
+    A trial's row of ``out`` is written when it ends.  Any event but DONE
+    returns with the trial under way kept in ``st``, to be resumed by calling
+    again.
     """
     n_mod = cf[CF_N_MODULES]
     width = OUT_SIZE + n_mod
     i = st[ST_INDEX]
     while i < n:
         if st[ST_FRESH] != 0:
-            if cf[CF_DRAW_START] != 0:
-                upos = st[ST_UPOS]
-                if upos >= len(uniforms):
-                    return NEED_UNIFORMS
-                n_starts = len(starts)
-                j = int(uniforms[upos] * n_starts)
-                s0 = starts[j if j < n_starts else n_starts - 1]
-                st[ST_UPOS] = upos + 1
-            else:
-                s0 = starts[i]
+            s0 = starts[i]
             st[ST_S] = s0
             st[ST_CUR] = -1
             st[ST_STEPS] = 0

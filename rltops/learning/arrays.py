@@ -86,7 +86,7 @@ class LearnerArrays:
             cap = 1
         self.capacity = cap
         decay = spec.gamma * spec.lam
-        n_pw = min(horizon, capacity + 1, PW_LIMIT) if traced and decay < 1.0 else 1
+        n_pw = min(horizon, PW_LIMIT) if traced and decay < 1.0 else 1
         # int buffer: header, per-module ints, keys, times, first-visit marks, stamp
         o_mi = R.I_HEADER
         o_keys = o_mi + n_modules * R.MI
