@@ -381,6 +381,11 @@ class PlanExecutor:
         self._see_state(s)
         return bool(self._tables.goal.py[s])
 
+    def rewards(self, s: int) -> dict[str, int]:
+        """Each TOP's reinforcement (+1 / −1 / 0) for arriving in state ``s`` of a tabular world."""
+        self._see_state(s)
+        return dict(zip((t.name for t in self.tops), self._tables.rewards(s), strict=True))
+
     def active_top(self, s: int) -> Top | None:
         """The TOP the plan executes in state ``s`` of a tabular environment (None at the goal)."""
         self._see_state(s)

@@ -69,8 +69,8 @@ def test_lambda_one_and_lambda_zero(every_visit: bool) -> None:
     run(CTrace(ref, every_visit=every_visit), script, 6, end=True)
     run(CTrace(one, every_visit=every_visit, lam=1.0), script, 6, end=True)
     run(CTrace(zero, every_visit=every_visit, lam=0.0), script, 6, end=True)
-    assert one.q == ref.q
-    assert ref.q != q0.tolist()
+    assert np.array_equal(one.q, ref.q)
+    assert not np.array_equal(ref.q, q0)
     for s in range(4):  # λ = 0: one-step Q targets from the table before the close
         target = G * q0[s + 1].max()
         assert zero.q[s][R] == pytest.approx(q0[s, R] + B * (target - q0[s, R]))

@@ -13,7 +13,7 @@ from rltops.learning import CTrace, QModule
 
 def test_zero_initialised() -> None:
     m = QModule(3, 4)
-    assert m.q == [[0.0] * 4] * 3
+    assert m.q.tolist() == [[0.0] * 4] * 3
     assert m.to_array().shape == (3, 4)
     assert not m.to_array().any()
 
