@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from rltops.exec.core import Engine
 from rltops.exec.executor import (
     DEFAULT_STEP_CAP,
     ExecutorConfig,
@@ -14,6 +15,7 @@ from rltops.exec.executor import (
 
 __all__ = [
     "DEFAULT_STEP_CAP",
+    "Engine",
     "ExecutorConfig",
     "GreedyPath",
     "PlanExecutor",

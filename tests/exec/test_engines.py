@@ -1,0 +1,124 @@
+"""The Python and compiled engines run one loop: the same seed gives bit-identical results.
+
+This is what keeps the compiled kernel honest: every learner, modular,
+monolithic and concurrent, re-selection and variants, on the gridworld and on
+Gymnasium's Taxi read from its table — trials, every Q-table byte and the
+greedy evaluation must be equal.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import rltops
+from rltops.envs import make_environment
+from rltops.errors import UsageError
+from rltops.exec import Engine, ExecutorConfig, PlanExecutor, learn
+from rltops.exec.core import compiled_unavailable
+
+ROOT = Path(__file__).resolve().parents[2]
+
+pytestmark = pytest.mark.skipif(compiled_unavailable() is not None, reason="numba is missing")
+
+CONFIGS: list[dict[str, Any]] = [
+    {},
+    {"learner": "q"},
+    {"learner": "q-lambda"},
+    {"learner": "sarsa-lambda"},
+    {"monolithic": True},
+    {"monolithic": True, "learner": "q"},
+    {"concurrent": True},
+    {"concurrent": True, "learner": "q"},
+    {"concurrent": True, "learner": "q-lambda", "learner_params": (("lam", 0.5),)},
+    {"reselect": "on_termination"},
+    {"learner_params": (("max_segment", 0),)},
+    {"learner_params": (("every_visit", True), ("lam", 0.7), ("max_segment", 25))},
+    {"learner_params": (("cut_ties", True), ("correct_taken", True))},
+    {"learner": "sarsa-lambda", "learner_params": (("lam", 1.0), ("trace_cutoff", 0.3))},
+    {"step_cap": 300, "epsilon": 0.3},
+]
+
+
+def _run(domain: rltops.Domain, goal: str, engine: Engine, **kw: Any) -> tuple[Any, ...]:
+    env = make_environment(domain)
+    ex = PlanExecutor(domain, goal, env, ExecutorConfig(engine=engine, **kw), rng=7)
+    assert ex.engine is engine
+    records = ex.trials(60) + [ex.trial() for _ in range(3)]
+    tables = b"".join(ex.greedy_module(k).q.tobytes() for k in range(len(ex.tops)))
+    lengths = ex.greedy_lengths(range(0, env.n_states, 3))
+    path = ex.greedy_path(1, ties="first")
+    return records, tables, lengths, path, sorted(ex.library.names())
+
+
+@pytest.fixture(scope="module")
+def rooms() -> rltops.Domain:
+    return rltops.load(ROOT / "domains" / "five_rooms.tops")
+
+
+@pytest.mark.parametrize("kw", CONFIGS, ids=lambda kw: ",".join(f"{k}={v}" for k, v in kw.items()))
+def test_engines_agree_on_the_gridworld(rooms: rltops.Domain, kw: dict[str, Any]) -> None:
+    python = _run(rooms, "room4", Engine.PYTHON, **kw)
+    compiled = _run(rooms, "room4", Engine.COMPILED, **kw)
+    assert python == compiled
+    assert any(r.successes for r in python[0])  # something was learnt, not a trivial agreement
+
+
+def test_engines_agree_on_taxi_from_its_table() -> None:
+    pytest.importorskip("gymnasium")
+    taxi = rltops.load(ROOT / "domains" / "taxi.tops")
+    goal = taxi.goals[0].name
+    assert _run(taxi, goal, Engine.PYTHON) == _run(taxi, goal, Engine.COMPILED)
+
+
+def test_learn_writes_the_same_libraries_with_either_engine(
+    rooms: rltops.Domain, tmp_path: Path
+) -> None:
+    out = {}
+    for engine in (Engine.PYTHON, Engine.COMPILED):
+        cfg = ExecutorConfig(engine=engine, concurrent=True)
+        result = learn(rooms, "room4", cfg, trials=40, runs=2, seed=3, save=tmp_path / engine)
+        out[engine] = result.steps
+        for run in (0, 1):
+            folder = tmp_path / engine / f"run-{run:03d}"
+            assert (folder / "manifest.json").is_file()
+    assert np.array_equal(out[Engine.PYTHON], out[Engine.COMPILED])
+    for run in ("run-000", "run-001"):
+        files = sorted(p.name for p in (tmp_path / "python" / run).iterdir())
+        for name in files:
+            a = (tmp_path / "python" / run / name).read_bytes()
+            b = (tmp_path / "compiled" / run / name).read_bytes()
+            assert a == b, name
+
+
+def test_auto_picks_the_compiled_engine_on_a_table(rooms: rltops.Domain) -> None:
+    ex = PlanExecutor(rooms, "room4", make_environment(rooms), rng=0)
+    assert ex.engine is Engine.COMPILED
+
+
+def test_compiled_refuses_a_world_without_a_table(tmp_path: Path) -> None:
+    pytest.importorskip("gymnasium")
+    path = tmp_path / "lake.tops"
+    path.write_text(
+        "domain lake\n"
+        "predicate at_goal\n"
+        "top finish pre not at_goal post at_goal\n"
+        "goal reach = at_goal\n"
+        'environment gymnasium(id = "FrozenLake-v1", is_slippery = false, '
+        'labels = "15: at_goal")\n',
+        encoding="utf-8",
+    )
+    domain = rltops.load(path)
+    env = make_environment(domain)
+    with pytest.raises(UsageError, match="compiled engine cannot run here: .*no transition table"):
+        PlanExecutor(domain, "reach", env, ExecutorConfig(engine=Engine.COMPILED), rng=0)
+    auto = PlanExecutor(domain, "reach", env, ExecutorConfig(), rng=0)
+    assert auto.engine is Engine.PYTHON
+
+
+def test_unknown_engine_is_a_usage_error() -> None:
+    with pytest.raises(UsageError, match="unknown engine 'fast'"):
+        ExecutorConfig(engine="fast")  # type: ignore[arg-type]
