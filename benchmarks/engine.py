@@ -11,14 +11,17 @@ an empty NUMBA_CACHE_DIR) and warm (a second fresh process with that same folder
     .venv/bin/python benchmarks/engine.py --quick
 
 ns/step is the wall time of one run's loop of ``PlanExecutor.trial()`` calls divided by that
-run's primitive steps, the median over runs; every configuration first does one untimed
-warm-up run, so compilation is not in the figure.  A run is a fresh executor (seed = run
-index) learning from zero, so early, long trials and late, short ones are both in it.
+run's primitive steps, the median over runs (µs/trial: the same time over the run's trials);
+every configuration first does one untimed warm-up run, so compilation is not in the figure.
+A run is a fresh executor (seed = run index) learning from zero, so early, long trials and
+late, short ones are both in it.  "same steps as python": the compiled rows' runs took exactly
+the Python engine's steps (same seeds, same trials).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import re
@@ -68,6 +71,7 @@ class Measured:
     ns_per_step: float | None
     steps: int = 0
     note: str = ""
+    us_per_trial: float | None = None
 
 
 # -- rltops engines ------------------------------------------------------------------------
@@ -78,7 +82,10 @@ def engine_member(name: str) -> tuple[Any, str]:
     try:
         from rltops.exec import Engine  # type: ignore[attr-defined,unused-ignore]
     except ImportError as exc:
-        return None, f"unavailable: {str(exc).split(' (')[0]}"
+        try:  # where the enum is defined, before rltops.exec re-exports it
+            from rltops.exec.core import Engine  # type: ignore[no-redef,unused-ignore]
+        except ImportError:
+            return None, f"unavailable: {str(exc).split(' (')[0]}"
     member = getattr(Engine, name, None)
     if member is None:
         return None, f"unavailable: Engine has no member {name}"
@@ -114,17 +121,19 @@ def measure_engine(
         cfg = make_config(learner, mode, engine)
         one_run(domain, cfg, 10_000, trials)  # warm-up: compiles or loads the kernel
         per_step: list[float] = []
+        per_trial: list[float] = []
         total = 0
         used = None
         for seed in range(runs):
             steps, secs, used = one_run(domain, cfg, seed, trials)
             per_step.append(1e9 * secs / max(steps, 1))
+            per_trial.append(1e6 * secs / trials)
             total += steps
     except (ImportError, TypeError, NotImplementedError, RltopsError) as exc:
         return Measured(None, note=f"unavailable: {type(exc).__name__}: {exc}")
     # an engine that resolved to another one (a fallback) says so
     note = f"ran on {used}" if engine is not None and used is not None and used != engine else ""
-    return Measured(statistics.median(per_step), total, note)
+    return Measured(statistics.median(per_step), total, note, statistics.median(per_trial))
 
 
 # -- the C loop ----------------------------------------------------------------------------
@@ -158,14 +167,17 @@ def measure_c(domain: Domain, runs: int, trials: int, tmp: Path) -> Measured:
     cmd = [str(exe), str(world), str(trials), str(runs), "0", "0.1", "0.1", "0.9", "20000"]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     per_step: list[float] = []
+    per_trial: list[float] = []
     total = 0
     for line in out.splitlines():
         fields = line.split()
         if fields and fields[0] == "run":
             steps, secs = int(fields[2]), float(fields[3])
             per_step.append(1e9 * secs / max(steps, 1))
+            per_trial.append(1e6 * secs / trials)
             total += steps
-    return Measured(statistics.median(per_step), total, note=Path(compiler).name + " -O2")
+    name = Path(compiler).name + " -O2"
+    return Measured(statistics.median(per_step), total, name, statistics.median(per_trial))
 
 
 # -- compile time ----------------------------------------------------------------------------
@@ -208,8 +220,9 @@ def row(label: str, m: Measured, c_ns: float | None) -> str:
     if m.ns_per_step is None:
         return f"{label:37s} {m.note}"
     ratio = f"{m.ns_per_step / c_ns:8.1f}" if c_ns else f"{'-':>8s}"
+    trial = f"{m.us_per_trial:9.1f}" if m.us_per_trial is not None else f"{'-':>9s}"
     note = f"   {m.note}" if m.note else ""
-    return f"{label:37s} {m.ns_per_step:9.1f} {m.steps:12d} {ratio}{note}"
+    return f"{label:37s} {m.ns_per_step:9.1f} {m.steps:12d} {ratio} {trial}{note}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -236,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba_version}, "
-        f"{platform.machine()} {os.cpu_count()} CPUs"
+        f"{platform.machine()} {os.cpu_count()} CPUs, load average "
+        + " ".join(f"{x:.2f}" for x in os.getloadavg())
     )
     with tempfile.TemporaryDirectory(prefix="rltops-engine-") as tmpdir:
         tmp = Path(tmpdir)
@@ -245,7 +259,10 @@ def main(argv: list[str] | None = None) -> int:
         py_engine, py_note = engine_member("PYTHON")
         compiled_engine, compiled_note = engine_member("COMPILED")
         print()
-        print(f"{'engine / learner / mode':37s} {'ns/step':>9s} {'steps':>12s} {'× C loop':>8s}")
+        print(
+            f"{'engine / learner / mode':37s} {'ns/step':>9s} {'steps':>12s} {'× C loop':>8s} "
+            f"{'µs/trial':>9s}"
+        )
         print(row("C loop / q / monolithic", c_loop, c_ns))
         results: dict[tuple[str, str, str], Measured] = {}
         for learner in LEARNERS:
@@ -269,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
                         same_work = (args.runs, args.trials) == (args.py_runs, args.py_trials)
                         if same_work and m.steps and m.steps == py.steps:
                             note = "; ".join(filter(None, (m.note, "same steps as python")))
-                            m = Measured(m.ns_per_step, m.steps, note)
+                            m = dataclasses.replace(m, note=note)
                     results[(name, learner, mode)] = m
                     print(row(label, m, c_ns), flush=True)
         if py_note:
