@@ -32,7 +32,6 @@ its Q-library (``qlib/<config>/run-NNN``) atomically, which is what makes Ctrl-C
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import json
 import math
@@ -42,13 +41,13 @@ import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, PlanExecutor
+from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, PlanExecutor
 from rltops.exec.jobs import Tick, default_jobs, keyed_seed, progress_bar, run_jobs
 from rltops.exec.learn import GreedySummary, greedy_summary
 from rltops.fileio import atomic_write_text
@@ -234,7 +233,7 @@ def parse_experiment(
                 params = ()
             try:
                 cfg = ExecutorConfig(
-                    learner=learner,
+                    learner=cast(LearnerName, learner),  # checked and converted by ExecutorConfig
                     beta=float(defaults["beta"]),  # type: ignore[arg-type]
                     gamma=float(defaults["gamma"]),  # type: ignore[arg-type]
                     epsilon=float(ph.get("epsilon", defaults["epsilon"])),
@@ -371,7 +370,8 @@ def with_overrides(
             cfg = p.config
             try:
                 if learner is not None:
-                    cfg = replace(cfg, learner=learner, learner_params=params or ())
+                    name = cast(LearnerName, learner)  # checked and converted by ExecutorConfig
+                    cfg = replace(cfg, learner=name, learner_params=params or ())
                 elif params is not None:
                     cfg = replace(cfg, learner_params=params)
                 if step_cap is not None:
@@ -631,26 +631,24 @@ def run_experiment(
     workers = default_jobs() if jobs is None else max(1, jobs)
     start = time.perf_counter()
     interrupted = False
-    with contextlib.ExitStack() as stack:
-        bars = {
-            c.name: stack.enter_context(
-                progress_bar(
-                    f"{spec.name} {c.name:>4s} {c.label[:28]:28s}",
-                    spec.runs,
-                    progress,
-                    initial=sum(1 for (n, _r) in done if n == c.name),
-                    position=i,
-                )
-            )
-            for i, c in enumerate(spec.configs)
-        }
+    bars = {
+        c.name: progress_bar(
+            f"{spec.name} {c.name:>4s} {c.label[:28]:28s}",
+            spec.runs,
+            progress,
+            initial=sum(1 for (n, _r) in done if n == c.name),
+            position=i,
+        )
+        for i, c in enumerate(spec.configs)
+    }
 
-        def finished(res: RunRecord) -> None:
-            done[(res.config, res.run)] = res
-            bars[res.config].update(1)
-            if on_job is not None:
-                on_job(res)
+    def finished(res: RunRecord) -> None:
+        done[(res.config, res.run)] = res
+        bars[res.config].update(1)
+        if on_job is not None:
+            on_job(res)
 
+    try:
         for wave in _order(spec.configs):
             todo = [
                 _Job(domain, spec.name, c, r, spec.seed, str(folder))
@@ -661,6 +659,9 @@ def run_experiment(
             if run_jobs(_run_job, todo, workers=workers, on_done=finished).interrupted:
                 interrupted = True
                 break
+    finally:
+        for bar in bars.values():  # in the definition's order
+            bar.close()
     runs: dict[str, list[RunRecord]] = {c.name: [] for c in spec.configs}
     for (name, _r), res in sorted(done.items()):
         runs[name].append(res)
