@@ -10,12 +10,32 @@ from rltops.cli.args import goal_name, learner_param, positive
 from rltops.errors import UsageError
 
 _LEARNERS = ("c-trace", "q", "q-lambda", "sarsa-lambda")
+"""``--learner``'s choices (the values of :class:`rltops.exec.LearnerName`; a test checks)."""
+_ENGINES = ("auto", "python", "compiled")
+"""``--engine``'s choices (the values of :class:`rltops.exec.Engine`; a test checks)."""
+
+
+def add_engine_option(g: argparse._ArgumentGroup) -> None:
+    """``--engine auto|python|compiled``, shared by ``rltops learn`` and ``rltops experiment``."""
+    g.add_argument(
+        "--engine",
+        choices=_ENGINES,
+        default=None,
+        help="the trial loop's engine: compiled (numba) where the world has a transition table "
+        "and numba is installed (auto, the default), or python; both give identical results",
+    )
 
 
 def _add_learning_options(p: argparse.ArgumentParser) -> None:
+    from rltops.exec import ExecutorConfig
+
+    default = ExecutorConfig()
     g = p.add_argument_group("learning")
     g.add_argument(
-        "--learner", choices=_LEARNERS, default="c-trace", help="default: c-trace (the paper's)"
+        "--learner",
+        choices=_LEARNERS,
+        default=str(default.learner),
+        help=f"default: {default.learner} (the paper's)",
     )
     g.add_argument(
         "--param",
@@ -25,9 +45,18 @@ def _add_learning_options(p: argparse.ArgumentParser) -> None:
         metavar="KEY=VALUE",
         help="a learner parameter, e.g. every_visit=true or lam=0.5 (repeatable)",
     )
-    g.add_argument("--beta", type=float, default=0.1, help="learning rate β (default 0.1)")
-    g.add_argument("--gamma", type=float, default=0.9, help="discount γ (default 0.9)")
-    g.add_argument("--epsilon", type=float, default=0.1, help="ε-greedy exploration (default 0.1)")
+    g.add_argument(
+        "--beta", type=float, default=default.beta, help=f"learning rate β (default {default.beta})"
+    )
+    g.add_argument(
+        "--gamma", type=float, default=default.gamma, help=f"discount γ (default {default.gamma})"
+    )
+    g.add_argument(
+        "--epsilon",
+        type=float,
+        default=default.epsilon,
+        help=f"ε-greedy exploration (default {default.epsilon})",
+    )
     g.add_argument(
         "--monolithic", action="store_true", help="one Q-module over the whole state space"
     )
@@ -39,17 +68,23 @@ def _add_learning_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--reselect",
         choices=("every_step", "on_termination"),
-        default="every_step",
+        default=str(default.reselect),
         help="re-read the tree every step (default) or only when the running TOP ends",
     )
-    g.add_argument("--mode", choices=("lazy", "universal"), default="lazy", help="TR-tree growth")
     g.add_argument(
-        "--step-cap", type=positive, default=None, help="primitive steps per trial at most"
+        "--mode", choices=("lazy", "universal"), default=str(default.mode), help="TR-tree growth"
     )
+    g.add_argument(
+        "--step-cap",
+        type=positive,
+        default=None,
+        help=f"primitive steps per trial at most (default {default.step_cap:,})",
+    )
+    add_engine_option(g)
 
 
 def _config(args: argparse.Namespace) -> Any:
-    from rltops.exec import DEFAULT_STEP_CAP, ExecutorConfig
+    from rltops.exec import DEFAULT_STEP_CAP, Engine, ExecutorConfig
 
     return ExecutorConfig(
         learner=args.learner,
@@ -62,6 +97,7 @@ def _config(args: argparse.Namespace) -> Any:
         reselect=args.reselect,
         mode=args.mode,
         step_cap=args.step_cap or DEFAULT_STEP_CAP,
+        engine=Engine(args.engine or "auto"),
     )
 
 

@@ -62,7 +62,7 @@ for _fn in (*rules.JITTABLE, *loop.JITTABLE):
 _run_batch = loop.run_batch
 
 
-@intrinsic  # type: ignore[misc]
+@intrinsic  # type: ignore[untyped-decorator]
 def _voidptr(typingctx: Any, address: Any) -> Any:
     """An address (an integer) as a ``void*``, for :func:`numba.carray`."""
     sig = types.voidptr(address)
@@ -73,17 +73,17 @@ def _voidptr(typingctx: Any, address: Any) -> Any:
     return sig, codegen
 
 
-@register_jitable(inline="always")  # type: ignore[misc]
+@register_jitable(inline="always")  # type: ignore[untyped-decorator]
 def _f8(a: Any) -> Any:
     return carray(_voidptr(a.ctypes.data), a.shape, np.float64)
 
 
-@register_jitable(inline="always")  # type: ignore[misc]
+@register_jitable(inline="always")  # type: ignore[untyped-decorator]
 def _i8(a: Any) -> Any:
     return carray(_voidptr(a.ctypes.data), a.shape, np.int64)
 
 
-@register_jitable(inline="always")  # type: ignore[misc]
+@register_jitable(inline="always")  # type: ignore[untyped-decorator]
 def _b1(a: Any) -> Any:
     return carray(_voidptr(a.ctypes.data), a.shape, np.int8)
 
@@ -124,11 +124,12 @@ def _compile() -> Callable[..., int]:
     saved = numba.config.CACHE_DIR
     try:
         numba.config.CACHE_DIR = str(cache_dir())
-        return njit(cache=True, nogil=True)(_entry)  # type: ignore[no-any-return]
+        compiled: Callable[..., int] = njit(cache=True, nogil=True)(_entry)
     except RuntimeError:  # no writable cache folder anywhere: compile in memory
-        return njit(nogil=True)(_entry)  # type: ignore[no-any-return]
+        compiled = njit(nogil=True)(_entry)
     finally:
         numba.config.CACHE_DIR = saved
+    return compiled
 
 
 entry: Callable[..., int] = _compile()

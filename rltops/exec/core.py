@@ -33,19 +33,18 @@ from rltops.envs import Env, TabularEnv
 from rltops.errors import RltopsError, UsageError
 from rltops.exec import kernel as K
 from rltops.learning.arrays import Buffer, LearnerArrays
-from rltops.learning.schema import condition_holds, reinforcement
-from rltops.model import Atom, Literal, Top
+from rltops.learning.schema import StateTables
+from rltops.model import Atom, Top
 from rltops.planning import ActiveKind, Status, TRTree
 
 __all__ = [
     "UNIFORM_BLOCK",
     "Engine",
-    "compiled_unavailable",
     "Loop",
-    "StateTables",
     "TRPolicy",
     "TrialRecord",
     "UniformStream",
+    "compiled_unavailable",
     "resolve_engine",
 ]
 
@@ -136,69 +135,6 @@ class UniformStream:
         """A uniform index in ``range(n)`` from one number of the stream."""
         i = int(self.next() * n)
         return i if i < n else n - 1
-
-
-class StateTables:
-    """The one reinforcement schema, for every TOP and the goal, as per-state tables.
-
-    Row ``s`` is filled the first time state ``s`` is seen (all at once on a
-    tabular world), from its high-level state; states with the same atoms
-    share one evaluation.
-    """
-
-    def __init__(
-        self,
-        tops: Sequence[Top],
-        goal: Sequence[Literal],
-        facts: frozenset[Atom],
-        n_states: int,
-        *,
-        monolithic: bool,
-    ) -> None:
-        self.tops = tuple(tops)
-        self.goal_condition = tuple(goal)
-        self.facts = facts
-        self.monolithic = monolithic
-        n_mod = len(self.tops)
-        self.n_modules = n_mod
-        self.goal = Buffer("b", n_states)
-        self.pre = Buffer("b", n_states * n_mod)
-        self.rew = Buffer("b", n_states * n_mod)
-        self.seen = bytearray(n_states)
-        self.atoms: list[frozenset[Atom] | None] = [None] * n_states
-        self._rows: dict[frozenset[Atom], tuple[int, bytes, bytes]] = {}
-
-    def row(self, atoms: frozenset[Atom]) -> tuple[int, bytes, bytes]:
-        """(goal holds, pre-image of each TOP, reinforcement on arriving) for a high-level state."""
-        got = self._rows.get(atoms)
-        if got is None:
-            facts = self.facts
-            goal = condition_holds(self.goal_condition, atoms, facts)
-            if self.monolithic:  # the paper's baseline: eligible everywhere, +1 at the goal only
-                pre = [True]
-                rew = [1 if goal else 0]
-            else:
-                pre = [condition_holds(t.pre, atoms, facts) for t in self.tops]
-                post = [condition_holds(t.post, atoms, facts) for t in self.tops]
-                rew = [reinforcement(p, q) for p, q in zip(pre, post, strict=True)]
-            got = (int(goal), bytes(map(int, pre)), bytes(r & 0xFF for r in rew))
-            self._rows[atoms] = got
-        return got
-
-    def see(self, s: int, atoms: frozenset[Atom]) -> None:
-        """Fill row ``s`` from its atoms."""
-        goal, pre, rew = self.row(atoms)
-        n = self.n_modules
-        self.goal.py[s] = goal
-        self.pre.np[s * n : (s + 1) * n] = np.frombuffer(pre, dtype=np.int8)
-        self.rew.np[s * n : (s + 1) * n] = np.frombuffer(rew, dtype=np.int8)
-        self.atoms[s] = atoms
-        self.seen[s] = 1
-
-    def rewards(self, s: int) -> tuple[int, ...]:
-        """Each TOP's reinforcement for arriving in ``s`` (seen)."""
-        n = self.n_modules
-        return tuple(int(v) for v in self.rew.np[s * n : (s + 1) * n])
 
 
 class TRPolicy:
@@ -320,6 +256,7 @@ class Loop:
             self._run = _compiled_entry()
         else:
             self._run = K.run_batch
+
     def see(self, s: int, atoms: frozenset[Atom]) -> None:
         """Fill every table's row of state ``s``."""
         self.tables.see(s, atoms)

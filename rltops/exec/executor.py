@@ -25,9 +25,8 @@ from rltops.errors import UsageError
 from rltops.exec import kernel as K
 from rltops.exec.core import (
     Engine,
-    LoopOptions,
     Loop,
-    StateTables,
+    LoopOptions,
     TrialRecord,
     TRPolicy,
     UniformStream,
@@ -46,6 +45,7 @@ from rltops.learning.learners import ParamValue, learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.policy import Policy, PolicyModule
 from rltops.learning.qmodule import DEFAULT_BETA, DEFAULT_EPSILON, DEFAULT_GAMMA
+from rltops.learning.schema import StateTables
 from rltops.model import Domain, Goal, Top
 from rltops.planning import TRTree, build_tree
 
@@ -95,7 +95,7 @@ class TreeMode(enum.StrEnum):
 
 def _choice(kind: type[enum.StrEnum], value: object, what: str) -> Any:
     try:
-        return kind(value)
+        return kind(str(value))
     except ValueError:
         choices = ", ".join(m.value for m in kind)
         raise UsageError(f"unknown {what} {value!r} (choices: {choices})") from None
@@ -146,7 +146,7 @@ class ExecutorConfig:
 
 def _engine(value: object) -> Engine:
     try:
-        return Engine(value)
+        return Engine(str(value))
     except ValueError:
         choices = ", ".join(m.value for m in Engine)
         raise UsageError(f"unknown engine {value!r} (choices: {choices})") from None
@@ -208,7 +208,9 @@ class PlanExecutor:
             self.tree: TRTree | None = None
         else:
             self.tops = domain.tops
-            self.tree = tree if tree is not None else build_tree(domain, self.goal, mode=cfg.mode)
+            self.tree = (
+                tree if tree is not None else build_tree(domain, self.goal, mode=cfg.mode.value)
+            )
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
         # three streams fixed by the run's generator: trials, greedy ties, resets of a stepped world
         seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=3, dtype=np.int64)]
@@ -231,9 +233,7 @@ class PlanExecutor:
         )
         self.modules: list[QModule | None] = [None] * len(self.tops)
         """Each TOP's module once it has run (or, concurrent, from the start)."""
-        self._signatures = [
-            ModuleSignature.for_top(t, domain.environment, env) for t in self.tops
-        ]
+        self._signatures = [ModuleSignature.for_top(t, domain.environment, env) for t in self.tops]
         self._mismatch: dict[int, str] = {}
         self._saved: dict[int, QModule] = {}
         where = str(self.library.source) if self.library.source is not None else "the library"
@@ -455,8 +455,7 @@ class PlanExecutor:
         self._take_made(learning=False)
         goal = self._tables.goal.np
         return [
-            steps if goal[end] else -1
-            for steps, end in rows[:, [K.OUT_STEPS, K.OUT_END]].tolist()
+            steps if goal[end] else -1 for steps, end in rows[:, [K.OUT_STEPS, K.OUT_END]].tolist()
         ]
 
     def greedy_episode(

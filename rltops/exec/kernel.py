@@ -244,9 +244,7 @@ def run(
             else:
                 scale = fs[k * FS_SIZE + FS_SCALE]
                 inv = fs[k * FS_SIZE + FS_INV]
-                a = _act(
-                    fb, (k * n_s + s) * n_a, n_a, uniforms[upos], eps, scale, inv, ties_first
-                )
+                a = _act(fb, (k * n_s + s) * n_a, n_a, uniforms[upos], eps, scale, inv, ties_first)
                 upos += 1
             if record:
                 path_tops[steps] = k

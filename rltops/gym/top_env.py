@@ -26,7 +26,7 @@ from gymnasium import spaces
 
 from rltops.envs import Env, TabularEnv, make_environment
 from rltops.errors import UsageError
-from rltops.learning.schema import condition_holds, reinforcement
+from rltops.learning.schema import StateTables, condition_holds
 from rltops.model import Domain, Literal, Top, format_condition
 
 __all__ = ["GoalEnv", "TopEnv"]
@@ -68,8 +68,13 @@ class _SchemaEnv(gymnasium.Env[int, int]):
         self.post = tuple(post)
         if not self.post:
             raise UsageError(f"{name}: the post-condition is empty, every state would succeed")
-        self._fail = fail_outside_pre
         self._facts = domain.facts
+        # the one reinforcement schema of the trial loop, for this one behaviour (or the
+        # monolithic goal task: eligible everywhere, +1 at the goal, never -1)
+        behaviour = Top(name, name, (), self.pre, self.post)
+        self._schema = StateTables(
+            (behaviour,), self.post, domain.facts, 1, monolithic=not fail_outside_pre
+        )
         self._tabular = isinstance(self.rltops_env, TabularEnv)
         self._table: Sequence[int] = ()
         self._terminal: Sequence[bool] = ()
@@ -110,9 +115,7 @@ class _SchemaEnv(gymnasium.Env[int, int]):
         if got is None:
             if atoms is None:
                 atoms = self._state_atoms(s)
-            post = self.post_holds(atoms)
-            pre = self.pre_holds(atoms) if self._fail else True
-            r = reinforcement(pre, post)
+            r = self._schema.reward(atoms, 0)
             got = (atoms, float(r), r != 0)
             self._outcome[s] = got
         return got

@@ -13,6 +13,7 @@ import array
 import math
 import sys
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -28,11 +29,11 @@ unless γλ is within 10⁻⁵ of 1)."""
 class Buffer:
     """A flat typed buffer seen two ways: ``array.array`` (Python engine) and numpy (compiled)."""
 
-    __slots__ = ("py", "np")
+    __slots__ = ("np", "py")
 
     def __init__(self, typecode: str, n: int, fill: float = 0) -> None:
         size = array.array(typecode).itemsize
-        self.py = array.array(typecode, bytes(size * max(n, 1)))
+        self.py: array.array[Any] = array.array(typecode, bytes(size * max(n, 1)))
         self.np: np.ndarray = np.frombuffer(self.py, dtype=self.py.typecode)
         if fill:
             self.np[:] = fill
@@ -142,9 +143,7 @@ class LearnerArrays:
         segment, which no step cap bounds)."""
         assert self.n_modules == 1
         spec = self.spec
-        bigger = LearnerArrays(
-            spec, 1, self.n_states, self.n_actions, max(2 * self.capacity, 2)
-        )
+        bigger = LearnerArrays(spec, 1, self.n_states, self.n_actions, max(2 * self.capacity, 2))
         old_i, new_i = self.ints.np, bigger.ints.np
         old_f, new_f = self.floats.np, bigger.floats.np
         pairs = self.n_states * self.n_actions

@@ -291,7 +291,9 @@ def learner_class(name: str) -> type[Learner]:
         raise UsageError(f"unknown learner {name!r} (learners: {known})") from None
 
 
-def learner_settings(name: str, **params: ParamValue) -> tuple[LearnerSpec, dict[str, str | ParamValue]]:
+def learner_settings(
+    name: str, **params: ParamValue
+) -> tuple[LearnerSpec, dict[str, str | ParamValue]]:
     """A learner's rule as the trial loop reads it, and its manifest description (checked)."""
     learner = make_learner(name, QModule(1, 1, epsilon=0.0, rng=0), **params)
     return learner.spec(), learner.describe()

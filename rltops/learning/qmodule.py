@@ -220,7 +220,7 @@ class QModule:
         if u < eps:
             a = int(u * self._scale)
             return a if a < self.n_actions else self.n_actions - 1
-        row = self.q[s].tolist()
+        row: list[float] = self.q[s].tolist()
         m = max(row)
         c = row.count(m)
         if c == 1:
@@ -234,7 +234,7 @@ class QModule:
 
     def greedy(self, s: int) -> int:
         """A greedy action, ties broken at random by the module's generator."""
-        row = self.q[s].tolist()
+        row: list[float] = self.q[s].tolist()
         m = max(row)
         if row.count(m) == 1:
             return row.index(m)
@@ -243,13 +243,13 @@ class QModule:
 
     def greedy_actions(self, s: int) -> list[int]:
         """Every action of the argmax at ``s``."""
-        row = self.q[s].tolist()
+        row: list[float] = self.q[s].tolist()
         m = max(row)
         return [i for i, v in enumerate(row) if v == m]
 
     def is_greedy(self, s: int, a: int) -> bool:
         """Whether ``a`` is in the argmax set at ``s`` (ties count as greedy)."""
-        row = self.q[s].tolist()
+        row: list[float] = self.q[s].tolist()
         return row[a] >= max(row)
 
     def value(self, s: int) -> float:

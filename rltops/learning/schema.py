@@ -5,7 +5,8 @@ pre-image held, reinforcement is +1 if its post-condition holds now, else -1 if
 its pre-image no longer holds, else 0; both non-zero outcomes end the TOP's
 episode.  Over a tabular state space the rule becomes one table lookup,
 ``rewards[s_next]``, which is why the schema is built from per-state truth
-values rather than from an environment.
+values rather than from an environment.  :class:`StateTables` is the same
+rule for every TOP of a plan at once, the tables the trial loop reads.
 """
 
 from __future__ import annotations
@@ -13,7 +14,10 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from rltops.errors import UsageError
+from rltops.learning.arrays import Buffer
 from rltops.model import Atom, Literal, Top, condition_holds
 
 __all__ = [
@@ -21,6 +25,7 @@ __all__ = [
     "NEUTRAL",
     "SUCCESS",
     "ReinforcementSchema",
+    "StateTables",
     "condition_holds",
     "reinforcement",
 ]
@@ -118,3 +123,71 @@ class ReinforcementSchema:
 
     def terminal(self, s_next: int) -> bool:
         return self.rewards[s_next] != NEUTRAL
+
+
+class StateTables:
+    """The one reinforcement schema, for every TOP and the goal, as per-state tables.
+
+    Row ``s`` is filled the first time state ``s`` is seen (all at once on a
+    tabular world), from its high-level state; states with the same atoms
+    share one evaluation.
+    """
+
+    def __init__(
+        self,
+        tops: Sequence[Top],
+        goal: Sequence[Literal],
+        facts: frozenset[Atom],
+        n_states: int,
+        *,
+        monolithic: bool,
+    ) -> None:
+        self.tops = tuple(tops)
+        self.goal_condition = tuple(goal)
+        self.facts = facts
+        self.monolithic = monolithic
+        n_mod = len(self.tops)
+        self.n_modules = n_mod
+        self.goal = Buffer("b", n_states)
+        self.pre = Buffer("b", n_states * n_mod)
+        self.rew = Buffer("b", n_states * n_mod)
+        self.seen = bytearray(n_states)
+        self.atoms: list[frozenset[Atom] | None] = [None] * n_states
+        self._rows: dict[frozenset[Atom], tuple[int, bytes, bytes]] = {}
+
+    def row(self, atoms: frozenset[Atom]) -> tuple[int, bytes, bytes]:
+        """(goal holds, pre-image of each TOP, reinforcement on arriving) for a high-level state."""
+        got = self._rows.get(atoms)
+        if got is None:
+            facts = self.facts
+            goal = condition_holds(self.goal_condition, atoms, facts)
+            if self.monolithic:  # the paper's baseline: eligible everywhere, +1 at the goal only
+                pre = [True]
+                rew = [reinforcement(True, goal)]
+            else:
+                pre = [condition_holds(t.pre, atoms, facts) for t in self.tops]
+                post = [condition_holds(t.post, atoms, facts) for t in self.tops]
+                rew = [reinforcement(p, q) for p, q in zip(pre, post, strict=True)]
+            got = (int(goal), bytes(map(int, pre)), bytes(r & 0xFF for r in rew))
+            self._rows[atoms] = got
+        return got
+
+    def reward(self, atoms: frozenset[Atom], k: int) -> int:
+        """TOP ``k``'s reinforcement for arriving in a high-level state: +1, −1 or 0."""
+        value = self.row(atoms)[2][k]
+        return value - 256 if value > 127 else value
+
+    def see(self, s: int, atoms: frozenset[Atom]) -> None:
+        """Fill row ``s`` from its atoms."""
+        goal, pre, rew = self.row(atoms)
+        n = self.n_modules
+        self.goal.py[s] = goal
+        self.pre.np[s * n : (s + 1) * n] = np.frombuffer(pre, dtype=np.int8)
+        self.rew.np[s * n : (s + 1) * n] = np.frombuffer(rew, dtype=np.int8)
+        self.atoms[s] = atoms
+        self.seen[s] = 1
+
+    def rewards(self, s: int) -> tuple[int, ...]:
+        """Each TOP's reinforcement for arriving in ``s`` (seen)."""
+        n = self.n_modules
+        return tuple(int(v) for v in self.rew.np[s * n : (s + 1) * n])

@@ -113,7 +113,7 @@ def test_compiled_refuses_a_world_without_a_table(tmp_path: Path) -> None:
     )
     domain = rltops.load(path)
     env = make_environment(domain)
-    with pytest.raises(UsageError, match="compiled engine cannot run here: .*no transition table"):
+    with pytest.raises(UsageError, match=r"compiled engine cannot run here: .*no transition table"):
         PlanExecutor(domain, "reach", env, ExecutorConfig(engine=Engine.COMPILED), rng=0)
     auto = PlanExecutor(domain, "reach", env, ExecutorConfig(), rng=0)
     assert auto.engine is Engine.PYTHON

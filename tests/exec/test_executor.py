@@ -41,9 +41,7 @@ def ones_library(domain: rltops.Domain, env: Gridworld) -> QLibrary:
 
 def changed(ex: PlanExecutor) -> set[str]:
     """The TOPs whose module moved away from 1.0 anywhere."""
-    return {
-        t.name for k, t in enumerate(ex.tops) if not np.all(ex.greedy_module(k).q == 1.0)
-    }
+    return {t.name for k, t in enumerate(ex.tops) if not np.all(ex.greedy_module(k).q == 1.0)}
 
 
 def test_active_top_follows_the_tree(domain: rltops.Domain) -> None:
