@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from rltops.cli.args import learner_param, positive
-from rltops.cli.learn_cmd import _LEARNERS
+from rltops.cli.learn_cmd import _LEARNERS, add_engine_option
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -45,11 +45,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--out", metavar="DIR", help="results folder (default: out/NAME)")
     p.add_argument("--resume", metavar="DIR", help="finish an interrupted experiment in DIR")
     p.add_argument("--no-plot", action="store_true", help="skip graph1.png/.svg")
+    add_engine_option(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from rltops.errors import UsageError
+    from rltops.exec import Engine
     from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
 
     spec = load_experiment(args.definition)
@@ -62,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
         params=tuple(args.param) if args.param is not None else None,
         only=[n.strip() for n in args.only.split(",") if n.strip()] if args.only else None,
         step_cap=args.step_cap,
+        engine=Engine(args.engine) if args.engine else None,
     )
     if args.resume and args.out and args.resume != args.out:
         raise UsageError("give either --out or --resume (the folder to finish), not both")

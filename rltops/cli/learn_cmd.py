@@ -15,7 +15,7 @@ _ENGINES = ("auto", "python", "compiled")
 """``--engine``'s choices (the values of :class:`rltops.exec.Engine`; a test checks)."""
 
 
-def add_engine_option(g: argparse._ArgumentGroup) -> None:
+def add_engine_option(g: argparse._ActionsContainer) -> None:
     """``--engine auto|python|compiled``, shared by ``rltops learn`` and ``rltops experiment``."""
     g.add_argument(
         "--engine",

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import enum
 import importlib.util
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -45,6 +45,7 @@ __all__ = [
     "TrialRecord",
     "UniformStream",
     "compiled_unavailable",
+    "preload",
     "resolve_engine",
 ]
 
@@ -83,6 +84,13 @@ def resolve_engine(engine: Engine, env: Env[Any]) -> Engine:
 
 
 _COMPILED: Any = None
+
+
+def preload(engines: Iterable[Engine]) -> None:
+    """Load the compiled kernel now if any of ``engines`` may use it: a process that forks
+    workers afterwards hands it to every one of them (each would load it again otherwise)."""
+    if compiled_unavailable() is None and any(e is not Engine.PYTHON for e in engines):
+        _compiled_entry()
 
 
 def _compiled_entry() -> Any:
@@ -263,11 +271,16 @@ class Loop:
         self.policy.see(s, atoms)
 
     def see_all(self) -> None:
-        """A tabular world: fill every state's rows now (from its high-level state)."""
+        """A tabular world: fill every state's rows now, one evaluation per high-level state."""
         env = self.env
         assert isinstance(env, TabularEnv)
-        for s in range(self.n_states):
-            self.see(s, env.state_atoms(s))
+        atoms = [env.state_atoms(s) for s in range(self.n_states)]
+        ids: dict[frozenset[Atom], int] = {}
+        which = np.fromiter((ids.setdefault(a, len(ids)) for a in atoms), np.int64, len(atoms))
+        distinct = list(ids)
+        self.tables.see_many(atoms, which, distinct)
+        codes = np.asarray([self.policy.code(a) for a in distinct], dtype=np.int64)
+        self.policy.active.np[:] = codes[which]
 
     def observe(self, observation: Any) -> int:
         """The state index of an observation, its rows filled."""

@@ -47,6 +47,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
+from rltops.exec.core import Engine, preload
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, PlanExecutor
 from rltops.exec.jobs import Tick, default_jobs, keyed_seed, progress_bar, run_jobs
 from rltops.exec.learn import GreedySummary, greedy_summary
@@ -344,6 +345,7 @@ def with_overrides(
     params: tuple[tuple[str, ParamValue], ...] | None = None,
     only: Sequence[str] | None = None,
     step_cap: int | None = None,
+    engine: Engine | None = None,
 ) -> ExperimentSpec:
     """The same experiment with command-line overrides (``trials`` sets every phase's).
 
@@ -376,6 +378,8 @@ def with_overrides(
                     cfg = replace(cfg, learner_params=params)
                 if step_cap is not None:
                     cfg = replace(cfg, step_cap=step_cap)
+                if engine is not None:  # not part of the definition: results do not depend on it
+                    cfg = replace(cfg, engine=engine)
             except RltopsError as exc:
                 raise UsageError(
                     f"configuration {c.name} ({c.label}): {exc}; leave it out with --only"
@@ -503,12 +507,9 @@ def _run_job(job: _Job, tick: Tick) -> RunRecord:
             library=library,
             rng=np.random.default_rng(pseed),
         )
-        steps: list[int] = []
-        capped: list[bool] = []
-        for _ in range(phase.trials):
-            rec = executor.trial()
-            steps.append(rec.steps)
-            capped.append(rec.capped)
+        records = executor.trials(phase.trials)
+        steps = [rec.steps for rec in records]
+        capped = [rec.capped for rec in records]
         greedy = greedy_summary(executor) if phase.record else None
         phases.append(PhaseRecord(phase.goal, phase.record, tuple(steps), tuple(capped), greedy))
     library.save(_lib_path(job.out, job.config.name, job.run))
@@ -648,6 +649,7 @@ def run_experiment(
         if on_job is not None:
             on_job(res)
 
+    preload(p.config.engine for c in spec.configs for p in c.phases)  # before workers fork
     try:
         for wave in _order(spec.configs):
             todo = [

@@ -23,6 +23,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import UsageError
+from rltops.exec.core import preload
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
 from rltops.exec.jobs import Tick, default_jobs, progress_bar, run_jobs, run_seed, stop_pool
 from rltops.fileio import atomic_write_text
@@ -205,6 +206,10 @@ class _Job:
     evaluate: bool
 
 
+TRIAL_CHUNK = 50
+"""Trials run per call to the loop (results do not depend on it; progress moves per chunk)."""
+
+
 def _run_one(job: _Job, tick: Tick) -> RunResult:
     start = time.perf_counter()
     env = make_environment(job.domain)
@@ -218,9 +223,11 @@ def _run_one(job: _Job, tick: Tick) -> RunResult:
         rng=np.random.default_rng(run_seed(job.seed, job.run, job.runs_total)),
     )
     records: list[TrialRecord] = []
-    for _ in range(job.trials):
-        records.append(executor.trial())
-        tick()
+    for first in range(0, job.trials, TRIAL_CHUNK):
+        chunk = executor.trials(min(TRIAL_CHUNK, job.trials - first))
+        records.extend(chunk)
+        for _ in chunk:
+            tick()
     greedy = greedy_summary(executor) if job.evaluate else None
     if job.save is not None:
         library.save(library_dir(job.save, job.run))
@@ -294,6 +301,7 @@ def learn(
         def tick() -> None:
             bar.update(1)
 
+        preload([cfg.engine])  # the compiled kernel loaded once, before the workers fork
         outcome = run_jobs(
             _run_one,
             todo,

@@ -187,6 +187,25 @@ class StateTables:
         self.atoms[s] = atoms
         self.seen[s] = 1
 
+    def see_many(
+        self,
+        atoms: Sequence[frozenset[Atom]],
+        which: np.ndarray,
+        distinct: Sequence[frozenset[Atom]],
+    ) -> None:
+        """Fill every row at once: state ``s`` has the atoms ``distinct[which[s]]``."""
+        rows = [self.row(a) for a in distinct]
+        n = self.n_modules
+        goal = np.asarray([r[0] for r in rows], dtype=np.int8)
+        pre = np.frombuffer(b"".join(r[1] for r in rows), dtype=np.int8).reshape(-1, n)
+        rew = np.frombuffer(b"".join(r[2] for r in rows), dtype=np.int8).reshape(-1, n)
+        count = len(atoms)
+        self.goal.np[:count] = goal[which]
+        self.pre.np[: count * n] = pre[which].reshape(-1)
+        self.rew.np[: count * n] = rew[which].reshape(-1)
+        self.atoms[:count] = list(atoms)
+        self.seen[:count] = b"\x01" * count
+
     def rewards(self, s: int) -> tuple[int, ...]:
         """Each TOP's reinforcement for arriving in ``s`` (seen)."""
         n = self.n_modules

@@ -23,15 +23,13 @@ _STYLES: list[Any] = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
 _GREYS = ["0.0", "0.25", "0.45", "0.6", "0.3", "0.5"]
 
 
-def _pyplot() -> Any:
+def _figure_class() -> Any:
+    """matplotlib's ``Figure`` (no pyplot: its import costs more than the drawing), or None."""
     try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
     except ImportError:
         return None
-    return plt
+    return Figure
 
 
 def _mean_band(cumulative: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -52,11 +50,12 @@ def _figure_bytes(fig: Any, fmt: str) -> bytes:
 
 def plot_curve(cumulative: np.ndarray, label: str, title: str, path: Path) -> Path | None:
     """One curve (black, grey band) as a PNG at ``path``; ``None`` without matplotlib."""
-    plt = _pyplot()
-    if plt is None:
+    figure = _figure_class()
+    if figure is None:
         return None
     x, mean, half = _mean_band(cumulative)
-    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    fig = figure(figsize=(6.4, 4.2), dpi=120)
+    ax = fig.subplots()
     ax.plot(x, mean, color="black", lw=1.4, label=label)
     if half is not None:
         ax.fill_between(
@@ -68,9 +67,7 @@ def plot_curve(cumulative: np.ndarray, label: str, title: str, path: Path) -> Pa
     ax.grid(True, color="0.9")
     ax.legend(frameon=False)
     fig.tight_layout()
-    data = _figure_bytes(fig, "png")
-    plt.close(fig)
-    atomic_write_bytes(path, data)
+    atomic_write_bytes(path, _figure_bytes(fig, "png"))
     return path
 
 
@@ -81,10 +78,11 @@ def plot_graph(
 
     An empty array (no finished runs) keeps its place in the styles but draws nothing.
     """
-    plt = _pyplot()
-    if plt is None:
+    figure = _figure_class()
+    if figure is None:
         return []
-    fig, ax = plt.subplots(figsize=(7.0, 4.6), dpi=130)
+    fig = figure(figsize=(7.0, 4.6), dpi=130)
+    ax = fig.subplots()
     for i, (cum, label) in enumerate(zip(cumulatives, labels, strict=True)):
         if cum.size == 0:
             continue
@@ -104,5 +102,4 @@ def plot_graph(
         path = stem.with_suffix(f".{fmt}")
         atomic_write_bytes(path, _figure_bytes(fig, fmt))
         paths.append(path)
-    plt.close(fig)
     return paths
