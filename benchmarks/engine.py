@@ -82,10 +82,7 @@ def engine_member(name: str) -> tuple[Any, str]:
     try:
         from rltops.exec import Engine  # type: ignore[attr-defined,unused-ignore]
     except ImportError as exc:
-        try:  # where the enum is defined, before rltops.exec re-exports it
-            from rltops.exec.core import Engine  # type: ignore[no-redef,unused-ignore]
-        except ImportError:
-            return None, f"unavailable: {str(exc).split(' (')[0]}"
+        return None, f"unavailable: {str(exc).split(' (')[0]}"
     member = getattr(Engine, name, None)
     if member is None:
         return None, f"unavailable: Engine has no member {name}"
