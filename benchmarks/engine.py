@@ -100,7 +100,9 @@ def make_config(learner: str, mode: str, engine: Any) -> ExecutorConfig:
     return ExecutorConfig(**kwargs)
 
 
-def one_run(domain: Domain, cfg: ExecutorConfig, seed: int, trials: int) -> tuple[int, float, Any]:
+def one_run(
+    domain: Domain, cfg: ExecutorConfig, seed: int, trials: int
+) -> tuple[int, float, Any]:
     """A fresh executor learning for ``trials`` trials: (primitive steps, seconds, its engine)."""
     env = make_environment(domain)
     ex = PlanExecutor(domain, GOAL, env, cfg, rng=np.random.default_rng(seed))

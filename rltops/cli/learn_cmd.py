@@ -202,7 +202,7 @@ def run_run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from rltops.envs import TabularEnv, make_environment
+    from rltops.envs import TabularEnv, TextPicture, make_environment
     from rltops.exec import ExecutorConfig, PlanExecutor, library_dir
     from rltops.lang import load
     from rltops.learning import QLibrary
@@ -237,9 +237,8 @@ def run_run(args: argparse.Namespace) -> int:
     else:
         start = _start_state(env, args.start)
     path = executor.greedy_path(start, max_steps=args.max_steps)
-    render = getattr(env, "render", None)
-    if callable(render):
-        print(render(path.states))
+    if isinstance(env, TextPicture):
+        print(env.render(path.states))
     xy = getattr(env, "xy", None)
     for i, (s, top) in enumerate(zip(path.states, path.tops, strict=False)):
         where = xy(s) if callable(xy) else s

@@ -7,7 +7,16 @@ entry point.  :class:`Gridworld` is the paper's five-room world.
 
 from __future__ import annotations
 
-from rltops.envs.base import Env, Seed, TabularEnv, condition_holds
+from rltops.envs.base import (
+    Env,
+    Episodic,
+    KnowsDistances,
+    Seed,
+    SettableState,
+    TabularEnv,
+    TextPicture,
+    condition_holds,
+)
 from rltops.envs.gridworld import ACTIONS, Gridworld
 from rltops.envs.layout import Layout, LayoutError, load_layout, packaged_layouts, parse_layout
 from rltops.envs.registry import (
@@ -26,11 +35,15 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "Env",
     "EnvironmentFactory",
+    "Episodic",
     "Gridworld",
+    "KnowsDistances",
     "Layout",
     "LayoutError",
     "Seed",
+    "SettableState",
     "TabularEnv",
+    "TextPicture",
     "available_environments",
     "binding_error",
     "condition_holds",

@@ -17,7 +17,18 @@ import numpy as np
 
 from rltops.model import Atom, Literal, condition_holds
 
-__all__ = ["Env", "ObsT", "Seed", "TabularEnv", "bfs_distances", "condition_holds"]
+__all__ = [
+    "Env",
+    "Episodic",
+    "KnowsDistances",
+    "ObsT",
+    "Seed",
+    "SettableState",
+    "TabularEnv",
+    "TextPicture",
+    "bfs_distances",
+    "condition_holds",
+]
 
 ObsT = TypeVar("ObsT")
 
@@ -80,6 +91,52 @@ class TabularEnv(Env[ObsT], Protocol[ObsT]):
 
     def start_states(self, avoid: Sequence[Literal] | None = None) -> Sequence[int]:
         """The states ``reset`` draws from, uniformly."""
+        ...
+
+
+# -- what an environment offers beyond Env, declared in its type ------------------------------
+
+
+@runtime_checkable
+class Episodic(Protocol):
+    """A world whose episodes end on their own (Gymnasium's terminated / truncated).
+
+    The trial loop stops a trial where the world's episode ended (reported as capped).
+    """
+
+    terminated: bool
+    """Whether the last step ended the episode in a terminal state (not by a time limit)."""
+
+    @property
+    def episode_over(self) -> bool:
+        """Whether the last step ended the episode, terminated or truncated."""
+        ...
+
+
+@runtime_checkable
+class SettableState(Protocol):
+    """A tabular world that can be put in a given state (fixed starts, greedy runs, tests)."""
+
+    def set_state(self, state: int) -> object:
+        """Put the world in ``state``; returns the observation there."""
+        ...
+
+
+@runtime_checkable
+class KnowsDistances(Protocol):
+    """A tabular world that knows its shortest distances: the optimum greedy paths are measured by."""
+
+    def distances_to(self, targets: Iterable[int]) -> list[int]:
+        """Fewest actions from every state to any target (0 on one, −1 if unreachable)."""
+        ...
+
+
+@runtime_checkable
+class TextPicture(Protocol):
+    """A world that draws itself, and a path through it, as text (``rltops run``)."""
+
+    def render(self, path: Sequence[int] = ()) -> str:
+        """The picture, with ``path`` (a sequence of states) drawn on it."""
         ...
 
 

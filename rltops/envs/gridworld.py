@@ -13,7 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
-from rltops.envs.base import Seed, bfs_distances, condition_holds
+from rltops.envs.base import (
+    KnowsDistances,
+    Seed,
+    SettableState,
+    TextPicture,
+    bfs_distances,
+    condition_holds,
+)
 from rltops.envs.layout import Layout, load_layout
 from rltops.errors import UsageError
 from rltops.model import Atom, Literal
@@ -25,7 +32,7 @@ _MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (1, 0), (-1, 0))
 _ARROWS = {(0, -1): "^", (0, 1): "v", (1, 0): ">", (-1, 0): "<"}
 
 
-class Gridworld:
+class Gridworld(SettableState, KnowsDistances, TextPicture):
     """A deterministic grid: each move succeeds unless a wall (or the edge) is in the way."""
 
     def __init__(

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import Env, TabularEnv
+from rltops.envs import Env, Episodic, TabularEnv
 from rltops.errors import RltopsError, UsageError
 from rltops.exec import kernel as K
 from rltops.learning.arrays import Buffer, LearnerArrays
@@ -339,7 +339,7 @@ class Loop:
         tail = [getattr(self.learners.floats, view), getattr(self.learners.ints, view)]
         run = self._run
         env = self.env
-        episodic = not self.tabular and hasattr(env, "episode_over")
+        episodic = not self.tabular and isinstance(env, Episodic)
         stp = st.py
         while True:
             stp[K.ST_UPOS] = stream.pos
@@ -354,7 +354,7 @@ class Loop:
             elif event == K.NEED_STEP:
                 obs = env.step(stp[K.ST_ACTION])
                 stp[K.ST_NEXT] = self.observe(obs)
-                if episodic and getattr(env, "episode_over", False):
+                if episodic and env.episode_over:  # type: ignore[attr-defined]
                     # the episode ended here: learn this step, then stop (capped)
                     stp[K.ST_CAP] = stp[K.ST_STEPS] + 1
             else:

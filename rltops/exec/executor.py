@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import Env, TabularEnv
+from rltops.envs import Env, KnowsDistances, SettableState, TabularEnv
 from rltops.errors import UsageError
 from rltops.exec import kernel as K
 from rltops.exec.core import (
@@ -289,7 +289,7 @@ class PlanExecutor:
         """One trial from a random start outside the goal (or from ``start``) until the goal holds."""
         env = self.env
         if start is not None:
-            if not isinstance(env, TabularEnv) or not hasattr(env, "set_state"):
+            if not isinstance(env, TabularEnv) or not isinstance(env, SettableState):
                 raise UsageError("a fixed start state needs a tabular environment with set_state")
             env.set_state(start)
             rows = self._loop.batch(
@@ -491,10 +491,9 @@ class PlanExecutor:
         """Every state's shortest distance to the goal (−1: unreachable), when the environment
         can tell (a tabular one with ``distances_to``); else None."""
         env = self.env
-        distances_to = getattr(env, "distances_to", None)
-        if not isinstance(env, TabularEnv) or not callable(distances_to):
+        if not isinstance(env, TabularEnv) or not isinstance(env, KnowsDistances):
             return None
-        return list(distances_to([s for s in range(env.n_states) if self.goal_holds(s)]))
+        return list(env.distances_to([s for s in range(env.n_states) if self.goal_holds(s)]))
 
     def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:
         """The active TOP's name and its greedy action for ``observation``; None at the goal."""

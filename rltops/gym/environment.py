@@ -37,7 +37,14 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from rltops.envs.base import Seed, bfs_distances, condition_holds
+from rltops.envs.base import (
+    Episodic,
+    KnowsDistances,
+    Seed,
+    SettableState,
+    bfs_distances,
+    condition_holds,
+)
 from rltops.envs.registry import binding_error
 from rltops.errors import RltopsError, UsageError
 from rltops.gym.discretise import UniformDiscretiser
@@ -91,7 +98,7 @@ def _spec_name(env: gymnasium.Env[Any, Any]) -> str:
     return spec.name if spec is not None else type(env.unwrapped).__name__
 
 
-class GymnasiumEnv:
+class GymnasiumEnv(Episodic):
     """A Gymnasium environment seen through a labeller: an :class:`rltops.envs.Env`.
 
     ``labeller`` gets the discrete observation (``Discrete`` spaces) or the
@@ -300,7 +307,7 @@ class GymnasiumEnv:
         return f"{type(self).__name__}({_spec_name(self.env)}: {kind}, actions {self._actions})"
 
 
-class TabularGymnasiumEnv(GymnasiumEnv):
+class TabularGymnasiumEnv(GymnasiumEnv, SettableState, KnowsDistances):
     """A deterministic toy-text environment read from its table ``P``: also a ``TabularEnv``.
 
     ``next_state`` comes from ``env.unwrapped.P``; ``start_states`` is the

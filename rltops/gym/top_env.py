@@ -24,7 +24,7 @@ from typing import Any, cast
 import gymnasium
 from gymnasium import spaces
 
-from rltops.envs import Env, TabularEnv, make_environment
+from rltops.envs import Env, Episodic, TabularEnv, make_environment
 from rltops.errors import UsageError
 from rltops.learning.schema import StateTables, condition_holds
 from rltops.model import Domain, Literal, Top, format_condition
@@ -208,8 +208,8 @@ class _SchemaEnv(gymnasium.Env[int, int]):
             obs = env.step(a)
             s2 = env.state_index(obs)
             atoms, r, schema_end = self._arrive(s2, env.atoms(obs))
-            if getattr(env, "episode_over", False):
-                inner_terminal = bool(getattr(env, "terminated", False))
+            if isinstance(env, Episodic) and env.episode_over:
+                inner_terminal = bool(env.terminated)
                 inner_truncated = not inner_terminal
         terminated = schema_end or inner_terminal
         truncated = inner_truncated and not terminated
