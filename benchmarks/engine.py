@@ -15,7 +15,8 @@ run's primitive steps, the median over runs (µs/trial: the same time over the r
 every configuration first does one untimed warm-up run, so compilation is not in the figure.
 A run is a fresh executor (seed = run index) learning from zero, so early, long trials and
 late, short ones are both in it.  "same steps as python": the compiled rows' runs took exactly
-the Python engine's steps (same seeds, same trials).
+the Python engine's steps (same seeds, same trials).  "compiled batch" rows run each run's
+trials in one ``PlanExecutor.trials(n)`` call instead of n ``trial()`` calls.
 """
 
 from __future__ import annotations
@@ -101,30 +102,44 @@ def make_config(learner: str, mode: str, engine: Any) -> ExecutorConfig:
 
 
 def one_run(
-    domain: Domain, cfg: ExecutorConfig, seed: int, trials: int
+    domain: Domain, cfg: ExecutorConfig, seed: int, trials: int, batch: bool = False
 ) -> tuple[int, float, Any]:
-    """A fresh executor learning for ``trials`` trials: (primitive steps, seconds, its engine)."""
+    """A fresh executor learning for ``trials`` trials: (primitive steps, seconds, its engine).
+
+    ``batch``: all trials in one ``PlanExecutor.trials(n)`` call instead of n ``trial()`` calls.
+    """
     env = make_environment(domain)
-    ex = PlanExecutor(domain, GOAL, env, cfg, rng=np.random.default_rng(seed))
+    ex: Any = PlanExecutor(domain, GOAL, env, cfg, rng=np.random.default_rng(seed))
     steps = 0
     t0 = time.perf_counter()
-    for _ in range(trials):
-        steps += ex.trial().steps
+    if batch:
+        steps = sum(rec.steps for rec in ex.trials(trials))
+    else:
+        for _ in range(trials):
+            steps += ex.trial().steps
     return steps, time.perf_counter() - t0, getattr(ex, "engine", None)
 
 
 def measure_engine(
-    domain: Domain, learner: str, mode: str, engine: Any, runs: int, trials: int
+    domain: Domain,
+    learner: str,
+    mode: str,
+    engine: Any,
+    runs: int,
+    trials: int,
+    batch: bool = False,
 ) -> Measured:
+    if batch and not hasattr(PlanExecutor, "trials"):
+        return Measured(None, note="unavailable: PlanExecutor has no trials(n)")
     try:
         cfg = make_config(learner, mode, engine)
-        one_run(domain, cfg, 10_000, trials)  # warm-up: compiles or loads the kernel
+        one_run(domain, cfg, 10_000, trials, batch)  # warm-up: compiles or loads the kernel
         per_step: list[float] = []
         per_trial: list[float] = []
         total = 0
         used = None
         for seed in range(runs):
-            steps, secs, used = one_run(domain, cfg, seed, trials)
+            steps, secs, used = one_run(domain, cfg, seed, trials, batch)
             per_step.append(1e9 * secs / max(steps, 1))
             per_trial.append(1e6 * secs / trials)
             total += steps
@@ -217,11 +232,11 @@ def compile_times(tmp: Path) -> list[str]:
 
 def row(label: str, m: Measured, c_ns: float | None) -> str:
     if m.ns_per_step is None:
-        return f"{label:37s} {m.note}"
+        return f"{label:43s} {m.note}"
     ratio = f"{m.ns_per_step / c_ns:8.1f}" if c_ns else f"{'-':>8s}"
     trial = f"{m.us_per_trial:9.1f}" if m.us_per_trial is not None else f"{'-':>9s}"
     note = f"   {m.note}" if m.note else ""
-    return f"{label:37s} {m.ns_per_step:9.1f} {m.steps:12d} {ratio} {trial}{note}"
+    return f"{label:43s} {m.ns_per_step:9.1f} {m.steps:12d} {ratio} {trial}{note}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -259,14 +274,14 @@ def main(argv: list[str] | None = None) -> int:
         compiled_engine, compiled_note = engine_member("COMPILED")
         print()
         print(
-            f"{'engine / learner / mode':37s} {'ns/step':>9s} {'steps':>12s} {'× C loop':>8s} "
+            f"{'engine / learner / mode':43s} {'ns/step':>9s} {'steps':>12s} {'× C loop':>8s} "
             f"{'µs/trial':>9s}"
         )
         print(row("C loop / q / monolithic", c_loop, c_ns))
         results: dict[tuple[str, str, str], Measured] = {}
         for learner in LEARNERS:
             for mode in MODES:
-                for name in ("python", "compiled"):
+                for name in ("python", "compiled", "compiled batch"):
                     label = f"{name} / {learner} / {mode}"
                     if learner == "sarsa-lambda" and mode == "concurrent":
                         m = Measured(None, note="n/a (SARSA(λ) is on-policy: no concurrent mode)")
@@ -278,8 +293,9 @@ def main(argv: list[str] | None = None) -> int:
                     elif compiled_engine is None:
                         m = Measured(None, note=compiled_note)
                     else:
+                        batch = name == "compiled batch"
                         m = measure_engine(
-                            domain, learner, mode, compiled_engine, args.runs, args.trials
+                            domain, learner, mode, compiled_engine, args.runs, args.trials, batch
                         )
                         py = results[("python", learner, mode)]
                         same_work = (args.runs, args.trials) == (args.py_runs, args.py_trials)
@@ -300,6 +316,12 @@ def main(argv: list[str] | None = None) -> int:
     verdicts: list[tuple[str, float | None, str]] = []
     for learner in ("c-trace", "q"):
         m = results[("compiled", learner, "modular")]
+        b = results[("compiled batch", learner, "modular")]
+        if b.ns_per_step is not None and c_ns is not None:
+            print(
+                f"compiled batch modular {learner}: {b.ns_per_step / c_ns:.2f} × C loop "
+                f"(all trials in one trials(n) call; the goal is judged on trial() calls)"
+            )
         if m.ns_per_step is None or c_ns is None:
             why = "C loop " + c_loop.note if c_ns is None else m.note
             verdicts.append((learner, None, why))
