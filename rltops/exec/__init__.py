@@ -7,8 +7,10 @@ from rltops.exec.executor import (
     DEFAULT_STEP_CAP,
     ExecutorConfig,
     GreedyPath,
+    LearnerName,
     PlanExecutor,
     Reselect,
+    TreeMode,
     TrialRecord,
     monolithic_top,
 )
@@ -18,8 +20,10 @@ __all__ = [
     "Engine",
     "ExecutorConfig",
     "GreedyPath",
+    "LearnerName",
     "PlanExecutor",
     "Reselect",
+    "TreeMode",
     "TrialRecord",
     "monolithic_top",
 ]

@@ -122,3 +122,39 @@ def test_compiled_refuses_a_world_without_a_table(tmp_path: Path) -> None:
 def test_unknown_engine_is_a_usage_error() -> None:
     with pytest.raises(UsageError, match="unknown engine 'fast'"):
         ExecutorConfig(engine="fast")  # type: ignore[arg-type]
+
+
+def test_trials_do_not_depend_on_how_they_are_batched(rooms: rltops.Domain) -> None:
+    def run(chunks: list[int]) -> tuple[Any, ...]:
+        ex = PlanExecutor(rooms, "room4", make_environment(rooms), rng=11)
+        records = [r for n in chunks for r in ex.trials(n)]
+        return tuple(records), ex.greedy_module(0).q.tobytes()
+
+    assert run([40]) == run([1, 9, 30]) == run([20, 20])
+
+
+def test_cli_choices_are_the_enums() -> None:
+    from rltops.cli.learn_cmd import _ENGINES, _LEARNERS
+    from rltops.exec import LearnerName
+
+    assert _LEARNERS == tuple(m.value for m in LearnerName)
+    assert _ENGINES == tuple(m.value for m in Engine)
+
+
+def test_experiment_gives_the_same_files_on_either_engine(tmp_path: Path) -> None:
+    from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
+
+    spec = with_overrides(load_experiment("paper"), runs=2, trials=30)
+    for engine in (Engine.PYTHON, Engine.COMPILED):
+        run_experiment(
+            with_overrides(spec, engine=engine), tmp_path / engine, jobs=1, plot=False
+        )
+    for name in ("trials.csv", "table.md", "experiment.toml"):
+        assert (tmp_path / "python" / name).read_bytes() == (
+            tmp_path / "compiled" / name
+        ).read_bytes()
+    libraries = sorted((tmp_path / "python" / "qlib").rglob("*.npz"))
+    assert len(libraries) > 8
+    for path in libraries:
+        twin = tmp_path / "compiled" / path.relative_to(tmp_path / "python")
+        assert path.read_bytes() == twin.read_bytes()
