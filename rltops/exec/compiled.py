@@ -10,8 +10,8 @@ learning itself (measured: 31 → 11 ns per Q-learning step, 81 → 19 for C-Tra
 
 The machine code is cached on disk (numba's ``cache=True``) in a folder named
 by a digest of the three source files, because numba only notices edits to
-the file of the function it compiles: ``$NUMBA_CACHE_DIR/rltops-<digest>``, or
-``~/.cache/rltops/numba-<digest>`` (``$XDG_CACHE_HOME`` honoured) when that
+the file of the function it compiles: ``$NUMBA_CACHE_DIR/rltops-kernel-<digest>``,
+or ``~/.cache/rltops/kernel-<digest>`` (``$XDG_CACHE_HOME`` honoured) when that
 variable is unset.  A second process loads the code instead of compiling it.
 """
 
@@ -45,10 +45,10 @@ def cache_dir() -> Path:
         digest.update(Path(str(module.__file__)).read_bytes())
     digest.update(Path(__file__).read_bytes())
     digest.update(numba.__version__.encode())
-    name = f"rltops-{digest.hexdigest()[:16]}"
+    name = f"kernel-{digest.hexdigest()[:16]}"
     user = os.environ.get("NUMBA_CACHE_DIR")
     if user:
-        return Path(user) / name
+        return Path(user) / f"rltops-{name}"
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "rltops" / name
 
