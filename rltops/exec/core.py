@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import enum
 import importlib.util
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -297,10 +297,17 @@ class Loop:
         cap: int,
         starts: Sequence[int],
         epsilons: Sequence[float],
+        stepped: Any = None,
+        on_step: Callable[[int, int, Any], None] | None = None,
     ) -> np.ndarray:
         """Run one trial from each of ``starts``, each module exploring with its ε of
-        ``epsilons``; one row per trial as :func:`rltops.exec.kernel.run_batch` writes it."""
+        ``epsilons``; one row per trial as :func:`rltops.exec.kernel.run_batch` writes it.
+
+        ``stepped``: the observation the world is in (one start): step it even if it has
+        a table; ``on_step(step, top, observation)`` is then called before each action.
+        """
         count = len(starts)
+        tabular = self.tabular and stepped is None
         width = K.OUT_SIZE + self.n_modules
         out = Buffer("q", count * width)
         start_buf = Buffer("q", len(starts))
@@ -316,7 +323,7 @@ class Loop:
         c[K.CF_LEARN] = int(options.learn)
         c[K.CF_CONCURRENT] = int(options.concurrent)
         c[K.CF_KEEP_RUNNING] = int(options.keep_running)
-        c[K.CF_TABULAR] = int(self.tabular)
+        c[K.CF_TABULAR] = int(tabular)
         c[K.CF_TIES_FIRST] = int(options.ties_first)
         c[K.CF_RECORD] = int(options.record)
         c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
@@ -339,7 +346,8 @@ class Loop:
         tail = [getattr(self.learners.floats, view), getattr(self.learners.ints, view)]
         run = self._run
         env = self.env
-        episodic = not self.tabular and isinstance(env, Episodic)
+        episodic = not tabular and isinstance(env, Episodic)
+        obs = stepped
         stp = st.py
         while True:
             stp[K.ST_UPOS] = stream.pos
@@ -352,6 +360,8 @@ class Loop:
             elif event == K.NEED_ACTIVE:
                 self.policy.resolve(stp[K.ST_S])
             elif event == K.NEED_STEP:
+                if on_step is not None:
+                    on_step(stp[K.ST_STEPS], stp[K.ST_TOP], obs)
                 obs = env.step(stp[K.ST_ACTION])
                 stp[K.ST_NEXT] = self.observe(obs)
                 if episodic and env.episode_over:  # type: ignore[attr-defined]

@@ -468,24 +468,33 @@ class PlanExecutor:
     ) -> GreedyPath:
         """Greedy (ε = 0) execution on any environment from ``observation`` (just reset).
 
-        The environment is stepped; no module learns or is added to the
-        library.  ``on_step(step, top, observation)`` is called before each action.
+        The environment is stepped (a tabular one too, so that ``on_step`` sees
+        every observation); no module learns or is added to the library.
+        ``on_step(step, top, observation)`` is called before each action.  It
+        stops at the goal, after ``max_steps``, or where the world's own
+        episode ends.
         """
-        states = [self._loop.observe(observation)]
-        tops: list[str] = []
-        obs = observation
-        for i in range(max_steps):
-            choice = self.greedy_choice(obs, ties=ties)
-            if choice is None:
-                break
-            top, action = choice
-            if on_step is not None:
-                on_step(i, top, obs)
-            tops.append(top)
-            obs = self.env.step(action)
-            states.append(self._loop.observe(obs))
-        reached = bool(self._tables.goal.py[states[-1]])
-        return GreedyPath(tuple(states), tuple(tops), reached)
+        options = self._options(ties, record=True, stop_on_repeat=False)
+        start = self._loop.observe(observation)
+        hook = None
+        if on_step is not None:
+            names = [t.name for t in self.tops]
+
+            def hook(step: int, k: int, obs: Any) -> None:
+                on_step(step, names[k], obs)
+
+        zero = [0.0] * len(self.tops)
+        row = self._loop.batch(
+            options,
+            self._eval_stream,
+            cap=max_steps,
+            starts=[start],
+            epsilons=zero,
+            stepped=observation,
+            on_step=hook,
+        )[0]
+        self._take_made(learning=False)
+        return self._path(row)
 
     def goal_distances(self) -> list[int] | None:
         """Every state's shortest distance to the goal (−1: unreachable), when the environment

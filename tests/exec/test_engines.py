@@ -146,9 +146,7 @@ def test_experiment_gives_the_same_files_on_either_engine(tmp_path: Path) -> Non
 
     spec = with_overrides(load_experiment("paper"), runs=2, trials=30)
     for engine in (Engine.PYTHON, Engine.COMPILED):
-        run_experiment(
-            with_overrides(spec, engine=engine), tmp_path / engine, jobs=1, plot=False
-        )
+        run_experiment(with_overrides(spec, engine=engine), tmp_path / engine, jobs=1, plot=False)
     for name in ("trials.csv", "table.md", "experiment.toml"):
         assert (tmp_path / "python" / name).read_bytes() == (
             tmp_path / "compiled" / name
@@ -158,3 +156,21 @@ def test_experiment_gives_the_same_files_on_either_engine(tmp_path: Path) -> Non
     for path in libraries:
         twin = tmp_path / "compiled" / path.relative_to(tmp_path / "python")
         assert path.read_bytes() == twin.read_bytes()
+
+
+def test_greedy_episode_steps_the_world_through_the_same_loop(rooms: rltops.Domain) -> None:
+    env = make_environment(rooms)
+    ex = PlanExecutor(rooms, "room4", env, ExecutorConfig(epsilon=0.7), rng=2)
+    ex.trials(300)
+    seen: list[tuple[int, str, Any]] = []
+    for start in (0, 57, 311):
+        seen.clear()
+        obs = env.set_state(start)  # type: ignore[attr-defined]
+        episode = ex.greedy_episode(obs, on_step=lambda i, top, o: seen.append((i, top, o)))
+        path = ex.greedy_path(start, ties="first")
+        assert episode.reached and path.reached
+        assert episode.states == path.states and episode.tops == path.tops
+        assert [(i, top, o) for i, top, o in seen] == list(
+            zip(range(episode.length), episode.tops, episode.states[:-1], strict=True)
+        )
+        assert env.state == episode.states[-1]  # type: ignore[attr-defined]
