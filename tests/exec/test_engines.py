@@ -137,8 +137,8 @@ def test_cli_choices_are_the_enums() -> None:
     from rltops.cli.learn_cmd import _ENGINES, _LEARNERS
     from rltops.exec import LearnerName
 
-    assert _LEARNERS == tuple(m.value for m in LearnerName)
-    assert _ENGINES == tuple(m.value for m in Engine)
+    assert tuple(m.value for m in LearnerName) == _LEARNERS
+    assert tuple(m.value for m in Engine) == _ENGINES
 
 
 def test_experiment_gives_the_same_files_on_either_engine(tmp_path: Path) -> None:
