@@ -177,6 +177,10 @@ def _params(path: str, where: str, value: Any) -> tuple[tuple[str, ParamValue], 
     return tuple(out)
 
 
+_DEFAULT = ExecutorConfig()
+"""The defaults an experiment file leaves out: the one set, ExecutorConfig's."""
+
+
 def parse_experiment(
     text: str, path: str = "<experiment>", base_dir: str | None = None
 ) -> ExperimentSpec:
@@ -196,13 +200,13 @@ def parse_experiment(
     seed = _int(path, "seed", data.get("seed", 0), minimum=0)
     base_params = _params(path, "the experiment", data.get("params"))
     defaults = {
-        "learner": str(data.get("learner", "c-trace")),
-        "beta": float(data.get("beta", 0.1)),
-        "gamma": float(data.get("gamma", 0.9)),
-        "epsilon": float(data.get("epsilon", 0.1)),
+        "learner": str(data.get("learner", _DEFAULT.learner)),
+        "beta": float(data.get("beta", _DEFAULT.beta)),
+        "gamma": float(data.get("gamma", _DEFAULT.gamma)),
+        "epsilon": float(data.get("epsilon", _DEFAULT.epsilon)),
         "step_cap": _int(path, "step_cap", data.get("step_cap", DEFAULT_STEP_CAP)),
-        "reselect": str(data.get("reselect", "every_step")),
-        "mode": str(data.get("mode", "lazy")),
+        "reselect": str(data.get("reselect", _DEFAULT.reselect)),
+        "mode": str(data.get("mode", _DEFAULT.mode)),
     }
     if not isinstance(data["configs"], list) or not data["configs"]:
         raise _bad(path, "`configs` must be a non-empty array of tables ([[configs]])")
