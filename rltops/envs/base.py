@@ -22,6 +22,7 @@ __all__ = [
     "Episodic",
     "KnowsDistances",
     "ObsT",
+    "SamplesStarts",
     "Seed",
     "SettableState",
     "TabularEnv",
@@ -119,6 +120,17 @@ class SettableState(Protocol):
 
     def set_state(self, state: int) -> object:
         """Put the world in ``state``; returns the observation there."""
+        ...
+
+
+@runtime_checkable
+class SamplesStarts(Protocol):
+    """A world that draws many trial starts at once, exactly as that many ``reset`` calls would."""
+
+    def sample_starts(
+        self, rng: np.random.Generator, n: int, avoid: Sequence[Literal] | None = None
+    ) -> Sequence[int]:
+        """The state indices of ``n`` consecutive ``reset(rng, avoid=avoid)`` calls."""
         ...
 
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from rltops.envs.base import (
     KnowsDistances,
+    SamplesStarts,
     Seed,
     SettableState,
     TextPicture,
@@ -32,7 +33,7 @@ _MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (1, 0), (-1, 0))
 _ARROWS = {(0, -1): "^", (0, 1): "v", (1, 0): ">", (-1, 0): "<"}
 
 
-class Gridworld(SettableState, KnowsDistances, TextPicture):
+class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
     """A deterministic grid: each move succeeds unless a wall (or the edge) is in the way."""
 
     def __init__(
@@ -99,6 +100,18 @@ class Gridworld(SettableState, KnowsDistances, TextPicture):
         starts = self.start_states(avoid)
         self._state = starts[int(self._rng.integers(len(starts)))]
         return self._state
+
+    def sample_starts(
+        self, rng: np.random.Generator, n: int, avoid: Sequence[Literal] | None = None
+    ) -> list[int]:
+        """``n`` starts drawn as ``n`` calls of ``reset(rng, avoid=avoid)`` draw them: one
+        bounded integer each (numpy draws a block of them identically to one at a time)."""
+        self._rng = rng
+        starts = self.start_states(avoid)
+        drawn = [starts[i] for i in rng.integers(len(starts), size=n).tolist()]
+        if drawn:
+            self._state = drawn[-1]
+        return drawn
 
     def step(self, action: int) -> int:
         self._state = self._next[self._state * 4 + action]

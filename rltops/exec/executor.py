@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import Env, KnowsDistances, SettableState, TabularEnv
+from rltops.envs import Env, KnowsDistances, SamplesStarts, SettableState, TabularEnv
 from rltops.errors import UsageError
 from rltops.exec import kernel as K
 from rltops.exec.core import (
@@ -58,6 +58,7 @@ __all__ = [
     "PlanExecutor",
     "Reselect",
     "TreeMode",
+    "TrialBatch",
     "TrialRecord",
     "monolithic_top",
 ]
@@ -150,6 +151,39 @@ def _engine(value: object) -> Engine:
     except ValueError:
         choices = ", ".join(m.value for m in Engine)
         raise UsageError(f"unknown engine {value!r} (choices: {choices})") from None
+
+
+@dataclass(frozen=True, eq=False)
+class TrialBatch:
+    """Trials as arrays, one entry per trial: what :meth:`PlanExecutor.trial_batch` returns."""
+
+    steps: np.ndarray
+    capped: np.ndarray
+    successes: np.ndarray
+    failures: np.ndarray
+    used: np.ndarray
+    """TOP indices run in each trial, in order of first use, padded after ``n_used``."""
+    names: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def records(self) -> list[TrialRecord]:
+        """The same trials as :class:`TrialRecord` objects."""
+        names = self.names
+        out = []
+        rows = zip(
+            self.steps.tolist(),
+            self.capped.tolist(),
+            self.used.tolist(),
+            self.successes.tolist(),
+            self.failures.tolist(),
+            strict=True,
+        )
+        for steps, capped, used, successes, failures in rows:
+            tops = tuple(names[k] for k in used[1 : 1 + used[0]])
+            out.append(TrialRecord(steps, capped, tops, successes, failures))
+        return out
 
 
 @dataclass(frozen=True)
@@ -300,7 +334,12 @@ class PlanExecutor:
         return self.trials(1)[0]
 
     def trials(self, n: int) -> list[TrialRecord]:
-        """``n`` trials, each from the environment's random start outside the goal.
+        """``n`` trials, each from the environment's random start outside the goal (see
+        :meth:`trial_batch`, which gives the same trials as arrays)."""
+        return self.trial_batch(n).records()
+
+    def trial_batch(self, n: int) -> TrialBatch:
+        """``n`` trials as arrays: what an experiment of thousands of runs reads.
 
         On a tabular world the starts are drawn first and all ``n`` trials run
         in one call to the loop, which is what makes the compiled engine fast;
@@ -312,20 +351,27 @@ class PlanExecutor:
         cap = self.config.step_cap
         if isinstance(env, TabularEnv):
             goal = self.goal.condition
-            starts = [env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)]
+            if isinstance(env, SamplesStarts):
+                starts = list(env.sample_starts(self._reset_rng, n, goal))
+            else:
+                starts = [
+                    env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)
+                ]
             rows = self._loop.batch(
                 self._learn, self._stream, cap=cap, starts=starts, epsilons=self._epsilons()
             )
-            return self._records(rows)
-        records = []
+            return self._batch(rows)
+        parts = []
         for _ in range(n):
             obs = env.reset(self._reset_rng, avoid=self.goal.condition)
             s = self._loop.observe(obs)
-            rows = self._loop.batch(
-                self._learn, self._stream, cap=cap, starts=[s], epsilons=self._epsilons()
+            parts.append(
+                self._loop.batch(
+                    self._learn, self._stream, cap=cap, starts=[s], epsilons=self._epsilons()
+                )
             )
-            records.extend(self._records(rows))
-        return records
+        width = K.OUT_SIZE + len(self.tops)
+        return self._batch(np.concatenate(parts) if parts else np.zeros((0, width), np.int64))
 
     def _epsilons(self) -> list[float]:
         """Each module's ε: the configuration's, or what its module says (it may be changed)."""
@@ -333,16 +379,20 @@ class PlanExecutor:
         return [eps if m is None else m.epsilon for m in self.modules]
 
     def _records(self, rows: np.ndarray) -> list[TrialRecord]:
+        return self._batch(rows).records()
+
+    def _batch(self, rows: np.ndarray) -> TrialBatch:
         self._take_made(learning=True)
-        goal = self._tables.goal.np
-        names = [t.name for t in self.tops]
-        out = []
-        for row in rows.tolist():
-            steps, end, successes, failures, cap, n_used = row[: K.OUT_SIZE]
-            used = tuple(names[k] for k in row[K.OUT_SIZE : K.OUT_SIZE + n_used])
-            capped = steps >= cap and not goal[end]
-            out.append(TrialRecord(steps, bool(capped), used, successes, failures))
-        return out
+        steps = rows[:, K.OUT_STEPS].copy()
+        capped = (steps >= rows[:, K.OUT_CAP]) & (self._tables.goal.np[rows[:, K.OUT_END]] == 0)
+        return TrialBatch(
+            steps,
+            capped,
+            rows[:, K.OUT_SUCCESSES].copy(),
+            rows[:, K.OUT_FAILURES].copy(),
+            rows[:, K.OUT_USED :].copy(),
+            tuple(t.name for t in self.tops),
+        )
 
     # -- external policies ------------------------------------------------------------------
 

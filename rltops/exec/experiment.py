@@ -511,9 +511,9 @@ def _run_job(job: _Job, tick: Tick) -> RunRecord:
             library=library,
             rng=np.random.default_rng(pseed),
         )
-        records = executor.trials(phase.trials)
-        steps = [rec.steps for rec in records]
-        capped = [rec.capped for rec in records]
+        batch = executor.trial_batch(phase.trials)
+        steps: list[int] = batch.steps.tolist()
+        capped: list[bool] = batch.capped.tolist()
         greedy = greedy_summary(executor) if phase.record else None
         phases.append(PhaseRecord(phase.goal, phase.record, tuple(steps), tuple(capped), greedy))
     library.save(_lib_path(job.out, job.config.name, job.run))

@@ -149,3 +149,13 @@ def test_render_path(world: Gridworld) -> None:
     assert world.render(rooms=True).splitlines() == list(world.layout.rows)
     marked = world.render(marks={world.state_at(1, 1): "x"})
     assert marked.splitlines()[1][1] == "x"
+
+
+def test_sampled_starts_are_those_of_as_many_resets() -> None:
+    world = Gridworld("five_rooms")
+    avoid = (Literal(Atom("room", ("4",))),)
+    for seed in range(5):
+        rng = np.random.default_rng(seed)
+        one_by_one = [world.reset(rng, avoid=avoid) for _ in range(300)]
+        assert world.sample_starts(np.random.default_rng(seed), 300, avoid) == one_by_one
+        assert world.state == one_by_one[-1]
