@@ -354,9 +354,7 @@ class PlanExecutor:
             if isinstance(env, SamplesStarts):
                 starts = list(env.sample_starts(self._reset_rng, n, goal))
             else:
-                starts = [
-                    env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)
-                ]
+                starts = [env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)]
             rows = self._loop.batch(
                 self._learn, self._stream, cap=cap, starts=starts, epsilons=self._epsilons()
             )

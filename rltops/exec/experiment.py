@@ -55,7 +55,7 @@ from rltops.fileio import atomic_write_text
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue
 from rltops.model import Domain
-from rltops.render.plots import plot_graph
+from rltops.render.plots import Painter, plot_graph
 from rltops.resources import shipped_experiment, shipped_experiments
 
 __all__ = [
@@ -654,25 +654,30 @@ def run_experiment(
             on_job(res)
 
     preload(p.config.engine for c in spec.configs for p in c.phases)  # before workers fork
+    painter = Painter() if plot else None  # imports matplotlib while the runs go
     try:
-        for wave in _order(spec.configs):
-            todo = [
-                _Job(domain, spec.name, c, r, spec.seed, str(folder))
-                for c in wave
-                for r in range(spec.runs)
-                if (c.name, r) not in done
-            ]
-            if run_jobs(_run_job, todo, workers=workers, on_done=finished).interrupted:
-                interrupted = True
-                break
+        try:
+            for wave in _order(spec.configs):
+                todo = [
+                    _Job(domain, spec.name, c, r, spec.seed, str(folder))
+                    for c in wave
+                    for r in range(spec.runs)
+                    if (c.name, r) not in done
+                ]
+                if run_jobs(_run_job, todo, workers=workers, on_done=finished).interrupted:
+                    interrupted = True
+                    break
+        finally:
+            for bar in bars.values():  # in the definition's order
+                bar.close()
+        runs: dict[str, list[RunRecord]] = {c.name: [] for c in spec.configs}
+        for (name, _r), res in sorted(done.items()):
+            runs[name].append(res)
+        result = ExperimentResult(spec, folder, runs, time.perf_counter() - start, interrupted)
+        result.files = write_reports(result, plot=plot, painter=painter)
     finally:
-        for bar in bars.values():  # in the definition's order
-            bar.close()
-    runs: dict[str, list[RunRecord]] = {c.name: [] for c in spec.configs}
-    for (name, _r), res in sorted(done.items()):
-        runs[name].append(res)
-    result = ExperimentResult(spec, folder, runs, time.perf_counter() - start, interrupted)
-    result.files = write_reports(result, plot=plot)
+        if painter is not None:
+            painter.close()
     return result
 
 
@@ -768,7 +773,9 @@ def config_summary(result: ExperimentResult, config: ConfigSpec) -> dict[str, An
     return out
 
 
-def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
+def write_reports(
+    result: ExperimentResult, *, plot: bool = True, painter: Painter | None = None
+) -> list[Path]:
     """``trials.csv``, ``summary.json``, ``table.md`` and (with matplotlib) ``graph1.png/.svg``."""
     spec = result.spec
     folder = result.out
@@ -805,7 +812,8 @@ def write_reports(result: ExperimentResult, *, plot: bool = True) -> list[Path]:
         recorded = [result.recorded_steps(c.name) for c in spec.configs]
         curves = [np.cumsum(s, axis=1) if s.size else s for s in recorded]
         labels = [f"({c.name}) {c.label}" for c in spec.configs]
-        files.extend(plot_graph(curves, labels, title, folder / "graph1"))
+        draw = painter.plot_graph if painter is not None else plot_graph
+        files.extend(draw(curves, labels, title, folder / "graph1"))
     return files
 
 

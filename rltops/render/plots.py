@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import io
 import math
+import multiprocessing
+import os
+import signal
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -17,7 +20,7 @@ import numpy as np
 
 from rltops.fileio import atomic_write_bytes
 
-__all__ = ["plot_curve", "plot_graph"]
+__all__ = ["Painter", "plot_curve", "plot_graph"]
 
 _STYLES: list[Any] = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
 _GREYS = ["0.0", "0.25", "0.45", "0.6", "0.3", "0.5"]
@@ -103,3 +106,79 @@ def plot_graph(
         atomic_write_bytes(path, _figure_bytes(fig, fmt))
         paths.append(path)
     return paths
+
+
+class Painter:
+    """Draws Graph 1 in a forked child that imports matplotlib while the job runs.
+
+    Importing matplotlib takes longer than drawing (about 0.5 s against 0.4 s
+    here), so a job that will plot starts a painter before its runs: the child
+    imports in the meantime and draws when :meth:`plot_graph` sends it the
+    curves.  The child ignores Ctrl-C (the parent decides), ends when its
+    parent does, and where it cannot start or fails the drawing happens here.
+    """
+
+    def __init__(self) -> None:
+        self._conn: Any = None
+        self._proc: Any = None
+        if "fork" not in multiprocessing.get_all_start_methods():
+            return
+        ctx = multiprocessing.get_context("fork")
+        parent, child = ctx.Pipe()
+        try:
+            proc = ctx.Process(target=_paint, args=(child, os.getpid()), daemon=True)
+            proc.start()
+        except OSError:
+            return
+        child.close()
+        self._conn, self._proc = parent, proc
+
+    def plot_graph(
+        self, cumulatives: Sequence[np.ndarray], labels: Sequence[str], title: str, stem: Path
+    ) -> list[Path]:
+        """:func:`plot_graph`, drawn by the child when it is there."""
+        if self._conn is not None:
+            try:
+                self._conn.send((list(cumulatives), list(labels), title, str(stem)))
+                paths = self._conn.recv()
+                if paths is not None:
+                    return [Path(p) for p in paths]
+            except (OSError, EOFError):
+                pass
+            finally:
+                self.close()
+        return plot_graph(cumulatives, labels, title, stem)
+
+    def close(self) -> None:
+        """End the child (idempotent)."""
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+        if self._proc is not None:
+            self._proc.join(timeout=5)
+            if self._proc.is_alive():
+                self._proc.terminate()
+            self._proc = None
+
+
+def _paint(conn: Any, parent: int) -> None:
+    """The painter's child: import matplotlib, then draw the one request it gets."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _figure_class()
+    try:
+        while not conn.poll(0.5):
+            if os.getppid() != parent:  # the parent is gone: nobody will ask
+                return
+        cumulatives, labels, title, stem = conn.recv()
+        try:
+            paths: list[str] | None = [
+                str(p) for p in plot_graph(cumulatives, labels, title, Path(stem))
+            ]
+        except Exception:  # the parent draws it itself and reports what fails
+            paths = None
+        conn.send(paths)
+    except (EOFError, OSError):
+        return
+    finally:
+        conn.close()

@@ -350,3 +350,19 @@ def test_plots_write_pictures(tmp_path: Path) -> None:
     paths = plot_graph([cum, np.zeros((0,))], ["a", "b"], "t", tmp_path / "g")
     assert [p.name for p in paths] == ["g.png", "g.svg"]
     assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_painter_draws_in_its_child_what_plot_graph_draws(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib")
+    from rltops.render.plots import Painter, plot_graph
+
+    rng = np.random.default_rng(0)
+    curves = [np.cumsum(rng.integers(10, 90, (3, 50)), axis=1) for _ in range(2)]
+    direct = plot_graph(curves, ["a", "b"], "t", tmp_path / "direct")
+    painter = Painter()
+    child = painter._proc
+    painted = painter.plot_graph(curves, ["a", "b"], "t", tmp_path / "painted")
+    assert [p.name for p in painted] == ["painted.png", "painted.svg"]
+    assert painted[0].read_bytes() == direct[0].read_bytes()
+    assert child is None or not child.is_alive()  # the child ends once it has drawn
+    painter.close()
