@@ -3,10 +3,40 @@
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import ctypes.util
 import os
 import stat
+import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
+
+
+def _mode(target: Path) -> int:
+    try:
+        return stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
+def _write_temporary(target: Path, data: bytes, *, sync: bool) -> str:
+    """``data`` in a new temporary file beside ``target`` (flushed to disk with ``sync``)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        os.fchmod(fd, _mode(target))
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            if sync:
+                os.fsync(handle.fileno())
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return tmp
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
@@ -16,24 +46,65 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _write_temporary(target, data, sync=True)
     try:
-        mode = stat.S_IMODE(os.stat(target).st_mode)
-    except FileNotFoundError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        os.fchmod(fd, mode)
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _syncfs() -> object:
+    """Linux's ``syncfs(fd)`` (flush one file system), or None where there is none."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        return libc.syncfs
+    except (OSError, AttributeError):
+        return None
+
+
+_SYNCFS = _syncfs()
+
+
+def atomic_write_files(files: Mapping[Path, bytes]) -> None:
+    """Write several files as :func:`atomic_write_bytes` does, flushing them all at once.
+
+    Every file goes to a temporary beside it; then one ``syncfs`` flushes them
+    all (where Linux offers it; elsewhere each is ``fsync``-ed), and only then
+    is each renamed over its target.  A crash leaves every target complete, old
+    or new, at the cost of one flush instead of one per file.
+    """
+    written: list[tuple[str, Path]] = []
+    try:
+        for target, data in files.items():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            written.append((_write_temporary(target, data, sync=_SYNCFS is None), target))
+        if _SYNCFS is not None and written:
+            fd = os.open(written[0][0], os.O_RDONLY)
+            try:
+                if _SYNCFS(fd) != 0:  # type: ignore[operator]
+                    for tmp, _target in written:
+                        _fsync_path(tmp)
+            finally:
+                os.close(fd)
+        for tmp, target in written:
+            os.replace(tmp, target)
+    except BaseException:
+        for tmp, _target in written:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+        raise
+
+
+def _fsync_path(path: str) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:

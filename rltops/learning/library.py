@@ -7,8 +7,9 @@ Layout of a library folder::
                       file name and the file's SHA-256
     go02.npz          array ``q``, float64, shape (n_states, n_actions)
 
-Every file is written atomically and the manifest last, so a library folder is
-always a complete older or a complete newer library.  Loading never unpickles
+Every file is written atomically (the modules flushed to disk together, with
+one ``syncfs`` where Linux offers it) and the manifest last, so a library
+folder is always a complete older or a complete newer library.  Loading never unpickles
 (``allow_pickle=False``) and every damaged file is an error naming it: a
 silently zeroed table would look like an unlearnt behaviour.
 """
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import RltopsError
-from rltops.fileio import atomic_write_bytes, atomic_write_text
+from rltops.fileio import atomic_write_files, atomic_write_text
 from rltops.learning.qmodule import DEFAULT_EPSILON, ModuleSignature, QModule
 
 __all__ = [
@@ -175,6 +176,7 @@ class QLibrary:
             raise QLibraryError(f"cannot create Q-library folder {folder}: {exc}") from None
         taken: set[str] = {MANIFEST}
         entries: list[dict[str, Any]] = []
+        files: dict[Path, bytes] = {}
         try:
             for name in sorted(self._modules):
                 module = self._modules[name]
@@ -182,7 +184,7 @@ class QLibrary:
                 assert sig is not None
                 data = _npz_bytes(module.to_array())
                 file = _file_name(sig.top, taken)
-                atomic_write_bytes(folder / file, data)
+                files[folder / file] = data
                 entries.append(
                     {
                         "top": sig.top,
@@ -197,6 +199,7 @@ class QLibrary:
                         "sha256": hashlib.sha256(data).hexdigest(),
                     }
                 )
+            atomic_write_files(files)  # every module on disk before the manifest names it
             manifest = {"format": FORMAT, "version": FORMAT_VERSION, "modules": entries}
             path = folder / MANIFEST
             atomic_write_text(path, json.dumps(manifest, indent=2) + "\n")
