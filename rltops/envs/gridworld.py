@@ -9,6 +9,7 @@ planner sees only ``room(r)``.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,48 @@ _MOVES: tuple[tuple[int, int], ...] = ((0, -1), (0, 1), (1, 0), (-1, 0))
 _ARROWS = {(0, -1): "^", (0, 1): "v", (1, 0): ">", (-1, 0): "<"}
 
 
+@dataclass(frozen=True, eq=False)
+class _Built:
+    """What a layout and a predicate determine, shared by every world built from them."""
+
+    cells: tuple[tuple[int, int], ...]
+    index: dict[tuple[int, int], int]
+    room_of: tuple[int, ...]
+    rooms: tuple[int, ...]
+    next_state: tuple[int, ...]
+    atoms: tuple[frozenset[Atom], ...]
+    starts: dict[tuple[Literal, ...] | None, tuple[int, ...]] = field(default_factory=dict)
+    distances: dict[tuple[int, ...], tuple[int, ...]] = field(default_factory=dict)
+
+
+_BUILT: dict[tuple[str, str, frozenset[Atom]], _Built] = {}
+
+
+def _built(lay: Layout, predicate: str, facts: frozenset[Atom]) -> _Built:
+    """The cells, successor table and atoms of a layout (built once per process and layout)."""
+    key = (lay.fingerprint, predicate, facts)
+    found = _BUILT.get(key)
+    if found is not None:
+        return found
+    cells: list[tuple[int, int]] = []
+    index: dict[tuple[int, int], int] = {}
+    for y in range(lay.height):
+        for x in range(lay.width):
+            if not lay.is_wall(x, y):
+                index[(x, y)] = len(cells)
+                cells.append((x, y))
+    room_of = tuple(lay.room(x, y) for x, y in cells)
+    rooms = tuple(sorted(set(room_of)))
+    table: list[int] = []
+    for s, (x, y) in enumerate(cells):
+        for dx, dy in _MOVES:
+            table.append(index.get((x + dx, y + dy), s))
+    by_room = {r: frozenset({Atom(predicate, (str(r),))}) for r in rooms}
+    atoms = tuple(by_room[r] for r in room_of)
+    found = _BUILT[key] = _Built(tuple(cells), index, room_of, rooms, tuple(table), atoms)
+    return found
+
+
 class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
     """A deterministic grid: each move succeeds unless a wall (or the edge) is in the way."""
 
@@ -50,26 +93,15 @@ class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
         self.layout = layout
         self.predicate = predicate
         self._facts = facts
-        lay = self.layout
-        cells: list[tuple[int, int]] = []
-        index: dict[tuple[int, int], int] = {}
-        for y in range(lay.height):
-            for x in range(lay.width):
-                if not lay.is_wall(x, y):
-                    index[(x, y)] = len(cells)
-                    cells.append((x, y))
-        self._cells = tuple(cells)
-        self._index = index
-        self.room_of: tuple[int, ...] = tuple(lay.room(x, y) for x, y in cells)
-        self.rooms: tuple[int, ...] = tuple(sorted(set(self.room_of)))
-        table: list[int] = []
-        for s, (x, y) in enumerate(cells):
-            for dx, dy in _MOVES:
-                table.append(index.get((x + dx, y + dy), s))
-        self._next: tuple[int, ...] = tuple(table)
-        by_room = {r: frozenset({Atom(predicate, (str(r),))}) for r in self.rooms}
-        self._atoms: tuple[frozenset[Atom], ...] = tuple(by_room[r] for r in self.room_of)
-        self._starts: dict[tuple[Literal, ...] | None, tuple[int, ...]] = {}
+        built = _built(layout, predicate, facts)
+        self._cells = built.cells
+        self._index = built.index
+        self.room_of: tuple[int, ...] = built.room_of
+        self.rooms: tuple[int, ...] = built.rooms
+        self._next: tuple[int, ...] = built.next_state
+        self._atoms: tuple[frozenset[Atom], ...] = built.atoms
+        self._starts = built.starts
+        self._distances = built.distances
         self._rng = rng if rng is not None else np.random.default_rng()
         self._state = 0
 
@@ -181,7 +213,11 @@ class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
 
     def distances_to(self, targets: Iterable[int]) -> list[int]:
         """Fewest moves from every state to any target (0 on a target, -1 if unreachable)."""
-        return bfs_distances(self._next, 4, targets)
+        key = tuple(sorted(set(targets)))
+        found = self._distances.get(key)
+        if found is None:
+            found = self._distances[key] = tuple(bfs_distances(self._next, 4, key))
+        return list(found)
 
     def distances_to_room(self, room: int) -> list[int]:
         """BFS distance to the nearest cell of ``room``: the optimum a learner is measured by."""

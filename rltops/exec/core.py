@@ -151,7 +151,8 @@ class TRPolicy:
     Codes follow the kernel: a TOP's index, :data:`~rltops.exec.kernel.GOAL`
     (the root holds), or :data:`~rltops.exec.kernel.UNKNOWN` (not covered yet:
     the kernel asks, and :meth:`resolve` grows the tree).  Without a tree
-    (monolithic) the one module runs everywhere outside the goal.
+    (monolithic) the one module runs everywhere outside the goal.  Codes are
+    worked out once per high-level state and copied to its low-level states.
     """
 
     def __init__(
@@ -162,6 +163,9 @@ class TRPolicy:
         self._index = {t.name: i for i, t in enumerate(tops)}
         self.active = Buffer("q", n_states, fill=K.UNKNOWN)
         self._codes: dict[frozenset[Atom], int] = {}
+        self._ids: dict[frozenset[Atom], int] = {}
+        self._distinct: list[frozenset[Atom]] = []
+        self._state_id = np.full(n_states, -1, dtype=np.int64)
         self.growths = 0
         """How often a trial met a state the tree did not cover and the tree grew."""
 
@@ -185,9 +189,28 @@ class TRPolicy:
             self._codes[atoms] = got
         return got
 
+    def _id(self, atoms: frozenset[Atom]) -> int:
+        found = self._ids.get(atoms)
+        if found is None:
+            found = self._ids[atoms] = len(self._distinct)
+            self._distinct.append(atoms)
+        return found
+
     def see(self, s: int, atoms: frozenset[Atom]) -> None:
         """Fill state ``s``'s entry."""
+        self._state_id[s] = self._id(atoms)
         self.active.py[s] = self.code(atoms)
+
+    def see_many(self, which: np.ndarray, distinct: Sequence[frozenset[Atom]]) -> None:
+        """Fill every entry at once: state ``s`` has the atoms ``distinct[which[s]]``."""
+        ids = np.asarray([self._id(a) for a in distinct], dtype=np.int64)
+        self._state_id[: len(which)] = ids[which]
+        self._refresh()
+
+    def _refresh(self) -> None:
+        seen = self._state_id >= 0
+        codes = np.asarray([self.code(a) for a in self._distinct], dtype=np.int64)
+        self.active.np[seen] = codes[self._state_id[seen]]
 
     def resolve(self, s: int) -> None:
         """State ``s`` is not covered: grow the tree to cover it and refresh every entry."""
@@ -206,11 +229,7 @@ class TRPolicy:
             self._codes.clear()  # a grown tree may offer shallower nodes to states seen before
         code = self.code(atoms)
         self._codes[atoms] = K.UNCOVERED_STATE if code == K.UNKNOWN else code
-        seen = self.tables.seen
-        table = self.active.py
-        for t, t_atoms in enumerate(self.tables.atoms):
-            if seen[t] and t_atoms is not None:
-                table[t] = self.code(t_atoms)
+        self._refresh()
 
 
 @dataclass(frozen=True)
@@ -279,8 +298,7 @@ class Loop:
         which = np.fromiter((ids.setdefault(a, len(ids)) for a in atoms), np.int64, len(atoms))
         distinct = list(ids)
         self.tables.see_many(atoms, which, distinct)
-        codes = np.asarray([self.policy.code(a) for a in distinct], dtype=np.int64)
-        self.policy.active.np[:] = codes[which]
+        self.policy.see_many(which, distinct)
 
     def observe(self, observation: Any) -> int:
         """The state index of an observation, its rows filled."""
