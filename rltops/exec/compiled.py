@@ -2,22 +2,21 @@
 
 Nothing here is an algorithm.  Importing this module registers the learners'
 rules (:mod:`rltops.learning.rules`) and the loop (:mod:`rltops.exec.kernel`)
-with numba and defines :func:`entry`, which views every argument as a raw
+with numba and defines :func:`_entry`, which views every argument as a raw
 array and calls :func:`rltops.exec.kernel.run_batch`.  Raw views carry no
 reference count: numba would otherwise count references to every array each
 helper call passes, at a few calls per step, which costs more than the
 learning itself (measured: 31 → 11 ns per Q-learning step, 81 → 19 for C-Trace).
 
-The machine code is cached on disk (numba's ``cache=True``) in a folder named
-by a digest of the three source files, because numba only notices edits to
-the file of the function it compiles: ``$NUMBA_CACHE_DIR/rltops-kernel-<digest>``,
-or ``~/.cache/rltops/kernel-<digest>`` (``$XDG_CACHE_HOME`` honoured) when that
-variable is unset.  A second process loads the code instead of compiling it.
+:func:`build` compiles ``_entry`` ahead of time (numba's ``pycc``) into an
+extension module in :func:`rltops.exec.native.cache_dir`, which later
+processes load without importing numba.  Where that cannot be done (no C
+compiler to link it), :func:`jit_entry` compiles it just in time instead,
+cached by numba in the same folder.
 """
 
 from __future__ import annotations
 
-import hashlib
 import os
 import time
 import warnings
@@ -35,22 +34,7 @@ from numba.extending import intrinsic, register_jitable
 from rltops.exec import kernel as loop
 from rltops.learning import rules
 
-__all__ = ["cache_dir", "compile_kernel", "entry"]
-
-
-def cache_dir() -> Path:
-    """Where the compiled kernel is cached: one folder per version of its sources."""
-    digest = hashlib.sha256()
-    for module in (rules, loop):
-        digest.update(Path(str(module.__file__)).read_bytes())
-    digest.update(Path(__file__).read_bytes())
-    digest.update(numba.__version__.encode())
-    name = f"kernel-{digest.hexdigest()[:16]}"
-    user = os.environ.get("NUMBA_CACHE_DIR")
-    if user:
-        return Path(user) / f"rltops-{name}"
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "rltops" / name
+__all__ = ["build", "compile_kernel", "jit_entry"]
 
 
 for _fn in (*rules.JITTABLE, *loop.JITTABLE):
@@ -120,7 +104,44 @@ def _entry(
     )  # fmt: skip
 
 
-def _compile() -> Callable[..., int]:
+_KINDS = ["i8", "i8", "i8", "i8", "f8", "i8", "i1", "i8", "i1", "i1", "i8", "i1", "i1", "i8", "i8", "i8", "i8", "i8", "f8", "f8", "i8"]
+_SIGNATURE = "i8(i8, " + ", ".join(f"{kind}[::1]" for kind in _KINDS) + ")"
+"""``_entry``'s one signature: the number of trials, then the arrays as ``run_batch`` takes them."""
+
+
+def build() -> Path:
+    """Compile the kernel ahead of time into :func:`rltops.exec.native.module_path`.
+
+    Built in a temporary folder and renamed into place, so processes building
+    at once (test workers) never load a half-written module.
+    """
+    import tempfile
+
+    from rltops.exec.native import MODULE, module_path
+
+    target = module_path()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pycc's pending deprecation, numba's IR notes
+        from numba.pycc import CC
+
+        with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
+            cc = CC(MODULE)
+            cc.output_dir = tmp
+            cc.verbose = False
+            cc.export("entry", _SIGNATURE)(_entry)
+            cc.compile()
+            built = [p for p in Path(tmp).iterdir() if p.name.startswith(MODULE + ".")]
+            if not built:
+                raise RuntimeError("numba's pycc wrote no module")
+            os.replace(built[0], target)
+    return target
+
+
+def jit_entry() -> Callable[..., int]:
+    """``_entry`` compiled just in time (cached by numba), where no module can be built."""
+    from rltops.exec.native import cache_dir
+
     saved = numba.config.CACHE_DIR
     try:
         numba.config.CACHE_DIR = str(cache_dir())
@@ -129,24 +150,22 @@ def _compile() -> Callable[..., int]:
         compiled = njit(nogil=True)(_entry)
     finally:
         numba.config.CACHE_DIR = saved
-    return compiled
-
-
-entry: Callable[..., int] = _compile()
-"""The compiled entry point the engine calls (arguments as for ``run_batch``)."""
-
-
-def compile_kernel() -> float:
-    """Compile (or load from the cache) the kernel for the array types the engine uses; seconds."""
-    start = time.perf_counter()
-    i64 = np.zeros(32, dtype=np.int64)
-    i8 = np.zeros(4, dtype=np.int8)
-    f64 = np.zeros(4, dtype=np.float64)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaWarning)
+        i64, i8, f64 = (np.zeros(32, dtype=d) for d in (np.int64, np.int8, np.float64))
         # the signature the engine calls with; no trials, so the call returns at once
-        entry(
+        compiled(
             0, i64, i64, i64, i64, f64, i64, i8, i64, i8, i8, i64, i8, i8, i64, i64, i64, i64,
             i64, f64, f64, i64,
         )  # fmt: skip
+    return compiled
+
+
+def compile_kernel() -> float:
+    """Build the kernel module (or compile just in time where it cannot be built); seconds."""
+    start = time.perf_counter()
+    try:
+        build()
+    except Exception:  # no C compiler, or pycc gone from numba: the just-in-time path
+        jit_entry()
     return time.perf_counter() - start

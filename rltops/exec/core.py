@@ -94,13 +94,24 @@ def preload(engines: Iterable[Engine]) -> None:
 
 
 def _compiled_entry() -> Any:
-    """The compiled kernel, compiled (or loaded from its cache) on first use."""
+    """The compiled kernel: the built module (built on first use on this machine), or
+    numba's just-in-time compilation where no module can be built."""
     global _COMPILED
     if _COMPILED is None:
-        from rltops.exec import compiled
+        from rltops.exec import native
 
-        compiled.compile_kernel()
-        _COMPILED = compiled.entry
+        entry = native.load_built()
+        if entry is None:
+            from rltops.exec import compiled
+
+            try:
+                compiled.build()
+                entry = native.load_built()
+            except Exception:  # no C compiler, or pycc gone from numba
+                entry = None
+            if entry is None:
+                entry = compiled.jit_entry()
+        _COMPILED = entry
     return _COMPILED
 
 
