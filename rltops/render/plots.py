@@ -69,7 +69,7 @@ def plot_curve(cumulative: np.ndarray, label: str, title: str, path: Path) -> Pa
     ax.set_title(title)
     ax.grid(True, color="0.9")
     ax.legend(frameon=False)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.13, right=0.97, top=0.92, bottom=0.12)  # no tight_layout: a draw
     atomic_write_bytes(path, _figure_bytes(fig, "png"))
     return path
 
@@ -99,7 +99,7 @@ def plot_graph(
     ax.set_title(title, fontsize=10)
     ax.grid(True, color="0.92")
     ax.legend(frameon=False, loc="upper left")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.12, right=0.97, top=0.88, bottom=0.11)  # no tight_layout: a draw
     paths = []
     for fmt in ("png", "svg"):
         path = stem.with_suffix(f".{fmt}")
