@@ -17,6 +17,11 @@ from rltops.envs.base import (
     TabularEnv,
     TextPicture,
     condition_holds,
+    is_episodic,
+    is_tabular,
+    knows_distances,
+    samples_starts,
+    settable,
 )
 from rltops.envs.gridworld import ACTIONS, Gridworld
 from rltops.envs.layout import Layout, LayoutError, load_layout, packaged_layouts, parse_layout
@@ -50,10 +55,15 @@ __all__ = [
     "binding_error",
     "condition_holds",
     "environment_factory",
+    "is_episodic",
+    "is_tabular",
+    "knows_distances",
     "load_layout",
     "make_environment",
     "packaged_layouts",
     "parse_layout",
     "register_environment",
+    "samples_starts",
+    "settable",
     "unregister_environment",
 ]

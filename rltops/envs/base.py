@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Iterable, Sequence
-from typing import Protocol, TypeVar, runtime_checkable
+from typing import Any, Protocol, TypeGuard, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -29,6 +29,11 @@ __all__ = [
     "TextPicture",
     "bfs_distances",
     "condition_holds",
+    "is_episodic",
+    "is_tabular",
+    "knows_distances",
+    "samples_starts",
+    "settable",
 ]
 
 ObsT = TypeVar("ObsT")
@@ -150,6 +155,48 @@ class TextPicture(Protocol):
     def render(self, path: Sequence[int] = ()) -> str:
         """The picture, with ``path`` (a sequence of states) drawn on it."""
         ...
+
+
+_OFFERS: dict[tuple[type, type], bool] = {}
+
+
+def _offers(env: object, capability: type) -> bool:
+    """``isinstance(env, capability)`` for the protocols above, decided once per class.
+
+    A protocol check inspects every member (about 0.1 ms); executors ask at
+    every start, so the answer is kept per (class, protocol).  An environment
+    class offers a capability for all its instances or for none.
+    """
+    key = (type(env), capability)
+    found = _OFFERS.get(key)
+    if found is None:
+        found = _OFFERS[key] = isinstance(env, capability)
+    return found
+
+
+def is_tabular(env: object) -> TypeGuard[TabularEnv[Any]]:
+    """Whether ``env`` is a :class:`TabularEnv` (cached per class)."""
+    return _offers(env, TabularEnv)
+
+
+def is_episodic(env: object) -> TypeGuard[Episodic]:
+    """Whether ``env`` is :class:`Episodic` (cached per class)."""
+    return _offers(env, Episodic)
+
+
+def samples_starts(env: object) -> TypeGuard[SamplesStarts]:
+    """Whether ``env`` offers :class:`SamplesStarts` (cached per class)."""
+    return _offers(env, SamplesStarts)
+
+
+def knows_distances(env: object) -> TypeGuard[KnowsDistances]:
+    """Whether ``env`` offers :class:`KnowsDistances` (cached per class)."""
+    return _offers(env, KnowsDistances)
+
+
+def settable(env: object) -> TypeGuard[SettableState]:
+    """Whether ``env`` offers :class:`SettableState` (cached per class)."""
+    return _offers(env, SettableState)
 
 
 def bfs_distances(

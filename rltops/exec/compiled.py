@@ -104,7 +104,29 @@ def _entry(
     )  # fmt: skip
 
 
-_KINDS = ["i8", "i8", "i8", "i8", "f8", "i8", "i1", "i8", "i1", "i1", "i8", "i1", "i1", "i8", "i8", "i8", "i8", "i8", "f8", "f8", "i8"]
+_KINDS = [
+    "i8",
+    "i8",
+    "i8",
+    "i8",
+    "f8",
+    "i8",
+    "i1",
+    "i8",
+    "i1",
+    "i1",
+    "i8",
+    "i1",
+    "i1",
+    "i8",
+    "i8",
+    "i8",
+    "i8",
+    "i8",
+    "f8",
+    "f8",
+    "i8",
+]
 _SIGNATURE = "i8(i8, " + ", ".join(f"{kind}[::1]" for kind in _KINDS) + ")"
 """``_entry``'s one signature: the number of trials, then the arrays as ``run_batch`` takes them."""
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import Env, Episodic, TabularEnv
+from rltops.envs import Env, is_episodic, is_tabular
 from rltops.errors import RltopsError, UsageError
 from rltops.exec import kernel as K
 from rltops.learning.arrays import Buffer, LearnerArrays
@@ -76,7 +76,7 @@ def resolve_engine(engine: Engine, env: Env[Any]) -> Engine:
     if engine is Engine.PYTHON:
         return engine
     reason = compiled_unavailable()
-    if not isinstance(env, TabularEnv):
+    if not is_tabular(env):
         reason = f"{type(env).__name__} offers no transition table (it is not a TabularEnv)"
     if engine is Engine.COMPILED and reason is not None:
         raise UsageError(f"the compiled engine cannot run here: {reason}; use --engine python")
@@ -271,14 +271,14 @@ class Loop:
         self.policy = policy
         self.learners = learners
         self.engine = resolve_engine(engine, env)
-        self.tabular = isinstance(env, TabularEnv)
+        self.tabular = is_tabular(env)
         n_mod = tables.n_modules
         n_states = env.n_states
         self.n_modules = n_mod
         self.n_states = n_states
         self.n_actions = len(env.actions)
-        table = Buffer("q", len(env.next_state) if isinstance(env, TabularEnv) else 1)
-        if isinstance(env, TabularEnv):
+        table = Buffer("q", len(env.next_state) if is_tabular(env) else 1)
+        if is_tabular(env):
             table.np[:] = np.asarray(env.next_state, dtype=np.int64)
         self.table = table
         self.policy_actions = Buffer("q", n_mod * n_states, fill=-1)
@@ -303,7 +303,7 @@ class Loop:
     def see_all(self) -> None:
         """A tabular world: fill every state's rows now, one evaluation per high-level state."""
         env = self.env
-        assert isinstance(env, TabularEnv)
+        assert is_tabular(env)
         atoms = [env.state_atoms(s) for s in range(self.n_states)]
         ids: dict[frozenset[Atom], int] = {}
         which = np.fromiter((ids.setdefault(a, len(ids)) for a in atoms), np.int64, len(atoms))
@@ -375,7 +375,7 @@ class Loop:
         tail = [getattr(self.learners.floats, view), getattr(self.learners.ints, view)]
         run = self._run
         env = self.env
-        episodic = not tabular and isinstance(env, Episodic)
+        episodic = not tabular and is_episodic(env)
         obs = stepped
         stp = st.py
         while True:

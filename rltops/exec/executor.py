@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import Env, KnowsDistances, SamplesStarts, SettableState, TabularEnv
+from rltops.envs import Env, is_tabular, knows_distances, samples_starts, settable
 from rltops.errors import UsageError
 from rltops.exec import kernel as K
 from rltops.exec.core import (
@@ -281,7 +281,7 @@ class PlanExecutor:
             else:
                 found.adopt(self._arrays.table(k))
                 self._saved[k] = found
-        if isinstance(env, TabularEnv):
+        if is_tabular(env):
             self._loop.see_all()
         if cfg.concurrent:
             for k in range(len(self.tops)):
@@ -323,7 +323,7 @@ class PlanExecutor:
         """One trial from a random start outside the goal (or from ``start``) until the goal holds."""
         env = self.env
         if start is not None:
-            if not isinstance(env, TabularEnv) or not isinstance(env, SettableState):
+            if not is_tabular(env) or not settable(env):
                 raise UsageError("a fixed start state needs a tabular environment with set_state")
             env.set_state(start)
             rows = self._loop.batch(
@@ -349,9 +349,9 @@ class PlanExecutor:
         """
         env = self.env
         cap = self.config.step_cap
-        if isinstance(env, TabularEnv):
+        if is_tabular(env):
             goal = self.goal.condition
-            if isinstance(env, SamplesStarts):
+            if samples_starts(env):
                 starts = list(env.sample_starts(self._reset_rng, n, goal))
             else:
                 starts = [env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)]
@@ -420,7 +420,7 @@ class PlanExecutor:
     def _see_state(self, s: int) -> None:
         if not self._tables.seen[s]:
             env = self.env
-            if not isinstance(env, TabularEnv):
+            if not is_tabular(env):
                 raise UsageError(f"state {s} has not been seen; a tabular environment can tell")
             self._loop.see(s, env.state_atoms(s))
 
@@ -472,7 +472,7 @@ class PlanExecutor:
         state repeats.
         """
         env = self.env
-        if not isinstance(env, TabularEnv):
+        if not is_tabular(env):
             raise UsageError("greedy evaluation from a given state needs a tabular environment")
         limit = env.n_states if max_steps is None else max_steps
         options = self._options(ties, record=True, stop_on_repeat=ties == "first")
@@ -493,7 +493,7 @@ class PlanExecutor:
         """The greedy path length from each start (−1 where it does not reach the goal),
         all in one call to the loop: what a run's greedy evaluation costs."""
         env = self.env
-        if not isinstance(env, TabularEnv):
+        if not is_tabular(env):
             raise UsageError("greedy evaluation from a given state needs a tabular environment")
         options = self._options("random", record=False, stop_on_repeat=False)
         zero = [0.0] * len(self.tops)
@@ -548,9 +548,10 @@ class PlanExecutor:
         """Every state's shortest distance to the goal (−1: unreachable), when the environment
         can tell (a tabular one with ``distances_to``); else None."""
         env = self.env
-        if not isinstance(env, TabularEnv) or not isinstance(env, KnowsDistances):
+        if not is_tabular(env) or not knows_distances(env):
             return None
-        return list(env.distances_to([s for s in range(env.n_states) if self.goal_holds(s)]))
+        goal = [s for s in range(self.env.n_states) if self.goal_holds(s)]
+        return list(env.distances_to(goal))
 
     def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:
         """The active TOP's name and its greedy action for ``observation``; None at the goal."""
