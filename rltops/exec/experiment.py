@@ -657,16 +657,31 @@ def run_experiment(
     painter = Painter() if plot else None  # imports matplotlib while the runs go
     try:
         try:
-            for wave in _order(spec.configs):
-                todo = [
-                    _Job(domain, spec.name, c, r, spec.seed, str(folder))
-                    for c in wave
-                    for r in range(spec.runs)
-                    if (c.name, r) not in done
+            _order(spec.configs)  # refuses cycles
+            dependants: dict[str, list[ConfigSpec]] = {}
+            for c in spec.configs:
+                if c.start_from is not None:
+                    dependants.setdefault(c.start_from, []).append(c)
+
+            def job(c: ConfigSpec, r: int) -> _Job:
+                return _Job(domain, spec.name, c, r, spec.seed, str(folder))
+
+            def ready(c: ConfigSpec, r: int) -> bool:
+                return (c.name, r) not in done and (
+                    c.start_from is None or (c.start_from, r) in done
+                )
+
+            def follow_up(res: RunRecord) -> list[_Job]:
+                # the runs that start from this one's Q-library can go now
+                return [
+                    job(c, res.run) for c in dependants.get(res.config, []) if ready(c, res.run)
                 ]
-                if run_jobs(_run_job, todo, workers=workers, on_done=finished).interrupted:
-                    interrupted = True
-                    break
+
+            todo = [job(c, r) for r in range(spec.runs) for c in spec.configs if ready(c, r)]
+            outcome = run_jobs(
+                _run_job, todo, workers=workers, on_done=finished, follow_up=follow_up
+            )
+            interrupted = outcome.interrupted
         finally:
             for bar in bars.values():  # in the definition's order
                 bar.close()

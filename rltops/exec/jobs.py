@@ -162,8 +162,13 @@ def run_jobs(
     workers: int = 1,
     on_done: Callable[[R], None] | None = None,
     on_tick: Tick | None = None,
+    follow_up: Callable[[R], Sequence[J]] | None = None,
 ) -> Outcome[R]:
     """Run ``fn(job, tick)`` for every job; ``on_done(result)`` as each finishes.
+
+    ``follow_up(result)`` names jobs that can start once that one has finished
+    (an experiment's configuration that starts from another's run): they join
+    the queue then, so no worker waits for a whole wave.
 
     ``workers=1`` (or a single job) runs them here, one after the other, and
     ``tick`` is ``on_tick``; otherwise up to ``workers`` processes run them
@@ -182,18 +187,26 @@ def run_jobs(
     tick = on_tick or _no_tick
     with sigterm_as_interrupt():
         try:
-            if workers <= 1 or len(jobs) <= 1:
-                for job in jobs:
-                    finished(fn(job, tick))
+            if workers <= 1:
+                queue = list(jobs)
+                while queue:
+                    res = fn(queue.pop(0), tick)
+                    finished(res)
+                    if follow_up is not None:
+                        queue.extend(follow_up(res))
             else:
-                _in_pool(fn, jobs, min(workers, len(jobs)), finished)
+                _in_pool(fn, jobs, workers, finished, follow_up)
         except KeyboardInterrupt:
             return Outcome(tuple(results), interrupted=True)
     return Outcome(tuple(results))
 
 
 def _in_pool(
-    fn: Callable[[J, Tick], R], jobs: Sequence[J], workers: int, finished: Callable[[R], None]
+    fn: Callable[[J, Tick], R],
+    jobs: Sequence[J],
+    workers: int,
+    finished: Callable[[R], None],
+    follow_up: Callable[[R], Sequence[J]] | None,
 ) -> None:
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=_context(), initializer=_worker_init)
     try:
@@ -201,7 +214,10 @@ def _in_pool(
         while pending:
             ready, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in ready:
-                finished(fut.result())
+                res = fut.result()
+                finished(res)
+                if follow_up is not None:
+                    pending |= {pool.submit(_call, fn, job) for job in follow_up(res)}
     except BaseException:
         stop_pool(pool)
         raise
