@@ -20,6 +20,7 @@ from rltops.model import Atom, Literal, condition_holds
 __all__ = [
     "Env",
     "Episodic",
+    "IndexesHighLevel",
     "KnowsDistances",
     "ObsT",
     "SamplesStarts",
@@ -29,6 +30,7 @@ __all__ = [
     "TextPicture",
     "bfs_distances",
     "condition_holds",
+    "indexes_high_level",
     "is_episodic",
     "is_tabular",
     "knows_distances",
@@ -140,6 +142,15 @@ class SamplesStarts(Protocol):
 
 
 @runtime_checkable
+class IndexesHighLevel(Protocol):
+    """A tabular world that groups its states by high-level state (built once, shared)."""
+
+    def high_level_index(self) -> tuple[Sequence[int], Sequence[frozenset[Atom]]]:
+        """``(which, distinct)``: state ``s`` has the atoms ``distinct[which[s]]``."""
+        ...
+
+
+@runtime_checkable
 class KnowsDistances(Protocol):
     """A tabular world that knows its shortest distances: the optimum greedy paths are measured by."""
 
@@ -187,6 +198,11 @@ def is_episodic(env: object) -> TypeGuard[Episodic]:
 def samples_starts(env: object) -> TypeGuard[SamplesStarts]:
     """Whether ``env`` offers :class:`SamplesStarts` (cached per class)."""
     return _offers(env, SamplesStarts)
+
+
+def indexes_high_level(env: object) -> TypeGuard[IndexesHighLevel]:
+    """Whether ``env`` offers :class:`IndexesHighLevel` (cached per class)."""
+    return _offers(env, IndexesHighLevel)
 
 
 def knows_distances(env: object) -> TypeGuard[KnowsDistances]:

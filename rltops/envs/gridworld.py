@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from rltops.envs.base import (
+    IndexesHighLevel,
     KnowsDistances,
     SamplesStarts,
     Seed,
@@ -44,6 +45,8 @@ class _Built:
     rooms: tuple[int, ...]
     next_state: tuple[int, ...]
     atoms: tuple[frozenset[Atom], ...]
+    which: tuple[int, ...]
+    distinct: tuple[frozenset[Atom], ...]
     starts: dict[tuple[Literal, ...] | None, tuple[int, ...]] = field(default_factory=dict)
     distances: dict[tuple[int, ...], tuple[int, ...]] = field(default_factory=dict)
 
@@ -72,11 +75,15 @@ def _built(lay: Layout, predicate: str, facts: frozenset[Atom]) -> _Built:
             table.append(index.get((x + dx, y + dy), s))
     by_room = {r: frozenset({Atom(predicate, (str(r),))}) for r in rooms}
     atoms = tuple(by_room[r] for r in room_of)
-    found = _BUILT[key] = _Built(tuple(cells), index, room_of, rooms, tuple(table), atoms)
+    distinct = tuple(by_room[r] for r in rooms)
+    which = tuple(rooms.index(r) for r in room_of)
+    found = _BUILT[key] = _Built(
+        tuple(cells), index, room_of, rooms, tuple(table), atoms, which, distinct
+    )
     return found
 
 
-class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
+class Gridworld(SettableState, SamplesStarts, IndexesHighLevel, KnowsDistances, TextPicture):
     """A deterministic grid: each move succeeds unless a wall (or the edge) is in the way."""
 
     def __init__(
@@ -102,6 +109,7 @@ class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
         self._atoms: tuple[frozenset[Atom], ...] = built.atoms
         self._starts = built.starts
         self._distances = built.distances
+        self._built = built
         self._rng = rng if rng is not None else np.random.default_rng()
         self._state = 0
 
@@ -163,6 +171,10 @@ class Gridworld(SettableState, SamplesStarts, KnowsDistances, TextPicture):
 
     def state_atoms(self, state: int) -> frozenset[Atom]:
         return self._atoms[state]
+
+    def high_level_index(self) -> tuple[tuple[int, ...], tuple[frozenset[Atom], ...]]:
+        """Which room each cell is in, and the rooms' atoms: ``(which, distinct)``."""
+        return self._built.which, self._built.distinct
 
     def start_states(self, avoid: Sequence[Literal] | None = None) -> tuple[int, ...]:
         key = None if avoid is None else tuple(avoid)

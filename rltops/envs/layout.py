@@ -7,6 +7,7 @@ reported as diagnostics inside the layout file, so the caret points at the cell.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from dataclasses import dataclass
 from importlib import resources
@@ -69,6 +70,7 @@ def _diag(path: str, line: int, column: int, width: int, message: str, text: str
     return Diagnostic(Span(path, line, column, line, column + width), message, text)
 
 
+@functools.lru_cache(maxsize=64)
 def parse_layout(text: str, *, name: str = "<string>", path: str | None = None) -> Layout:
     """Parse layout text; surrounding blank lines and trailing spaces are ignored."""
     where = path if path is not None else name

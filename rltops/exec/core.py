@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import Env, is_episodic, is_tabular
+from rltops.envs import Env, indexes_high_level, is_episodic, is_tabular
 from rltops.errors import RltopsError, UsageError
 from rltops.exec import kernel as K
 from rltops.learning.arrays import Buffer, LearnerArrays
@@ -303,11 +303,17 @@ class Loop:
     def see_all(self) -> None:
         """A tabular world: fill every state's rows now, one evaluation per high-level state."""
         env = self.env
-        assert is_tabular(env)
-        atoms = [env.state_atoms(s) for s in range(self.n_states)]
-        ids: dict[frozenset[Atom], int] = {}
-        which = np.fromiter((ids.setdefault(a, len(ids)) for a in atoms), np.int64, len(atoms))
-        distinct = list(ids)
+        if indexes_high_level(env):
+            index, distinct_atoms = env.high_level_index()
+            which = np.asarray(index, dtype=np.int64)
+            distinct = list(distinct_atoms)
+            atoms = [distinct[i] for i in index]
+        else:
+            assert is_tabular(env)
+            atoms = [env.state_atoms(s) for s in range(self.n_states)]
+            ids: dict[frozenset[Atom], int] = {}
+            which = np.fromiter((ids.setdefault(a, len(ids)) for a in atoms), np.int64, len(atoms))
+            distinct = list(ids)
         self.tables.see_many(atoms, which, distinct)
         self.policy.see_many(which, distinct)
 

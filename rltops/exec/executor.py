@@ -550,7 +550,7 @@ class PlanExecutor:
         env = self.env
         if not is_tabular(env) or not knows_distances(env):
             return None
-        goal = [s for s in range(self.env.n_states) if self.goal_holds(s)]
+        goal = np.flatnonzero(self._tables.goal.np[: self.env.n_states]).tolist()
         return list(env.distances_to(goal))
 
     def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:

@@ -152,9 +152,11 @@ class QModule:
         self._scale = 0.0
         self._inv = 1.0
         self.epsilon = epsilon
-        self._rng = _generator(rng)
+        # the generator is made (and its first block drawn) when the module first draws:
+        # modules a plan executor runs never do
+        self._seed = rng
+        self._rng: np.random.Generator | None = None
         self._next_u: Callable[[], float] = iter(()).__next__
-        self._refill()
 
     @classmethod
     def for_signature(
@@ -190,10 +192,13 @@ class QModule:
 
     def reseed(self, rng: np.random.Generator | int | None) -> None:
         """Use a new generator from now on (drops the numbers already drawn)."""
-        self._rng = _generator(rng)
-        self._refill()
+        self._seed = rng
+        self._rng = None
+        self._next_u = iter(()).__next__
 
     def _refill(self) -> None:
+        if self._rng is None:
+            self._rng = _generator(self._seed)
         self._next_u = iter(self._rng.random(_BLOCK).tolist()).__next__
 
     def uniform(self) -> float:
