@@ -795,11 +795,18 @@ def write_reports(
     spec = result.spec
     folder = result.out
     lines = ["config,run,phase,goal,trial,steps,capped"]
+    numbers: list[str] = []  # "1", "2", …: trial numbers, formatted once
     for c in spec.configs:
         for run in sorted(result.runs.get(c.name, []), key=_run_no):
             for i, ph in enumerate(run.phases):
-                for t, (steps, capped) in enumerate(zip(ph.steps, ph.capped, strict=True), 1):
-                    lines.append(f"{c.name},{run.run},{i},{ph.goal},{t},{steps},{int(capped)}")
+                if len(numbers) < len(ph.steps):
+                    numbers = [str(n) for n in range(1, len(ph.steps) + 1)]
+                prefix = f"{c.name},{run.run},{i},{ph.goal},"
+                flags = ["1" if capped else "0" for capped in ph.capped]
+                lines.extend(
+                    prefix + n + "," + s + "," + f
+                    for n, s, f in zip(numbers, map(str, ph.steps), flags, strict=False)
+                )
     files = [folder / "trials.csv", folder / "summary.json", folder / "table.md"]
     atomic_write_text(files[0], "\n".join(lines) + "\n")
     rows = [config_summary(result, c) for c in spec.configs]
