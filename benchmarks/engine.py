@@ -5,18 +5,20 @@ five-room gridworld (domains/five_rooms.tops, goal room4), for the Python engine
 compiled (numba) engine, next to benchmarks/c/qloop.c: monolithic one-step Q-learning
 (ε = 0.1, β = 0.1, γ = 0.9, +1 on reaching room 4) on the same successor table, built with
 the system C compiler.  Then the compiled engine's compile time, cold (a fresh process with
-an empty NUMBA_CACHE_DIR) and warm (a second fresh process with that same folder)::
+an empty NUMBA_CACHE_DIR: numba builds the kernel module) and warm (a second fresh process
+with that same folder: the built module loads, numba is not imported)::
 
     .venv/bin/python benchmarks/engine.py [--runs 3] [--trials 400] [--py-runs 3] [--py-trials 400]
     .venv/bin/python benchmarks/engine.py --quick
 
-ns/step is the wall time of one run's loop of ``PlanExecutor.trial()`` calls divided by that
-run's primitive steps, the median over runs (µs/trial: the same time over the run's trials);
+ns/step is the wall time of one run's trials, all in one ``PlanExecutor.trial_batch(n)`` call
+(what ``rltops experiment`` does), divided by that run's primitive steps, the
+median over runs (µs/trial: the same time over the run's trials);
 every configuration first does one untimed warm-up run, so compilation is not in the figure.
 A run is a fresh executor (seed = run index) learning from zero, so early, long trials and
 late, short ones are both in it.  "same steps as python": the compiled rows' runs took exactly
-the Python engine's steps (same seeds, same trials).  "compiled batch" rows run each run's
-trials in one ``PlanExecutor.trials(n)`` call instead of n ``trial()`` calls.
+the Python engine's steps (same seeds, same trials).  "compiled, trial() per call" rows run
+the same trials with one ``trial()`` call each: what a user's own loop pays per call.
 """
 
 from __future__ import annotations
@@ -57,11 +59,12 @@ GOAL_FACTOR = 3.0  # compiled modular C-Trace and Q within this many × the C lo
 COMPILE_CHILD = """
 import time
 t0 = time.perf_counter()
-from rltops.exec.compiled import compile_kernel
+import sys
+from rltops.exec.core import Engine, preload
 t1 = time.perf_counter()
-compile_kernel()
+preload([Engine.COMPILED])  # loads the built kernel module, or builds it first
 t2 = time.perf_counter()
-print(f"rltops-compile {t1 - t0:.6f} {t2 - t1:.6f}")
+print(f"rltops-compile {t1 - t0:.6f} {t2 - t1:.6f} {int('numba' in sys.modules)}")
 """
 
 
@@ -106,14 +109,15 @@ def one_run(
 ) -> tuple[int, float, Any]:
     """A fresh executor learning for ``trials`` trials: (primitive steps, seconds, its engine).
 
-    ``batch``: all trials in one ``PlanExecutor.trials(n)`` call instead of n ``trial()`` calls.
+    ``batch``: all trials in one ``PlanExecutor.trial_batch(n)`` call (arrays, as
+    ``rltops experiment`` reads them) instead of n ``trial()`` calls.
     """
     env = make_environment(domain)
     ex: Any = PlanExecutor(domain, GOAL, env, cfg, rng=np.random.default_rng(seed))
     steps = 0
     t0 = time.perf_counter()
     if batch:
-        steps = sum(rec.steps for rec in ex.trials(trials))
+        steps = int(ex.trial_batch(trials).steps.sum())
     else:
         for _ in range(trials):
             steps += ex.trial().steps
@@ -198,7 +202,8 @@ def measure_c(domain: Domain, runs: int, trials: int, tmp: Path) -> Measured:
 
 
 def compile_times(tmp: Path) -> list[str]:
-    """Cold and warm ``compile_kernel()`` wall time, each in a fresh process sharing one cache."""
+    """Cold (build the kernel module) and warm (load it) wall time, each in a fresh process
+    sharing one cache folder."""
     cache = tmp / "numba-cache"
     cache.mkdir()
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
@@ -214,15 +219,17 @@ def compile_times(tmp: Path) -> list[str]:
             timeout=900,
         )
         wall = time.perf_counter() - t0
-        match = re.search(r"rltops-compile (\S+) (\S+)", proc.stdout)
+        match = re.search(r"rltops-compile (\S+) (\S+) (\d)", proc.stdout)
         if proc.returncode != 0 or match is None:
             last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
             return [f"compile time: unavailable: {last}"]
         imported, compiled = float(match[1]), float(match[2])
+        numba_loaded = "numba imported" if match[3] == "1" else "numba not imported"
         files = sum(1 for p in cache.rglob("*") if p.is_file())
         lines.append(
-            f"compile_kernel() {label}: {compiled:7.3f} s   (import rltops.exec.compiled "
-            f"{imported:.3f} s, whole process {wall:.2f} s, {files} files in the cache)"
+            f"compiled kernel {label}: {compiled:7.3f} s   (import rltops.exec.core "
+            f"{imported:.3f} s, {numba_loaded}, whole process {wall:.2f} s, "
+            f"{files} files in the cache)"
         )
     return lines
 
@@ -281,19 +288,18 @@ def main(argv: list[str] | None = None) -> int:
         results: dict[tuple[str, str, str], Measured] = {}
         for learner in LEARNERS:
             for mode in MODES:
-                for name in ("python", "compiled", "compiled batch"):
+                for name in ("python", "compiled", "compiled, trial() per call"):
                     label = f"{name} / {learner} / {mode}"
                     if learner == "sarsa-lambda" and mode == "concurrent":
                         m = Measured(None, note="n/a (SARSA(λ) is on-policy: no concurrent mode)")
                     elif name == "python":
-                        # before the Engine enum exists the executor is the Python engine
                         m = measure_engine(
-                            domain, learner, mode, py_engine, args.py_runs, args.py_trials
+                            domain, learner, mode, py_engine, args.py_runs, args.py_trials, True
                         )
                     elif compiled_engine is None:
                         m = Measured(None, note=compiled_note)
                     else:
-                        batch = name == "compiled batch"
+                        batch = name == "compiled"
                         m = measure_engine(
                             domain, learner, mode, compiled_engine, args.runs, args.trials, batch
                         )
@@ -316,11 +322,11 @@ def main(argv: list[str] | None = None) -> int:
     verdicts: list[tuple[str, float | None, str]] = []
     for learner in ("c-trace", "q"):
         m = results[("compiled", learner, "modular")]
-        b = results[("compiled batch", learner, "modular")]
-        if b.ns_per_step is not None and c_ns is not None:
+        one = results[("compiled, trial() per call", learner, "modular")]
+        if one.ns_per_step is not None and c_ns is not None:
             print(
-                f"compiled batch modular {learner}: {b.ns_per_step / c_ns:.2f} × C loop "
-                f"(all trials in one trials(n) call; the goal is judged on trial() calls)"
+                f"compiled modular {learner}, one trial() per call: "
+                f"{one.ns_per_step / c_ns:.2f} × C loop (the Python call costs per trial)"
             )
         if m.ns_per_step is None or c_ns is None:
             why = "C loop " + c_loop.note if c_ns is None else m.note
