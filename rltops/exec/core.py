@@ -38,6 +38,7 @@ from rltops.model import Atom, Top
 from rltops.planning import ActiveKind, Status, TRTree
 
 __all__ = [
+    "DRAWS",
     "UNIFORM_BLOCK",
     "Engine",
     "Loop",
@@ -48,6 +49,11 @@ __all__ = [
     "preload",
     "resolve_engine",
 ]
+
+DRAWS = 2
+"""The version of the order random numbers are drawn in (2: the one trial loop's three streams).
+
+Results of another version are never mixed: an experiment folder records it."""
 
 UNIFORM_BLOCK = 4096
 """Uniform numbers drawn from a run's generator at a time (any size gives the same stream)."""

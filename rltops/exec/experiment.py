@@ -47,7 +47,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.core import Engine, preload
+from rltops.exec.core import DRAWS, Engine, preload
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, PlanExecutor
 from rltops.exec.jobs import Tick, default_jobs, keyed_seed, progress_bar, run_jobs
 from rltops.exec.learn import GreedySummary, greedy_summary
@@ -616,10 +616,9 @@ def run_experiment(
     folder = Path(out)
     definition = folder / "experiment.toml"
     if folder.exists() and definition.is_file():
-        if definition.read_text(encoding="utf-8") != _definition_text(spec):
-            raise UsageError(
-                f"{folder} holds results of a different experiment definition; use another --out"
-            )
+        existing = definition.read_text(encoding="utf-8")
+        if existing != _definition_text(spec):
+            raise _refuse_mixing(folder, existing)
         if not resume and any((folder / "runs").glob("*/run-*.json")):
             raise UsageError(
                 f"{folder} already holds results: pass --resume {folder} to finish them"
@@ -697,38 +696,61 @@ def run_experiment(
 
 
 def _definition_text(spec: ExperimentSpec) -> str:
-    """What identifies an experiment's results: its definition with the overrides applied."""
-    lines = [
-        f"# {spec.title}",
-        f'name = "{spec.name}"',
-        f'domain = "{spec.domain_path}"',
-        f"runs = {spec.runs}",
-        f"seed = {spec.seed}",
-    ]
+    """What identifies an experiment's results: its definition with the overrides applied,
+    and the version of the random draws that produced them (TOML, written with tomli-w)."""
+    import tomli_w
+
+    configs: list[dict[str, Any]] = []
     for c in spec.configs:
-        lines.append("")
-        lines.append("[[configs]]")
-        lines.append(f'name = "{c.name}"')
-        lines.append(f"label = {json.dumps(c.label)}")
+        entry: dict[str, Any] = {"name": c.name, "label": c.label}
         if c.start_from:
-            lines.append(f'start_from = "{c.start_from}"')
-        phases = []
-        for p in c.phases:
-            cfg = p.config
-            params = ", ".join(f"{k} = {json.dumps(v)}" for k, v in cfg.learner_params)
-            phases.append(
-                f'{{ goal = "{p.goal}", trials = {p.trials}, record = {str(p.record).lower()}, '
-                f'learner = "{cfg.learner}", params = {{ {params} }}, '
-                f"monolithic = {str(cfg.monolithic).lower()}, concurrent = {str(cfg.concurrent).lower()}, "
-                f"epsilon = {cfg.epsilon} }}"
-            )
-        lines.append("phases = [\n    " + ",\n    ".join(phases) + ",\n]")
-        lines.append(
-            f"# beta = {c.phases[0].config.beta}, gamma = {c.phases[0].config.gamma}, "
-            f"step_cap = {c.phases[0].config.step_cap}, reselect = {c.phases[0].config.reselect}, "
-            f"mode = {c.phases[0].config.mode}"
+            entry["start_from"] = c.start_from
+        entry["phases"] = [
+            {
+                "goal": p.goal,
+                "trials": p.trials,
+                "record": p.record,
+                "learner": str(p.config.learner),
+                "params": dict(p.config.learner_params),
+                "monolithic": p.config.monolithic,
+                "concurrent": p.config.concurrent,
+                "epsilon": p.config.epsilon,
+                "beta": p.config.beta,
+                "gamma": p.config.gamma,
+                "step_cap": p.config.step_cap,
+                "reselect": str(p.config.reselect),
+                "mode": str(p.config.mode),
+            }
+            for p in c.phases
+        ]
+        configs.append(entry)
+    document = {
+        "title": spec.title,
+        "name": spec.name,
+        "domain": spec.domain_path,
+        "runs": spec.runs,
+        "seed": spec.seed,
+        "draws": DRAWS,
+        "configs": configs,
+    }
+    return f"# {spec.title}\n" + tomli_w.dumps(document)
+
+
+def _refuse_mixing(folder: Path, existing: str) -> UsageError:
+    """Why results in ``folder`` cannot be continued by ``spec``: other draws, or another
+    definition."""
+    try:
+        draws = tomllib.loads(existing).get("draws")
+    except tomllib.TOMLDecodeError:
+        draws = None
+    if draws != DRAWS:
+        return UsageError(
+            f"{folder} holds results of an earlier rltops whose random draws differ "
+            f"(draws {draws or 1}, now {DRAWS}): they cannot be mixed; use another --out"
         )
-    return "\n".join(lines) + "\n"
+    return UsageError(
+        f"{folder} holds results of a different experiment definition; use another --out"
+    )
 
 
 # ---------------------------------------------------------------------------

@@ -174,3 +174,17 @@ def test_greedy_episode_steps_the_world_through_the_same_loop(rooms: rltops.Doma
             zip(range(episode.length), episode.tops, episode.states[:-1], strict=True)
         )
         assert env.state == episode.states[-1]  # type: ignore[attr-defined]
+
+
+def test_an_experiment_folder_of_other_draws_is_not_resumed(tmp_path: Path) -> None:
+    from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
+
+    spec = with_overrides(load_experiment("paper"), runs=1, trials=5, only=["1b"])
+    run_experiment(spec, tmp_path, jobs=1, plot=False)
+    definition = tmp_path / "experiment.toml"
+    text = definition.read_text(encoding="utf-8")
+    assert "draws = 2" in text
+    run_experiment(spec, tmp_path, jobs=1, plot=False, resume=True)  # same draws: resumes
+    definition.write_text(text.replace("draws = 2\n", ""), encoding="utf-8")  # an old folder
+    with pytest.raises(UsageError, match=r"earlier rltops whose random draws differ"):
+        run_experiment(spec, tmp_path, jobs=1, plot=False, resume=True)
