@@ -188,3 +188,47 @@ def test_an_experiment_folder_of_other_draws_is_not_resumed(tmp_path: Path) -> N
     definition.write_text(text.replace("draws = 2\n", ""), encoding="utf-8")  # an old folder
     with pytest.raises(UsageError, match=r"earlier rltops whose random draws differ"):
         run_experiment(spec, tmp_path, jobs=1, plot=False, resume=True)
+
+
+def test_without_numba_the_compiled_engine_is_refused_with_the_install_hint(
+    rooms: rltops.Domain, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import importlib.util
+
+    from rltops.exec import core
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "numba" else real(name, *a)
+    )
+    assert core.compiled_unavailable() == "numba is not installed (pip install 'rltops[fast]')"
+    env = make_environment(rooms)
+    with pytest.raises(
+        UsageError, match=r"numba is not installed \(pip install 'rltops\[fast\]'\)"
+    ):
+        PlanExecutor(rooms, "room4", env, ExecutorConfig(engine=Engine.COMPILED), rng=0)
+    assert PlanExecutor(rooms, "room4", env, rng=0).engine is Engine.PYTHON
+
+
+def test_the_kernel_cache_is_per_source_version(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from rltops.exec import native
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    folder = native.cache_dir()
+    assert folder.parent == tmp_path and folder.name.startswith("rltops-kernel-")
+    assert native.load_built() is None  # nothing built in an empty cache
+    monkeypatch.setattr(native, "_SOURCES", (*native._SOURCES[:2], "rltops/exec/core.py"))
+    assert native.cache_dir() != folder  # other sources, another folder: never a stale build
+
+
+def test_the_just_in_time_fallback_gives_the_same_results(
+    rooms: rltops.Domain, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where no kernel module can be built (no C compiler), numba compiles just in time."""
+    from rltops.exec import compiled, core
+
+    monkeypatch.setattr(core, "_COMPILED", compiled.jit_entry())
+    kw = {"concurrent": True, "learner": "q-lambda"}
+    assert _run(rooms, "room4", Engine.COMPILED, **kw) == _run(rooms, "room4", Engine.PYTHON, **kw)
