@@ -15,7 +15,7 @@ Writes to ``--out``: ``episodes.csv`` (config, run, episode, steps, capped),
 ``summary.csv`` (one row per configuration), ``summary.md`` (the table of
 ``docs/taxi.md``) and ``cumulative.png`` (mean cumulative primitive steps
 against episode, with matplotlib).  Not run in CI: 20 × 2,000 episodes of ten
-configurations take about ten minutes on two cores.
+configurations take about a minute on two cores (the compiled engine; ten minutes before it).
 """
 
 from __future__ import annotations
