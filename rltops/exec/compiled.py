@@ -2,15 +2,16 @@
 
 Nothing here is an algorithm.  Importing this module registers the learners'
 rules (:mod:`rltops.learning.rules`) and the loop (:mod:`rltops.exec.kernel`)
-with numba and defines :func:`_entry`, which views every argument as a raw
-array and calls :func:`rltops.exec.kernel.run_batch`.  Raw views carry no
-reference count: numba would otherwise count references to every array each
-helper call passes, at a few calls per step, which costs more than the
-learning itself (measured: 31 → 11 ns per Q-learning step, 81 → 19 for C-Trace).
+with numba and defines :func:`_entry`, the one signature the engine calls.
 
 :func:`build` compiles ``_entry`` ahead of time (numba's ``pycc``) into an
 extension module in :func:`rltops.exec.native.cache_dir`, which later
-processes load without importing numba.  Where that cannot be done (no C
+processes load without importing numba.  The module is built without numba's
+reference counting (``use_nrt = False``: the kernel allocates nothing).
+Counting references to every array each helper call passes, a few calls per
+step, cost more than the learning itself (measured on the bare rules: 31 → 11
+ns per Q-learning step, 81 → 19 per C-Trace step); the learners' state is in
+two flat buffers for the same reason.  Where that cannot be done (no C
 compiler to link it), :func:`jit_entry` compiles it just in time instead,
 cached by numba in the same folder.
 """
@@ -26,10 +27,9 @@ from typing import Any
 
 import numba
 import numpy as np
-from numba import carray, njit
-from numba.core import cgutils, types
+from numba import njit
 from numba.core.errors import NumbaWarning
-from numba.extending import intrinsic, register_jitable
+from numba.extending import register_jitable
 
 from rltops.exec import kernel as loop
 from rltops.learning import rules
@@ -44,32 +44,6 @@ for _fn in (*rules.JITTABLE, *loop.JITTABLE):
 
 
 _run_batch = loop.run_batch
-
-
-@intrinsic  # type: ignore[untyped-decorator]
-def _voidptr(typingctx: Any, address: Any) -> Any:
-    """An address (an integer) as a ``void*``, for :func:`numba.carray`."""
-    sig = types.voidptr(address)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-
-    return sig, codegen
-
-
-@register_jitable(inline="always")  # type: ignore[untyped-decorator]
-def _f8(a: Any) -> Any:
-    return carray(_voidptr(a.ctypes.data), a.shape, np.float64)
-
-
-@register_jitable(inline="always")  # type: ignore[untyped-decorator]
-def _i8(a: Any) -> Any:
-    return carray(_voidptr(a.ctypes.data), a.shape, np.int64)
-
-
-@register_jitable(inline="always")  # type: ignore[untyped-decorator]
-def _b1(a: Any) -> Any:
-    return carray(_voidptr(a.ctypes.data), a.shape, np.int8)
 
 
 def _entry(
@@ -96,11 +70,10 @@ def _entry(
     fb: Any,
     ib: Any,
 ) -> int:
-    """:func:`rltops.exec.kernel.run_batch` on raw views of its arrays."""
+    """:func:`rltops.exec.kernel.run_batch`, the one signature the engine calls with."""
     return _run_batch(
-        n, _i8(starts), _i8(out), _i8(st), _i8(cf), _f8(fs), _i8(table), _b1(goal), _i8(active),
-        _b1(pre), _b1(rew), _i8(policy), _b1(frozen), _b1(made), _i8(used), _i8(used_mark),
-        _i8(visited), _i8(path_states), _i8(path_tops), _f8(uniforms), _f8(fb), _i8(ib),
+        n, starts, out, st, cf, fs, table, goal, active, pre, rew, policy, frozen, made, used,
+        used_mark, visited, path_states, path_tops, uniforms, fb, ib,
     )  # fmt: skip
 
 
@@ -151,6 +124,7 @@ def build() -> Path:
             cc = CC(MODULE)
             cc.output_dir = tmp
             cc.verbose = False
+            cc.use_nrt = False  # the kernel allocates nothing: no reference counting at all
             cc.export("entry", _SIGNATURE)(_entry)
             cc.compile()
             built = [p for p in Path(tmp).iterdir() if p.name.startswith(MODULE + ".")]

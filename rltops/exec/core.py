@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import enum
 import importlib.util
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -113,7 +114,14 @@ def _compiled_entry() -> Any:
             try:
                 compiled.build()
                 entry = native.load_built()
-            except Exception:  # no C compiler, or pycc gone from numba
+            except Exception as exc:  # no C compiler, or pycc gone from numba
+                warnings.warn(
+                    f"rltops: the compiled kernel could not be built ({type(exc).__name__}: "
+                    f"{str(exc).splitlines()[0] if str(exc) else ''}); numba compiles it just in "
+                    "time instead (the same results, each process pays numba's start-up)",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
                 entry = None
             if entry is None:
                 entry = compiled.jit_entry()

@@ -231,12 +231,12 @@ def run(
                 if cur >= 0 and learn and not concurrent and frozen[cur] == 0:
                     end_episode(fb, ib, cur, n_s, n_a)
                 cur = k
+                if learn:
+                    made[k] = 1  # the module has run: it joins the library
                 if used_mark[k] != trial_stamp:
                     used_mark[k] = trial_stamp
                     used[n_used] = k
                     n_used += 1
-            if learn:
-                made[k] = 1
             if pol >= 0:
                 a = pol
             elif ties_first and eps == 0.0:
