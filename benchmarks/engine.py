@@ -11,7 +11,7 @@ with that same folder: the built module loads, numba is not imported)::
     .venv/bin/python benchmarks/engine.py [--runs 3] [--trials 400] [--py-runs 3] [--py-trials 400]
     .venv/bin/python benchmarks/engine.py --quick
 
-ns/step is the wall time of one run's trials, all in one ``PlanExecutor.trial_batch(n)`` call
+ns/step is the wall time (the fastest of 3 repeats) of one run's trials, all in one ``PlanExecutor.trial_batch(n)`` call
 (what ``rltops experiment`` does), divided by that run's primitive steps, the
 median over runs (µs/trial: the same time over the run's trials);
 every configuration first does one untimed warm-up run, so compilation is not in the figure.
@@ -54,6 +54,8 @@ GOAL = "room4"
 LEARNERS = ("c-trace", "q", "q-lambda", "sarsa-lambda")
 MODES = ("modular", "monolithic", "concurrent")
 C_SOURCE = Path(__file__).resolve().parent / "c" / "qloop.c"
+REPEATS = 3
+"""Each run (and the C program) is timed this many times; the fastest counts."""
 GOAL_FACTOR = 3.0  # compiled modular C-Trace and Q within this many × the C loop per step
 
 COMPILE_CHILD = """
@@ -143,7 +145,9 @@ def measure_engine(
         total = 0
         used = None
         for seed in range(runs):
-            steps, secs, used = one_run(domain, cfg, seed, trials, batch)
+            # the same run REPEATS times: the fastest is the least disturbed by the machine
+            timed = [one_run(domain, cfg, seed, trials, batch) for _ in range(REPEATS)]
+            steps, secs, used = min(timed, key=lambda t: t[1])
             per_step.append(1e9 * secs / max(steps, 1))
             per_trial.append(1e6 * secs / trials)
             total += steps
@@ -183,17 +187,18 @@ def measure_c(domain: Domain, runs: int, trials: int, tmp: Path) -> Measured:
     world = tmp / "world.txt"
     write_world(domain, world)
     cmd = [str(exe), str(world), str(trials), str(runs), "0", "0.1", "0.1", "0.9", "20000"]
-    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
-    per_step: list[float] = []
-    per_trial: list[float] = []
-    total = 0
-    for line in out.splitlines():
-        fields = line.split()
-        if fields and fields[0] == "run":
-            steps, secs = int(fields[2]), float(fields[3])
-            per_step.append(1e9 * secs / max(steps, 1))
-            per_trial.append(1e6 * secs / trials)
-            total += steps
+    best: dict[int, tuple[int, float]] = {}  # run -> (steps, fastest seconds of REPEATS)
+    for _ in range(REPEATS):
+        out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+        for line in out.splitlines():
+            fields = line.split()
+            if fields and fields[0] == "run":
+                run, steps, secs = int(fields[1]), int(fields[2]), float(fields[3])
+                if run not in best or secs < best[run][1]:
+                    best[run] = (steps, secs)
+    per_step = [1e9 * secs / max(steps, 1) for steps, secs in best.values()]
+    per_trial = [1e6 * secs / trials for _steps, secs in best.values()]
+    total = sum(steps for steps, _secs in best.values())
     name = Path(compiler).name + " -O2"
     return Measured(statistics.median(per_step), total, name, statistics.median(per_trial))
 
