@@ -137,9 +137,7 @@ class Gridworld(SettableState, SamplesStarts, IndexesHighLevel, KnowsDistances, 
             self._rng = (
                 seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
             )
-        starts = self.start_states(avoid)
-        self._state = starts[int(self._rng.integers(len(starts)))]
-        return self._state
+        return self.sample_starts(self._rng, 1, avoid)[0]
 
     def sample_starts(
         self, rng: np.random.Generator, n: int, avoid: Sequence[Literal] | None = None

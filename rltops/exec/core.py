@@ -13,8 +13,8 @@ parts, each with one job:
 
 :class:`Loop` owns the flat arrays and drives the kernel on the chosen
 :class:`Engine`: it answers the kernel's requests (a new block of uniform
-numbers, a tree to grow, a world to step) and turns a finished trial into a
-:class:`TrialRecord`.  Every random number of a run's trials comes from one
+numbers, a tree to grow, a world to step) and returns one row per finished
+trial.  Every random number of a run's trials comes from one
 stream of uniforms drawn in blocks from the run's generator, whichever engine
 runs, which is why the engines agree bit for bit.
 """
@@ -157,17 +157,12 @@ class UniformStream:
         self.pos = 0
 
     def next(self) -> float:
-        """The next number of the stream (start states are drawn with it too)."""
+        """The next number of the stream, drawn from Python (a greedy choice's tie)."""
         if self.pos >= len(self.block):
             self.refill()
         u = float(self.block[self.pos])
         self.pos += 1
         return u
-
-    def choice(self, n: int) -> int:
-        """A uniform index in ``range(n)`` from one number of the stream."""
-        i = int(self.next() * n)
-        return i if i < n else n - 1
 
 
 class TRPolicy:

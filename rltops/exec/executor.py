@@ -30,7 +30,6 @@ from rltops.exec.core import (
     TrialRecord,
     TRPolicy,
     UniformStream,
-    resolve_engine,
 )
 from rltops.learning import (
     ModuleMismatchError,
@@ -234,8 +233,6 @@ class PlanExecutor:
         self.env = env
         cfg = self.config = config or ExecutorConfig()
         self.library = library if library is not None else QLibrary()
-        self.engine = resolve_engine(cfg.engine, env)
-        """The engine that runs this executor's loop (AUTO resolved)."""
         generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         if cfg.monolithic:
             self.tops: tuple[Top, ...] = (monolithic_top(self.goal),)
@@ -246,12 +243,6 @@ class PlanExecutor:
                 tree if tree is not None else build_tree(domain, self.goal, mode=cfg.mode.value)
             )
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
-        # three streams fixed by the run's generator: trials, greedy ties, resets of a stepped world
-        seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=3, dtype=np.int64)]
-        as_list = self.engine is Engine.PYTHON
-        self._stream = UniformStream(np.random.default_rng(seeds[0]), as_list=as_list)
-        self._eval_stream = UniformStream(np.random.default_rng(seeds[1]), as_list=as_list)
-        self._reset_rng = np.random.default_rng(seeds[2])
         spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
         n, n_actions = env.n_states, len(env.actions)
         self._tables = StateTables(
@@ -259,7 +250,15 @@ class PlanExecutor:
         )
         self._policy = TRPolicy(self.tree, self.tops, self._tables, n)
         self._arrays = LearnerArrays(spec, len(self.tops), n, n_actions, cfg.step_cap)
-        self._loop = Loop(env, self._tables, self._policy, self._arrays, self.engine)
+        self._loop = Loop(env, self._tables, self._policy, self._arrays, cfg.engine)
+        self.engine = self._loop.engine
+        """The engine that runs this executor's loop (AUTO resolved)."""
+        # three streams fixed by the run's generator: trials, greedy ties, resets of a stepped world
+        seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=3, dtype=np.int64)]
+        as_list = self.engine is Engine.PYTHON
+        self._stream = UniformStream(np.random.default_rng(seeds[0]), as_list=as_list)
+        self._eval_stream = UniformStream(np.random.default_rng(seeds[1]), as_list=as_list)
+        self._reset_rng = np.random.default_rng(seeds[2])
         self._learn = LoopOptions(
             learn=True,
             concurrent=cfg.concurrent,
@@ -330,7 +329,7 @@ class PlanExecutor:
                 self._learn, self._stream, cap=self.config.step_cap, starts=[start],
                 epsilons=self._epsilons(),
             )  # fmt: skip
-            return self._records(rows)[0]
+            return self._batch(rows).records()[0]
         return self.trials(1)[0]
 
     def trials(self, n: int) -> list[TrialRecord]:
@@ -375,9 +374,6 @@ class PlanExecutor:
         """Each module's ε: the configuration's, or what its module says (it may be changed)."""
         eps = self.config.epsilon
         return [eps if m is None else m.epsilon for m in self.modules]
-
-    def _records(self, rows: np.ndarray) -> list[TrialRecord]:
-        return self._batch(rows).records()
 
     def _batch(self, rows: np.ndarray) -> TrialBatch:
         self._take_made(learning=True)
@@ -434,13 +430,18 @@ class PlanExecutor:
         self._see_state(s)
         return dict(zip((t.name for t in self.tops), self._tables.rewards(s), strict=True))
 
-    def active_top(self, s: int) -> Top | None:
-        """The TOP the plan executes in state ``s`` of a tabular environment (None at the goal)."""
-        self._see_state(s)
-        k = self._policy.active.py[s]
+    def _active(self, s: int) -> int:
+        """The active code of a seen state, growing the tree where it does not cover it."""
+        k: int = self._policy.active.py[s]
         if k == K.UNKNOWN:
             self._policy.resolve(s)
             k = self._policy.active.py[s]
+        return k
+
+    def active_top(self, s: int) -> Top | None:
+        """The TOP the plan executes in state ``s`` of a tabular environment (None at the goal)."""
+        self._see_state(s)
+        k = self._active(s)
         return self.tops[k] if k >= 0 else None
 
     @staticmethod
@@ -560,10 +561,7 @@ class PlanExecutor:
         s = self._loop.observe(observation)
         if self._tables.goal.py[s]:
             return None
-        k = self._policy.active.py[s]
-        if k == K.UNKNOWN:
-            self._policy.resolve(s)
-            k = self._policy.active.py[s]
+        k = self._active(s)
         if k < 0:
             return None
         if k in self._mismatch and self.modules[k] is None:
@@ -572,12 +570,11 @@ class PlanExecutor:
         policy_action = self._loop.policy_actions.py[k * n + s]
         if policy_action >= 0:
             return self.tops[k].name, policy_action
-        row = self._arrays.table(k)[s].tolist()
-        m = max(row)
-        if ties == "first" or row.count(m) == 1:
-            return self.tops[k].name, row.index(m)
-        best = [j for j, v in enumerate(row) if v == m]
-        return self.tops[k].name, best[self._eval_stream.choice(len(best))]
+        first = ties == "first"
+        u = 0.0 if first else self._eval_stream.next()  # the loop's own greedy rule (ε = 0)
+        base = (k * n + s) * len(self.env.actions)
+        action = K.act(self._arrays.floats.py, base, len(self.env.actions), u, 0.0, 0.0, 1.0, first)
+        return self.tops[k].name, action
 
     def greedy_module(self, k: int) -> QModule:
         """The module greedy evaluation reads for TOP ``k``: the learnt one, else the library's

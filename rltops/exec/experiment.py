@@ -656,7 +656,6 @@ def run_experiment(
     painter = Painter() if plot else None  # imports matplotlib while the runs go
     try:
         try:
-            _order(spec.configs)  # refuses cycles
             dependants: dict[str, list[ConfigSpec]] = {}
             for c in spec.configs:
                 if c.start_from is not None:

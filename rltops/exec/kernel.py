@@ -50,6 +50,7 @@ __all__ = [
     "NEED_UNIFORMS",
     "UNCOVERED",
     "UNKNOWN",
+    "act",
     "run",
     "run_batch",
 ]
@@ -117,7 +118,7 @@ FS_INV = 2  # 1 / (1 − ε)
 FS_SIZE = 3
 
 
-def _act(
+def act(
     q: Array,
     base: int,
     n_actions: int,
@@ -240,11 +241,11 @@ def run(
             if pol >= 0:
                 a = pol
             elif ties_first and eps == 0.0:
-                a = _act(fb, (k * n_s + s) * n_a, n_a, 0.0, 0.0, 0.0, 1.0, True)
+                a = act(fb, (k * n_s + s) * n_a, n_a, 0.0, 0.0, 0.0, 1.0, True)
             else:
                 scale = fs[k * FS_SIZE + FS_SCALE]
                 inv = fs[k * FS_SIZE + FS_INV]
-                a = _act(fb, (k * n_s + s) * n_a, n_a, uniforms[upos], eps, scale, inv, ties_first)
+                a = act(fb, (k * n_s + s) * n_a, n_a, uniforms[upos], eps, scale, inv, ties_first)
                 upos += 1
             if record:
                 path_tops[steps] = k
@@ -374,6 +375,6 @@ def run_batch(
     return DONE
 
 
-JITTABLE = (_act, run, run_batch)
-INLINE = (_act,)
+JITTABLE = (act, run, run_batch)
+INLINE = (act,)
 """The kernel's helpers the compiled engine registers with numba before compiling :func:`run`."""

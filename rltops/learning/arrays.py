@@ -74,7 +74,6 @@ class LearnerArrays:
         self.n_modules = n_modules
         self.n_states = n_states
         self.n_actions = n_actions
-        self.episode_capacity = capacity
         pairs = n_states * n_actions
         traced = spec.kind in (R.Q_LAMBDA, R.SARSA_LAMBDA)
         ctrace = spec.kind == R.C_TRACE
@@ -139,27 +138,20 @@ class LearnerArrays:
         return int(self.ints.py[self.ints.py[R.IO_MI] + k * R.MI + R.MI_LEN])
 
     def grown(self) -> LearnerArrays:
-        """The same state with twice the room per module (one module only: a learner object's
-        segment, which no step cap bounds)."""
-        assert self.n_modules == 1
-        spec = self.spec
-        bigger = LearnerArrays(spec, 1, self.n_states, self.n_actions, max(2 * self.capacity, 2))
-        old_i, new_i = self.ints.np, bigger.ints.np
-        old_f, new_f = self.floats.np, bigger.floats.np
-        pairs = self.n_states * self.n_actions
-        new_f[:pairs] = old_f[:pairs]
-        mi, cap = int(old_i[R.IO_MI]), self.capacity
-        new_i[mi : mi + R.MI] = old_i[mi : mi + R.MI]
-        for region in (R.IO_KEYS, R.IO_TIMES):
-            o, n = int(old_i[region]), int(new_i[region])
-            if int(old_i[region + 1]) > o:  # the region exists
-                new_i[n : n + cap] = old_i[o : o + cap]
-        o, n = int(old_i[R.IO_MARK]), int(new_i[R.IO_MARK])
-        new_i[n : n + (int(old_i[R.IO_STAMP]) - o) + 1] = old_i[o : int(old_i[R.IO_STAMP]) + 1]
-        for region in (R.IO_MF, R.IO_VALUES):
-            o, n = int(old_i[region]), int(new_i[region])
-            size = int(old_i[region + 1]) - o
-            new_f[n : n + min(size, cap if region == R.IO_VALUES else size)] = old_f[
-                o : o + min(size, cap if region == R.IO_VALUES else size)
-            ]
+        """The same state with twice the room (one C-Trace module: a learner object's open
+        segment, which no step cap bounds; the other rules never fill their buffers)."""
+        assert self.n_modules == 1 and self.spec.kind == R.C_TRACE
+        bigger = LearnerArrays(self.spec, 1, self.n_states, self.n_actions, 2 * self.capacity)
+        oi, ni = self.ints.np, bigger.ints.np
+        of, nf = self.floats.np, bigger.floats.np
+        pairs, cap = self.n_states * self.n_actions, self.capacity
+        nf[:pairs] = of[:pairs]  # the Q-table
+        for old, new, region, size in (
+            (oi, ni, R.IO_MI, R.MI),  # the segment's length and next state
+            (oi, ni, R.IO_KEYS, cap),  # its pairs
+            (oi, ni, R.IO_MARK, pairs + 1),  # first-visit marks and the stamp after them
+            (of, nf, R.IO_VALUES, cap),  # its rewards
+        ):
+            o, n = int(oi[region]), int(ni[region])
+            new[n : n + size] = old[o : o + size]
         return bigger

@@ -76,7 +76,6 @@ class Learner:
         self.module = module
         self.beta = _unit("beta", beta, open_low=True)
         self.gamma = _unit("gamma", gamma)
-        self._n_actions = module.n_actions
         module.learner = self.describe()
         self._arrays = LearnerArrays(self.spec(), 1, module.n_states, module.n_actions, 64)
         module.adopt(self._arrays.table(0))

@@ -153,9 +153,9 @@ class StateTables:
         self.rew = Buffer("b", n_states * n_mod)
         self.seen = bytearray(n_states)
         self.atoms: list[frozenset[Atom] | None] = [None] * n_states
-        self._rows: dict[frozenset[Atom], tuple[int, bytes, bytes]] = {}
+        self._rows: dict[frozenset[Atom], tuple[int, np.ndarray, np.ndarray]] = {}
 
-    def row(self, atoms: frozenset[Atom]) -> tuple[int, bytes, bytes]:
+    def row(self, atoms: frozenset[Atom]) -> tuple[int, np.ndarray, np.ndarray]:
         """(goal holds, pre-image of each TOP, reinforcement on arriving) for a high-level state."""
         got = self._rows.get(atoms)
         if got is None:
@@ -168,22 +168,21 @@ class StateTables:
                 pre = [condition_holds(t.pre, atoms, facts) for t in self.tops]
                 post = [condition_holds(t.post, atoms, facts) for t in self.tops]
                 rew = [reinforcement(p, q) for p, q in zip(pre, post, strict=True)]
-            got = (int(goal), bytes(map(int, pre)), bytes(r & 0xFF for r in rew))
+            got = (int(goal), np.array(pre, dtype=np.int8), np.array(rew, dtype=np.int8))
             self._rows[atoms] = got
         return got
 
     def reward(self, atoms: frozenset[Atom], k: int) -> int:
         """TOP ``k``'s reinforcement for arriving in a high-level state: +1, −1 or 0."""
-        value = self.row(atoms)[2][k]
-        return value - 256 if value > 127 else value
+        return int(self.row(atoms)[2][k])
 
     def see(self, s: int, atoms: frozenset[Atom]) -> None:
         """Fill row ``s`` from its atoms."""
         goal, pre, rew = self.row(atoms)
         n = self.n_modules
         self.goal.py[s] = goal
-        self.pre.np[s * n : (s + 1) * n] = np.frombuffer(pre, dtype=np.int8)
-        self.rew.np[s * n : (s + 1) * n] = np.frombuffer(rew, dtype=np.int8)
+        self.pre.np[s * n : (s + 1) * n] = pre
+        self.rew.np[s * n : (s + 1) * n] = rew
         self.atoms[s] = atoms
         self.seen[s] = 1
 
@@ -197,8 +196,8 @@ class StateTables:
         rows = [self.row(a) for a in distinct]
         n = self.n_modules
         goal = np.asarray([r[0] for r in rows], dtype=np.int8)
-        pre = np.frombuffer(b"".join(r[1] for r in rows), dtype=np.int8).reshape(-1, n)
-        rew = np.frombuffer(b"".join(r[2] for r in rows), dtype=np.int8).reshape(-1, n)
+        pre = np.stack([r[1] for r in rows]).reshape(-1, n)
+        rew = np.stack([r[2] for r in rows]).reshape(-1, n)
         count = len(atoms)
         self.goal.np[:count] = goal[which]
         self.pre.np[: count * n] = pre[which].reshape(-1)
