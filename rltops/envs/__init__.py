@@ -8,6 +8,7 @@ entry point.  :class:`Gridworld` is the paper's five-room world.
 from __future__ import annotations
 
 from rltops.envs.base import (
+    ContinuousEnv,
     Env,
     Episodic,
     IndexesHighLevel,
@@ -19,6 +20,7 @@ from rltops.envs.base import (
     TextPicture,
     condition_holds,
     indexes_high_level,
+    is_continuous,
     is_episodic,
     is_tabular,
     knows_distances,
@@ -40,6 +42,7 @@ from rltops.envs.registry import (
 
 __all__ = [
     "ACTIONS",
+    "ContinuousEnv",
     "ENTRY_POINT_GROUP",
     "Env",
     "EnvironmentFactory",
@@ -59,6 +62,7 @@ __all__ = [
     "condition_holds",
     "environment_factory",
     "indexes_high_level",
+    "is_continuous",
     "is_episodic",
     "is_tabular",
     "knows_distances",

@@ -15,10 +15,11 @@ from typing import Any, Protocol, TypeGuard, TypeVar, runtime_checkable
 
 import numpy as np
 
-from rltops.envs.features import DescribesFeatures
+from rltops.envs.features import DescribesFeatures, RealFeature
 from rltops.model import Atom, Literal, condition_holds
 
 __all__ = [
+    "ContinuousEnv",
     "Env",
     "Episodic",
     "IndexesHighLevel",
@@ -33,6 +34,7 @@ __all__ = [
     "condition_holds",
     "describes_features",
     "indexes_high_level",
+    "is_continuous",
     "is_episodic",
     "is_tabular",
     "knows_distances",
@@ -113,6 +115,52 @@ class TabularEnv(Env[ObsT], Protocol[ObsT]):
 
     def start_states(self, avoid: Sequence[Literal] | None = None) -> Sequence[int]:
         """The states ``reset`` draws from, uniformly."""
+        ...
+
+
+@runtime_checkable
+class ContinuousEnv(Protocol[ObsT]):
+    """A world whose low-level state is a vector of real features, not a state index.
+
+    Its Q-modules are linear over tile codings of :attr:`real_features`
+    (:mod:`rltops.learning.tiles`), and its atoms are evaluated on every actual
+    observation (no per-cell cache): the executor caches by high-level state.
+    """
+
+    @property
+    def actions(self) -> tuple[str, ...]:
+        """Names of the primitive actions; ``step`` takes an index into them."""
+        ...
+
+    @property
+    def predicates(self) -> frozenset[str]:
+        """The dynamic predicates whose atoms :meth:`atoms` reports (others are false)."""
+        ...
+
+    @property
+    def state_space_id(self) -> str:
+        """Changes whenever a feature would mean something else; saved modules record it."""
+        ...
+
+    @property
+    def real_features(self) -> tuple[RealFeature, ...]:
+        """The state's features, in the order :meth:`feature_values` gives them."""
+        ...
+
+    def reset(self, seed: Seed = None, *, avoid: Sequence[Literal] | None = None) -> ObsT:
+        """Start a trial; with ``avoid``, only from states where that condition does not hold."""
+        ...
+
+    def step(self, action: int) -> ObsT:
+        """Apply primitive action ``action``; returns the new observation."""
+        ...
+
+    def feature_values(self, observation: ObsT) -> np.ndarray:
+        """The observation's feature values (float64, one per :attr:`real_features`)."""
+        ...
+
+    def atoms(self, observation: ObsT) -> frozenset[Atom]:
+        """The dynamic ground atoms that hold in this very observation: the high-level state."""
         ...
 
 
@@ -202,6 +250,11 @@ def _offers(env: object, capability: type) -> bool:
 def is_tabular(env: object) -> TypeGuard[TabularEnv[Any]]:
     """Whether ``env`` is a :class:`TabularEnv` (cached per class)."""
     return _offers(env, TabularEnv)
+
+
+def is_continuous(env: object) -> TypeGuard[ContinuousEnv[Any]]:
+    """Whether ``env`` is a :class:`ContinuousEnv` (cached per class)."""
+    return _offers(env, ContinuousEnv)
 
 
 def is_episodic(env: object) -> TypeGuard[Episodic]:

@@ -19,8 +19,10 @@ import numpy as np
 from rltops.errors import UsageError
 
 __all__ = [
+    "TILING_KEYS",
     "DescribesFeatures",
     "Feature",
+    "RealFeature",
     "mixed_radix_table",
     "parse_features",
     "projection",
@@ -36,6 +38,34 @@ class Feature:
 
     def __str__(self) -> str:
         return f"{self.name}:{self.size}"
+
+
+@dataclass(frozen=True, slots=True)
+class RealFeature:
+    """One named real-valued feature of a continuous state, with the range tile coding covers.
+
+    ``resolution`` is the world's default number of tiles across ``[low, high]`` per tiling
+    (a domain's ``environment`` line or a TOP's ``tiles(...)`` may choose another).
+    """
+
+    name: str
+    low: float
+    high: float
+    resolution: int = 8
+
+    def __post_init__(self) -> None:
+        if not self.high > self.low:
+            raise UsageError(f"feature {self.name}: the range [{self.low}, {self.high}] is empty")
+        if self.resolution < 1:
+            raise UsageError(f"feature {self.name}: resolution {self.resolution} is below 1")
+
+    def __str__(self) -> str:
+        return f"{self.name}:[{self.low:g}, {self.high:g}]"
+
+
+TILING_KEYS = frozenset({"tilings", "resolution", "memory"})
+"""Keys of a continuous world's ``environment`` line that choose its tile coding: the
+executor reads them (``rltops.exec.continuous``), the world's factory leaves them alone."""
 
 
 @runtime_checkable
