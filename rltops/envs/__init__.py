@@ -42,8 +42,8 @@ from rltops.envs.registry import (
 
 __all__ = [
     "ACTIONS",
-    "ContinuousEnv",
     "ENTRY_POINT_GROUP",
+    "ContinuousEnv",
     "Env",
     "EnvironmentFactory",
     "Episodic",

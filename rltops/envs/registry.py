@@ -49,6 +49,7 @@ BUILTIN_ENVIRONMENTS: dict[str, str] = {
     "gridworld": "rltops.envs.gridworld:from_binding",
     "hexapod": "rltops.envs.hexapod.env:from_binding",
     "gymnasium": "rltops.gym.environment:from_binding",
+    "mountain_car": "rltops.envs.mountain_car:from_binding",
 }
 """The built-in environments' entry points (also in pyproject.toml's entry-point group)."""
 

@@ -161,3 +161,52 @@ def jit_entry() -> Callable[..., int]:
         # the signature the engine calls with (_KINDS); no trials, so the call returns at once
         compiled(0, *(np.zeros(32, dtype=dtypes[kind]) for kind in _KINDS))
     return compiled
+
+
+# -- the continuous loop (tile-coded linear modules) -------------------------------------------
+
+_LINEAR_CACHE: dict[str, Any] = {}
+
+
+def jit_linear_trial() -> Callable[..., int]:
+    """:func:`rltops.exec.linear_loop.run_trial` compiled just in time (cached by numba), with
+    the tile coding and the linear rules inlined into it."""
+    found = _LINEAR_CACHE.get("trial")
+    if found is not None:
+        return found  # type: ignore[no-any-return]
+    from rltops.exec import linear_loop
+    from rltops.exec.native import cache_dir
+    from rltops.learning import linear, tiles
+
+    for fn in (*tiles.JITTABLE, *linear.JITTABLE, *linear_loop.JITTABLE):
+        register_jitable(inline="never")(fn)
+    saved = numba.config.CACHE_DIR
+    try:
+        numba.config.CACHE_DIR = str(cache_dir())
+        compiled: Callable[..., int] = njit(cache=True, nogil=True)(linear_loop.run_trial)
+    except RuntimeError:  # no writable cache folder anywhere: compile in memory
+        compiled = njit(nogil=True)(linear_loop.run_trial)
+    finally:
+        numba.config.CACHE_DIR = saved
+    _LINEAR_CACHE["trial"] = compiled
+    return compiled
+
+
+def jit_world(
+    *functions: Callable[..., Any], helpers: tuple[Callable[..., Any], ...] = ()
+) -> tuple[Any, ...]:
+    """A world's own step, label and feature functions compiled (once per function), with the
+    plain functions they call."""
+    for fn in helpers:
+        key = f"helper:{fn.__module__}.{fn.__qualname__}"
+        if key not in _LINEAR_CACHE:
+            register_jitable(inline="never")(fn)
+            _LINEAR_CACHE[key] = fn
+    out = []
+    for fn in functions:
+        key = f"{fn.__module__}.{fn.__qualname__}"
+        found = _LINEAR_CACHE.get(key)
+        if found is None:
+            found = _LINEAR_CACHE[key] = njit(nogil=True)(fn)
+        out.append(found)
+    return tuple(out)

@@ -99,10 +99,11 @@ def mismatch(saved: ModuleSignature, wanted: ModuleSignature, where: str) -> str
             f"  saved:  {saved.top} sees {saved.sees()}\n"
             f"  domain: {wanted.top} sees {wanted.sees()}"
         )
-    if (saved.state_space, saved.n_states, saved.actions) != (
+    if (saved.state_space, saved.n_states, saved.actions, saved.tiling) != (
         wanted.state_space,
         wanted.n_states,
         wanted.actions,
+        wanted.tiling,
     ):
         return (
             f"Q-module {saved.top!r} in {where} was learnt in another state space:\n"
@@ -348,6 +349,7 @@ def _entries(
                 "n_states": sig.n_states,
                 "actions": list(sig.actions),
                 **({"features": list(sig.features)} if sig.features else {}),
+                **({"tiling": sig.tiling} if sig.tiling else {}),
                 "learner": dict(module.learner),
                 "file": file,
                 "sha256": hashlib.sha256(data).hexdigest(),
@@ -450,6 +452,9 @@ def _entry(entry: dict[str, Any], path: Path) -> tuple[ModuleSignature, str, str
     features = entry.get("features", [])
     if not (isinstance(features, list) and all(isinstance(f, str) for f in features)):
         raise QLibraryError(f"{path} is corrupt: module {label!r} has features {features!r}")
+    tiling = entry.get("tiling", "")
+    if not isinstance(tiling, str):
+        raise QLibraryError(f"{path} is corrupt: module {label!r} has tiling {tiling!r}")
     file = entry["file"]
     if Path(file).name != file or file in ("", ".", ".."):
         raise QLibraryError(f"{path} is corrupt: module {label!r} has file {file!r}")
@@ -462,6 +467,7 @@ def _entry(entry: dict[str, Any], path: Path) -> tuple[ModuleSignature, str, str
         n_states=n_states,
         actions=tuple(actions),
         features=tuple(features),
+        tiling=tiling,
     )
     return sig, file, entry["sha256"]
 

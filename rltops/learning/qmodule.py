@@ -86,6 +86,9 @@ class ModuleSignature:
     actions: tuple[str, ...]
     features: tuple[str, ...] = ()
     """The features the module's rows are indexed by (``sees``); () = the whole state."""
+    tiling: str = ""
+    """A linear module's tile coding (:meth:`rltops.learning.tiles.TileCoding.describe`): its
+    rows are then weights, ``n_states`` of them per action; "" for a table."""
 
     @classmethod
     def for_top(
@@ -122,6 +125,11 @@ class ModuleSignature:
         """The state and action space, as text: what a library mismatch message compares."""
         acts = ", ".join(self.actions)
         seen = f" seeing {', '.join(self.features)}" if self.features else ""
+        if self.tiling:
+            return (
+                f"{self.environment} [{self.state_space}]{seen}, tiled by {self.tiling}, "
+                f"x {self.n_actions} actions ({acts})"
+            )
         return (
             f"{self.environment} [{self.state_space}] with {self.n_states} states{seen} "
             f"x {self.n_actions} actions ({acts})"

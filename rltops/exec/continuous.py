@@ -1,0 +1,649 @@
+"""The plan executor over a continuous world: tile-coded linear Q-modules, atoms on every step.
+
+:class:`ContinuousExecutor` is :class:`~rltops.exec.executor.PlanExecutor`'s
+counterpart for a :class:`~rltops.envs.base.ContinuousEnv`.  Nothing is kept
+per low-level state: the world's atoms are evaluated on every actual
+observation, and the goal, the active TOP, each TOP's pre-image and
+reinforcement are cached per *high-level* state (the set of atoms).  Each
+TOP's Q-module is linear over a tile coding (:mod:`rltops.learning.tiles`) of
+the features it ``sees`` (all of the world's by default); the learners are the
+linear forms of :mod:`rltops.learning.linear`, with the same reinforcement
+schema and concurrent learning as the tables.  The trial loop is
+:func:`rltops.exec.linear_loop.run_trial`, on the Python engine for any
+world, or compiled by numba where the world offers its own step to compile
+(:meth:`~rltops.envs.mountain_car.MountainCar.kernel_world`).
+
+A saved module is a :class:`~rltops.learning.QModule` whose "table" is the
+weight matrix (``memory × actions``), its signature naming the tile coding, so
+the library's checks (shape, checksum, signature, features) hold unchanged.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rltops.envs import ContinuousEnv
+from rltops.envs.features import RealFeature
+from rltops.errors import RltopsError, UsageError, error_at
+from rltops.exec import kernel as K
+from rltops.exec import linear_loop as L
+from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
+from rltops.exec.executor import ExecutorConfig, LearnerName, TrialBatch, monolithic_top
+from rltops.learning import ModuleSignature, QLibrary, QModule
+from rltops.learning import linear as LR
+from rltops.learning.learners import learner_settings
+from rltops.learning.library import mismatch
+from rltops.learning.schema import StateTables
+from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
+from rltops.model import Atom, Domain, Environment, Goal, Top
+from rltops.planning import TRTree, build_tree
+
+__all__ = [
+    "ContinuousExecutor",
+    "GreedyEpisode",
+    "GreedySuccess",
+    "TilingDefaults",
+    "resolve_continuous_engine",
+    "tile_coding_for",
+    "tiling_defaults",
+]
+
+TRACE_CAP = 1000
+"""Pairs a module's trace or C-Trace segment holds at most (Sutton's MAX_NONZERO_TRACES)."""
+
+_KINDS = {
+    LearnerName.C_TRACE: LR.LC_TRACE,
+    LearnerName.Q: LR.LQ,
+    LearnerName.Q_LAMBDA: LR.LQ_LAMBDA,
+    LearnerName.SARSA_LAMBDA: LR.LSARSA_LAMBDA,
+}
+
+
+@dataclass(frozen=True)
+class TilingDefaults:
+    """The tile coding an ``environment`` line chooses for every TOP (a TOP may choose its own)."""
+
+    tilings: int = DEFAULT_TILINGS
+    resolution: tuple[tuple[str, int], ...] = ()
+    """Tiles across each named feature's range; features not named keep the world's default."""
+    memory: int = 0
+    """Weights per action; 0: :func:`rltops.learning.tiles.default_memory`."""
+
+
+def _whole(binding: Environment, key: str, value: object, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise _binding_error(binding, f"{key} must be a whole number ≥ {low}, not {value!r}")
+    return value
+
+
+def _binding_error(binding: Environment | None, message: str) -> RltopsError:
+    if binding is None or binding.span is None:
+        return UsageError(message)
+    return error_at(binding.span, message)
+
+
+def parse_resolution(
+    text: object, features: Sequence[RealFeature], binding: Environment | None, what: str
+) -> tuple[tuple[str, int], ...]:
+    """``8``, ``"8, 8"`` (one per feature, in order) or ``"position: 8, velocity: 6"``."""
+    names = [f.name for f in features]
+    if isinstance(text, int) and not isinstance(text, bool):
+        if text < 1:
+            raise _binding_error(binding, f"{what}: resolution must be at least 1, not {text}")
+        return tuple((n, text) for n in names)
+    if not isinstance(text, str):
+        raise _binding_error(
+            binding, f'{what}: resolution is a whole number or text such as "8, 8", not {text!r}'
+        )
+    parts = [p.strip() for p in text.split(",")]
+    out: list[tuple[str, int]] = []
+    for i, part in enumerate(parts):
+        name, colon, size = part.rpartition(":")
+        if not colon:
+            if i >= len(names):
+                raise _binding_error(
+                    binding,
+                    f"{what}: resolution {text!r} gives {len(parts)} sizes; the world has "
+                    f"{len(names)} features ({', '.join(names)})",
+                )
+            name, size = names[i], part
+        name = name.strip()
+        if name not in names:
+            raise _binding_error(
+                binding,
+                f"{what}: resolution names {name!r}, which the world does not have "
+                f"(features: {', '.join(names)})",
+            )
+        try:
+            n = int(size)
+        except ValueError:
+            raise _binding_error(
+                binding, f"{what}: resolution of {name} is not a whole number: {size.strip()!r}"
+            ) from None
+        if n < 1:
+            raise _binding_error(binding, f"{what}: resolution of {name} must be at least 1")
+        out.append((name, n))
+    return tuple(out)
+
+
+def tiling_defaults(binding: Environment | None, features: Sequence[RealFeature]) -> TilingDefaults:
+    """The ``tilings``, ``resolution`` and ``memory`` of an ``environment`` line, checked."""
+    if binding is None:
+        return TilingDefaults()
+    tilings = _whole(binding, "tilings", binding.get("tilings", DEFAULT_TILINGS), 1)
+    memory = _whole(binding, "memory", binding.get("memory", 0), 0)
+    raw = binding.get("resolution")
+    resolution = () if raw is None else parse_resolution(raw, features, binding, "environment")
+    return TilingDefaults(tilings, resolution, memory)
+
+
+def tile_coding_for(
+    top: Top, features: Sequence[RealFeature], defaults: TilingDefaults
+) -> tuple[TileCoding, tuple[int, ...]]:
+    """The tile coding of ``top``'s module and where its features are in the world's vector."""
+    index = {f.name: i for i, f in enumerate(features)}
+    seen = top.sees or tuple(f.name for f in features)
+    for name in seen:
+        if name not in index:
+            known = ", ".join(f.name for f in features)
+            raise UsageError(
+                f"TOP {top.name} sees {name!r}, which the world does not have (features: {known})"
+            )
+    chosen = dict(defaults.resolution)
+    cols = tuple(index[n] for n in seen)
+    coding = TileCoding(
+        features=tuple(seen),
+        lows=tuple(features[c].low for c in cols),
+        highs=tuple(features[c].high for c in cols),
+        resolutions=tuple(chosen.get(features[c].name, features[c].resolution) for c in cols),
+        tilings=defaults.tilings,
+        memory=defaults.memory,
+    )
+    return coding, cols
+
+
+def resolve_continuous_engine(engine: Engine, env: ContinuousEnv[Any]) -> Engine:
+    """The engine that runs a continuous world: compiled only where the world offers its step."""
+    if engine is Engine.PYTHON:
+        return engine
+    reason = compiled_unavailable()
+    if not hasattr(env, "kernel_world"):
+        reason = f"{type(env).__name__} offers no step to compile (no kernel_world())"
+    if engine is Engine.COMPILED and reason is not None:
+        raise UsageError(f"the compiled engine cannot run here: {reason}; use --engine python")
+    return Engine.COMPILED if reason is None else Engine.PYTHON
+
+
+_LINEAR: Any = None
+
+
+def _compiled_trial() -> Any:
+    global _LINEAR
+    if _LINEAR is None:
+        from rltops.exec import compiled
+
+        _LINEAR = compiled.jit_linear_trial()
+    return _LINEAR
+
+
+@dataclass(frozen=True)
+class GreedyEpisode:
+    """One greedy (ε = 0, no learning) episode: its length, whether it reached the goal, TOPs run."""
+
+    steps: int
+    reached: bool
+    tops: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class GreedySuccess:
+    """Greedy episodes from held-out starts: how many reached the goal, and their mean length."""
+
+    episodes: int
+    reached: int
+    mean_length: float
+    """Mean primitive steps over the episodes that reached the goal (NaN if none did)."""
+
+    @property
+    def rate(self) -> float:
+        """The fraction that reached the goal."""
+        return self.reached / self.episodes if self.episodes else float("nan")
+
+
+class _HighLevel:
+    """Goal, active TOP, pre-images and reinforcement per high-level state, grown as met."""
+
+    def __init__(self, tables: StateTables, policy: TRPolicy, n_mod: int) -> None:
+        self.tables = tables
+        self.policy = policy
+        self.n_mod = n_mod
+        self.ids: dict[frozenset[Atom], int] = {}
+        self.distinct: list[frozenset[Atom]] = []
+        self.goal: list[int] = []
+        self.active: list[int] = []
+        self.pre: list[int] = []
+        self.rew: list[int] = []
+
+    def _code(self, atoms: frozenset[Atom]) -> int:
+        code = self.policy.code(atoms)
+        if code == K.UNKNOWN:  # not covered yet: grow the tree (every entry may change)
+            self.tables.atoms[0] = atoms
+            self.policy.resolve(0)
+            code = self.policy.code(atoms)
+            for i, seen in enumerate(self.distinct):
+                self.active[i] = self.policy.code(seen)
+        return code
+
+    def id_of(self, atoms: frozenset[Atom]) -> int:
+        """The id of a high-level state, its rows filled the first time it is met."""
+        found = self.ids.get(atoms)
+        if found is None:
+            goal, pre, rew = self.tables.row(atoms)
+            found = self.ids[atoms] = len(self.distinct)
+            self.distinct.append(atoms)
+            self.goal.append(int(goal))
+            self.active.append(K.GOAL)
+            self.pre.extend(int(v) for v in pre)
+            self.rew.extend(int(v) for v in rew)
+            self.active[found] = K.GOAL if goal else self._code(atoms)
+        return found
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The tables as int64 arrays (the compiled loop's, after every state was met)."""
+        return (
+            np.asarray(self.goal, dtype=np.int64),
+            np.asarray(self.active, dtype=np.int64),
+            np.asarray(self.pre, dtype=np.int64),
+            np.asarray(self.rew, dtype=np.int64),
+        )
+
+
+class ContinuousExecutor:
+    """Runs trials of one goal in a continuous world, learning each TOP's linear Q-module.
+
+    The same contract as :class:`~rltops.exec.executor.PlanExecutor`: modules the
+    ``library`` has for these TOPs (with the same tile coding) are re-used and
+    learn on; missing ones start at zero and join the library when their TOP
+    first runs.  TRQ, ``use_policy`` and reselection on termination are the
+    tabular executor's only (refused here).
+    """
+
+    def __init__(
+        self,
+        domain: Domain,
+        goal: str | Goal,
+        env: ContinuousEnv[Any],
+        config: ExecutorConfig | None = None,
+        *,
+        library: QLibrary | None = None,
+        rng: np.random.Generator | int | None = None,
+        tree: TRTree | None = None,
+    ) -> None:
+        self.domain = domain
+        self.goal = domain.goal(goal) if isinstance(goal, str) else goal
+        self.env = env
+        cfg = self.config = config or ExecutorConfig()
+        if cfg.trq:
+            raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
+        if cfg.reselect.value != "every_step":
+            raise UsageError("on a continuous world the plan executor re-reads the tree every step")
+        self.library = library if library is not None else QLibrary()
+        generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        if cfg.monolithic:
+            self.tops: tuple[Top, ...] = (monolithic_top(self.goal),)
+            self.tree: TRTree | None = None
+        else:
+            self.tops = domain.tops
+            self.tree = (
+                tree if tree is not None else build_tree(domain, self.goal, mode=cfg.mode.value)
+            )
+        n_mod = len(self.tops)
+        self.n_modules = n_mod
+        self.n_actions = n_actions = len(env.actions)
+        features = env.real_features
+        self.features = features
+        defaults = tiling_defaults(domain.environment, features)
+        pairs = [tile_coding_for(t, features, defaults) for t in self.tops]
+        self.codings = tuple(c for c, _ in pairs)
+        self.engine = resolve_continuous_engine(cfg.engine, env)
+        """The engine that runs this executor's loop (AUTO resolved)."""
+        # the learner: its checked settings, in the linear rules' two parameter arrays
+        spec, description = learner_settings(cfg.learner, **cfg.learner_kwargs())
+        self._description = description
+        params = dict(description)
+        self.lp = np.zeros(LR.P_SIZE, dtype=np.float64)
+        self.lp[LR.P_BETA] = cfg.beta
+        self.lp[LR.P_GAMMA] = cfg.gamma
+        self.lp[LR.P_LAM] = float(
+            params.get("lam", 1.0 if cfg.learner is LearnerName.C_TRACE else 0.0)
+        )
+        self.lp[LR.P_FLOOR] = float(params.get("trace_cutoff", 1e-3))
+        self.li = np.zeros(LR.I_SIZE, dtype=np.int64)
+        self.li[LR.I_KIND] = _KINDS[cfg.learner]
+        self.li[LR.I_REPLACING] = int(bool(params.get("replacing", True)))
+        self.li[LR.I_COIN] = int(bool(params.get("coin", True)))
+        self.li[LR.I_MAX_SEGMENT] = int(params.get("max_segment", 0))
+        self.li[LR.I_CAP] = TRACE_CAP
+        self.li[LR.I_N_ACTIONS] = n_actions
+        del spec
+        # the codings as the loop reads them, one row per module
+        dmax = max(len(c.features) for c in self.codings)
+        tmax = max(c.tilings for c in self.codings)
+        self._cols = np.zeros((n_mod, dmax), dtype=np.int64)
+        self._lows = np.zeros((n_mod, dmax), dtype=np.float64)
+        self._scales = np.zeros((n_mod, dmax), dtype=np.float64)
+        self._tops = np.zeros((n_mod, dmax), dtype=np.float64)
+        self._dims = np.zeros(n_mod, dtype=np.int64)
+        self._tilings = np.zeros(n_mod, dtype=np.int64)
+        self._memory = np.zeros(n_mod, dtype=np.int64)
+        self._woff = np.zeros(n_mod, dtype=np.int64)
+        total = 0
+        for k, (coding, cols) in enumerate(pairs):
+            d = len(cols)
+            self._cols[k, :d] = cols
+            self._lows[k, :d] = coding.lows
+            self._scales[k, :d] = coding.scales
+            self._tops[k, :d] = coding.resolutions
+            self._dims[k] = d
+            self._tilings[k] = coding.tilings
+            self._memory[k] = coding.memory
+            self._woff[k] = total
+            total += coding.memory * n_actions
+        self.w = np.zeros(total, dtype=np.float64)
+        self._x = np.zeros(len(features), dtype=np.float64)
+        self._coords = np.zeros(dmax, dtype=np.int64)
+        self._acts = np.zeros(n_actions, dtype=np.int64)
+        self._tiles = np.zeros((2, n_mod, tmax), dtype=np.int64)
+        self._tkey = np.zeros((n_mod, TRACE_CAP + 1), dtype=np.int64)
+        self._tval = np.zeros((n_mod, TRACE_CAP + 1), dtype=np.float64)
+        self._tlen = np.zeros(n_mod, dtype=np.int64)
+        self._pos = np.full(total, -1, dtype=np.int64)
+        self._seg = np.zeros((n_mod, TRACE_CAP + 2, 1, tmax), dtype=np.int64)
+        self._ret = np.zeros(TRACE_CAP + 1, dtype=np.float64)
+        self._frozen = np.zeros(n_mod, dtype=np.int64)
+        # randomness: trials' choices, resets, greedy episodes' resets (three streams)
+        seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=4, dtype=np.int64)]
+        self._rng = L.seed_state(seeds[0])
+        self._reset_rng = np.random.default_rng(seeds[1])
+        self._eval_seed = seeds[2]
+        self._eval_rng = L.seed_state(seeds[3])
+        # the high-level tables
+        self._tables = StateTables(
+            self.tops, self.goal.condition, domain.facts, 1, monolithic=cfg.monolithic
+        )
+        self._policy = TRPolicy(self.tree, self.tops, self._tables, 1)
+        self._high = _HighLevel(self._tables, self._policy, n_mod)
+        self._kernel: tuple[Any, ...] | None = None
+        if hasattr(env, "kernel_world"):
+            self._kernel = self._enumerate(env.kernel_world())
+        # modules: views into the weights, re-used from the library where they match
+        self.modules: list[QModule | None] = [None] * n_mod
+        self._signatures = [self._signature(t, self.codings[k]) for k, t in enumerate(self.tops)]
+        where = self.library.where
+        for k, sig in enumerate(self._signatures):
+            found = self.library.get(sig.top)
+            if found is None or found.signature is None:
+                continue
+            problem = mismatch(found.signature, sig, where)
+            if problem is not None:
+                from rltops.learning import ModuleMismatchError
+
+                raise ModuleMismatchError(problem)
+            found.adopt(self._view(k))
+            self.modules[k] = found
+        if cfg.concurrent:
+            for k in range(n_mod):
+                self._make(k)
+
+    # -- set-up -----------------------------------------------------------------------------
+
+    def _signature(self, top: Top, coding: TileCoding) -> ModuleSignature:
+        sig = ModuleSignature.for_top(
+            top, self.domain.environment, _Space(self.env), n_states=coding.memory
+        )
+        return ModuleSignature(
+            top=sig.top,
+            pre=sig.pre,
+            post=sig.post,
+            environment=sig.environment,
+            state_space=sig.state_space,
+            n_states=sig.n_states,
+            actions=sig.actions,
+            features=coding.features,
+            tiling=coding.describe(),
+        )
+
+    def _view(self, k: int) -> np.ndarray:
+        start = int(self._woff[k])
+        size = int(self._memory[k]) * self.n_actions
+        return self.w[start : start + size].reshape(int(self._memory[k]), self.n_actions)
+
+    def _make(self, k: int) -> None:
+        if self.modules[k] is None:
+            module = QModule.for_signature(self._signatures[k], epsilon=self.config.epsilon, rng=0)
+            module.learner = dict(self._description)
+            module.adopt(self._view(k))
+            self.modules[k] = module
+            self.library.add(module)
+
+    def _enumerate(self, world: Any) -> tuple[Any, ...]:
+        """A kernel world: every combination of its atoms gets its rows now (mask = id)."""
+        atoms = world.atoms
+        ids: list[int] = []
+        for mask in range(1 << len(atoms)):
+            state = frozenset(a for i, a in enumerate(atoms) if mask >> i & 1)
+            ids.append(self._high.id_of(state))
+        assert ids == list(range(len(ids)))
+        return (world,)
+
+    # -- trials -----------------------------------------------------------------------------
+
+    def _config(self, *, learn: bool, cap: int) -> np.ndarray:
+        cf = np.zeros(L.CF_SIZE, dtype=np.int64)
+        cf[L.CF_N_MODULES] = self.n_modules
+        cf[L.CF_N_ACTIONS] = self.n_actions
+        cf[L.CF_LEARN] = int(learn)
+        cf[L.CF_CONCURRENT] = int(self.config.concurrent)
+        cf[L.CF_CAP] = cap
+        return cf
+
+    def _world(
+        self, on_step: Callable[[int, Any], None] | None
+    ) -> tuple[Any, Any, Any, Any, tuple[Any, Any, Any, Any]]:
+        """The state and three functions the loop runs on, and the high-level tables."""
+        if self._kernel is not None and on_step is None:
+            world = self._kernel[0]
+            tables = self._high.arrays()
+            return world.state, world.step, world.label, world.values, tables
+        env = self.env
+        high = self._high
+        holder: list[Any] = [None]
+        episodic = hasattr(env, "episode_over")
+
+        def step(_state: Any, action: int) -> int:
+            if on_step is not None:
+                on_step(action, holder[0])
+            holder[0] = env.step(action)
+            return 1 if episodic and env.episode_over else 0  # type: ignore[attr-defined]
+
+        def label(_state: Any) -> int:
+            return high.id_of(env.atoms(holder[0]))
+
+        def values(_state: Any, out: Any) -> None:
+            out[:] = env.feature_values(holder[0])
+
+        self._holder = holder
+        return None, step, label, values, (high.goal, high.active, high.pre, high.rew)
+
+    def _run(self, n: int, *, learn: bool, eps: Sequence[float], cap: int, rng: np.ndarray,
+             reset: Callable[[], Any], on_step: Callable[[int, Any], None] | None = None) -> np.ndarray:  # fmt: skip
+        state, step, label, values, tables = self._world(on_step)
+        compiled = self.engine is Engine.COMPILED and on_step is None
+        run = _compiled_trial() if compiled else L.run_trial
+        if compiled:
+            from rltops.exec.compiled import jit_world
+
+            assert self._kernel is not None
+            step, label, values = jit_world(step, label, values, helpers=self._kernel[0].helpers)
+        cf = self._config(learn=learn, cap=cap)
+        epsilons = np.asarray(eps, dtype=np.float64)
+        width = L.OUT_SIZE + 2 * self.n_modules + 1
+        rows = np.zeros((n, width), dtype=np.int64)
+        for i in range(n):
+            obs = reset()
+            if state is None:
+                self._holder[0] = obs
+            status = run(
+                state if state is not None else self._x, step, label, values, *tables, cf,
+                epsilons, self._frozen, self._cols, self._lows, self._scales, self._tops,
+                self._dims, self._tilings, self._memory, self._woff, self._x, self._coords,
+                self._acts, self.w, self.lp, self.li, self._tiles, self._tkey, self._tval,
+                self._tlen, self._pos, self._seg, self._ret, rng, rows[i],
+            )  # fmt: skip
+            if status == L.STATUS_UNCOVERED:
+                raise RltopsError(
+                    "no TOP of the plan applies in the high-level state met "
+                    f"({sorted(map(str, self._high.distinct[-1]))}) and the planner cannot cover it"
+                )
+            if learn:
+                counts = rows[i, L.OUT_SIZE : L.OUT_SIZE + self.n_modules]
+                for k in np.flatnonzero(counts).tolist():
+                    self._make(int(k))
+        return rows
+
+    def _epsilons(self) -> list[float]:
+        eps = self.config.epsilon
+        return [eps if m is None else m.epsilon for m in self.modules]
+
+    def _reset(self) -> Any:
+        goal = self.goal.condition
+        return self.env.reset(self._reset_rng, avoid=goal)
+
+    def trial_batch(self, n: int) -> TrialBatch:
+        """Run ``n`` learning trials; their figures as arrays."""
+        rows = self._run(
+            n, learn=True, eps=self._epsilons(), cap=self.config.step_cap, rng=self._rng,
+            reset=self._reset,
+        )  # fmt: skip
+        return self._batch(rows)
+
+    def _batch(self, rows: np.ndarray) -> TrialBatch:
+        n_mod = self.n_modules
+        counts = rows[:, L.OUT_SIZE : L.OUT_SIZE + n_mod]
+        used = np.full((len(rows), n_mod + 1), -1, dtype=np.int64)
+        for i, row in enumerate(counts):
+            ks = np.flatnonzero(row)
+            used[i, 0] = len(ks)
+            used[i, 1 : 1 + len(ks)] = ks
+        return TrialBatch(
+            rows[:, L.OUT_STEPS].copy(),
+            rows[:, L.OUT_CAPPED].astype(bool),
+            rows[:, L.OUT_SUCCESSES].copy(),
+            rows[:, L.OUT_FAILURES].copy(),
+            used,
+            tuple(t.name for t in self.tops),
+        )
+
+    def trials(self, n: int) -> list[TrialRecord]:
+        """Run ``n`` learning trials (TOPs used listed in the plan's order)."""
+        return self.trial_batch(n).records()
+
+    def trial(self) -> TrialRecord:
+        """Run one learning trial."""
+        return self.trials(1)[0]
+
+    @property
+    def growths(self) -> int:
+        """How often a trial met a high-level state the tree did not cover and the tree grew."""
+        return self._policy.growths
+
+    # -- greedy evaluation ------------------------------------------------------------------
+
+    def greedy_success(self, episodes: int, *, cap: int | None = None) -> GreedySuccess:
+        """Greedy episodes (ε = 0, no learning) from ``episodes`` held-out starts.
+
+        The starts are the same at every call (their own seed, drawn at set-up),
+        so calls during learning measure the same test set.
+        """
+        start_rng = np.random.default_rng(self._eval_seed)
+        goal = self.goal.condition
+        rng = L.seed_state(self._eval_seed)
+        rows = self._run(
+            episodes, learn=False, eps=[0.0] * self.n_modules,
+            cap=cap if cap is not None else self.config.step_cap, rng=rng,
+            reset=lambda: self.env.reset(start_rng, avoid=goal),
+        )  # fmt: skip
+        reached = rows[:, L.OUT_CAPPED] == 0
+        lengths = rows[reached, L.OUT_STEPS]
+        mean = float(lengths.mean()) if len(lengths) else float("nan")
+        return GreedySuccess(episodes, int(reached.sum()), mean)
+
+    def greedy_episode(
+        self,
+        observation: Any = None,
+        *,
+        cap: int | None = None,
+        on_step: Callable[[int, int, Any], None] | None = None,
+    ) -> GreedyEpisode:
+        """One greedy episode from the world's state (``observation``: where it is; default a
+        reset); ``on_step(step, top, observation)`` before each action."""
+        goal = self.goal.condition
+        first = (
+            observation if observation is not None else self.env.reset(self._reset_rng, avoid=goal)
+        )
+        count = [0]
+        high = self._high
+
+        def hook(_action: int, obs: Any) -> None:
+            if on_step is not None:
+                h = high.id_of(self.env.atoms(obs))
+                on_step(count[0], int(high.active[h]), obs)
+            count[0] += 1
+
+        rows = self._run(
+            1, learn=False, eps=[0.0] * self.n_modules,
+            cap=cap if cap is not None else self.config.step_cap, rng=self._eval_rng,
+            reset=lambda: first, on_step=hook,
+        )  # fmt: skip
+        batch = self._batch(rows)
+        record = batch.records()[0]
+        return GreedyEpisode(record.steps, not record.capped, record.tops_used)
+
+    def goal_distances(self) -> None:
+        """Continuous worlds know no shortest distances (the greedy summary is skipped)."""
+        return None
+
+
+@dataclass(frozen=True)
+class _Space:
+    """A continuous world as a module signature's state space (rows: the weights)."""
+
+    env: ContinuousEnv[Any]
+
+    @property
+    def n_states(self) -> int:
+        return 1
+
+    @property
+    def actions(self) -> tuple[str, ...]:
+        return tuple(self.env.actions)
+
+    @property
+    def state_space_id(self) -> str:
+        return self.env.state_space_id
+
+
+def combinations(atoms: Sequence[Atom]) -> list[frozenset[Atom]]:
+    """Every subset of ``atoms``, by mask order (bit ``i`` for ``atoms[i]``)."""
+    return [
+        frozenset(a for i, a in enumerate(atoms) if mask >> i & 1)
+        for mask in range(1 << len(atoms))
+    ]
+
+
+del itertools

@@ -1,0 +1,191 @@
+"""Tile coding with hashing: Sutton's ``tiles3``, the features a linear Q-module sees.
+
+A :class:`TileCoding` covers a box of real features with ``tilings``
+overlapping grids.  Each grid cuts feature *d*'s range ``[low_d, high_d]``
+into ``resolution_d`` tiles; grid *t* is displaced by ``t · (2d + 1) /
+tilings`` of a tile along feature *d* (Sutton's asymmetric offsets 1, 3, 5,
+…, which avoid the diagonal artefacts of uniform offsets), so a point lies in
+exactly one tile of each grid: ``tilings`` active binary features.  A tile's
+coordinates ``(t, c_0, c_1, …)`` are hashed into ``memory`` weights, as
+``tiles3`` does with an integer size: memory is fixed whatever the number of
+features, at the price of rare collisions.
+
+Values outside the range are clipped onto its edge.  The hash
+(:func:`hash_coordinates`, FNV-1a over 32-bit words) is ours, not Python's
+``hash``, so the same point gives the same indices on every engine, platform
+and interpreter run.  Every function here is plain Python over numpy arrays,
+so numba compiles the same source for the compiled engine
+(:mod:`rltops.exec.compiled`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rltops.errors import UsageError
+
+__all__ = [
+    "DEFAULT_TILINGS",
+    "HASH",
+    "TileCoding",
+    "default_memory",
+    "hash_coordinates",
+    "tile_indices",
+]
+
+DEFAULT_TILINGS = 8
+"""Tilings when neither the environment line nor the TOP chooses: Sutton & Barto's Mountain Car."""
+
+HASH = "fnv1a-32w-mix"
+"""The name of the hash in saved modules: another hash would put the same tile elsewhere."""
+
+_MASK32 = 0xFFFF_FFFF
+_FNV_BASIS = 2166136261
+_FNV_PRIME = 16777619
+_MIX = 0x045D_9F3B
+
+
+def hash_coordinates(tiling: int, coords: Any, n: int, memory: int) -> int:
+    """The weight index of tile ``(tiling, coords[0 .. n-1])`` in ``range(memory)``.
+
+    FNV-1a over 32-bit words, then a multiply-xorshift finaliser so the low bits
+    (what ``% memory`` keeps) depend on every word.  Every product stays below
+    2^60: the arithmetic is exact in Python and in numba's int64, so both engines
+    hash alike.
+    """
+    h = ((_FNV_BASIS ^ (int(tiling) & _MASK32)) * _FNV_PRIME) & _MASK32
+    for i in range(n):
+        h = ((h ^ (int(coords[i]) & _MASK32)) * _FNV_PRIME) & _MASK32
+    h ^= h >> 16
+    h = (h * _MIX) & _MASK32
+    h ^= h >> 16
+    return h % memory
+
+
+def tile_indices(
+    values: Any,
+    columns: Any,
+    lows: Any,
+    scales: Any,
+    tops: Any,
+    n_dims: int,
+    tilings: int,
+    memory: int,
+    coords: Any,
+    out: Any,
+    out_at: int,
+) -> None:
+    """Write the ``tilings`` active weight indices of ``values`` to ``out[out_at:]``.
+
+    Feature *d* of the coding is ``values[columns[d]]``; ``scales[d]`` is tiles
+    per unit (``resolution / (high - low)``) and ``tops[d]`` the resolution,
+    where a clipped value lands.  ``coords`` is scratch of ``n_dims`` ints.
+    """
+    for t in range(tilings):
+        b = t
+        for d in range(n_dims):
+            x = (values[columns[d]] - lows[d]) * scales[d]
+            if x < 0.0:
+                x = 0.0
+            elif x > tops[d]:
+                x = tops[d]
+            q = math.floor(x * tilings)
+            coords[d] = (q + b) // tilings
+            b += 2 * t
+        out[out_at + t] = hash_coordinates(t, coords, n_dims, memory)
+
+
+def default_memory(tilings: int, resolutions: Sequence[int]) -> int:
+    """Weights per action by default: a power of two with room for four times the tiles the
+    grids can touch (``tilings · Π (resolution + 1)``), so collisions stay rare."""
+    tiles = tilings * math.prod(r + 1 for r in resolutions)
+    return max(1024, 1 << (4 * tiles - 1).bit_length())
+
+
+@dataclass(frozen=True)
+class TileCoding:
+    """Which features a linear Q-module tiles, over what ranges, how finely, into how many weights."""
+
+    features: tuple[str, ...]
+    lows: tuple[float, ...]
+    highs: tuple[float, ...]
+    resolutions: tuple[int, ...]
+    tilings: int = DEFAULT_TILINGS
+    memory: int = 0
+    """Weights per action; 0 chooses :func:`default_memory`."""
+
+    def __post_init__(self) -> None:
+        n = len(self.features)
+        if not n:
+            raise UsageError("a tile coding needs at least one feature")
+        if not (len(self.lows) == len(self.highs) == len(self.resolutions) == n):
+            raise UsageError("a tile coding needs a range and a resolution for every feature")
+        for name, low, high, res in zip(
+            self.features, self.lows, self.highs, self.resolutions, strict=True
+        ):
+            if not (math.isfinite(low) and math.isfinite(high) and high > low):
+                raise UsageError(f"tile coding: {name}'s range [{low}, {high}] is empty")
+            if res < 1:
+                raise UsageError(f"tile coding: {name}'s resolution must be at least 1, not {res}")
+        if self.tilings < 1:
+            raise UsageError(f"tile coding: tilings must be at least 1, not {self.tilings}")
+        if self.memory == 0:
+            object.__setattr__(self, "memory", default_memory(self.tilings, self.resolutions))
+        if self.memory < self.tilings:
+            raise UsageError(
+                f"tile coding: memory {self.memory} is below the {self.tilings} tilings"
+            )
+
+    @property
+    def scales(self) -> tuple[float, ...]:
+        """Tiles per unit of each feature."""
+        return tuple(
+            r / (h - lo) for r, lo, h in zip(self.resolutions, self.lows, self.highs, strict=True)
+        )
+
+    @property
+    def step_divisor(self) -> int:
+        """What the learning rate is divided by per weight: every state has this many tiles."""
+        return self.tilings
+
+    def describe(self) -> str:
+        """The coding as one line, what a saved module's manifest records and compares."""
+        dims = ", ".join(
+            f"{f} [{lo!r}, {hi!r}] / {r}"
+            for f, lo, hi, r in zip(
+                self.features, self.lows, self.highs, self.resolutions, strict=True
+            )
+        )
+        return f"{self.tilings} tilings of {dims}; {self.memory} weights; {HASH}"
+
+    def indices(
+        self, values: Sequence[float] | np.ndarray, columns: Sequence[int] = ()
+    ) -> np.ndarray:
+        """The active weight indices of one point (``columns``: where each feature is in
+        ``values``; default, in order)."""
+        n = len(self.features)
+        cols = np.asarray(columns if len(columns) else range(n), dtype=np.int64)
+        out = np.zeros(self.tilings, dtype=np.int64)
+        tile_indices(
+            np.asarray(values, dtype=np.float64),
+            cols,
+            np.asarray(self.lows, dtype=np.float64),
+            np.asarray(self.scales, dtype=np.float64),
+            np.asarray(self.resolutions, dtype=np.float64),
+            n,
+            self.tilings,
+            self.memory,
+            np.zeros(n, dtype=np.int64),
+            out,
+            0,
+        )
+        return out
+
+
+JITTABLE = (hash_coordinates, tile_indices)
+"""The functions the compiled engine compiles into its trial loop."""
