@@ -2,10 +2,11 @@
 
 Pure modules (no pybullet): :mod:`.spec` (the robot's description),
 :mod:`.urdf` (the URDF generator), :mod:`.gait` (primitives → joint targets),
-:mod:`.task` (beacons, bins, the labeller).  :mod:`.sim` is the only module that
-imports pybullet; :mod:`.env` (the environment) uses it and is imported here
-only on first use, so ``import rltops.envs.hexapod`` works without pybullet
-installed.  Greedy evaluation lives with the executor (:mod:`rltops.exec.evaluate`),
+:mod:`.task` (beacons, bins, the labeller, the continuous mode's real features).
+:mod:`.sim` is the only module that imports pybullet; :mod:`.env` (the
+environments: :class:`HexapodEnv` with bins, :class:`ContinuousHexapodEnv` without)
+uses it and is imported here only on first use, so ``import rltops.envs.hexapod``
+works without pybullet installed.  Greedy evaluation lives with the executor (:mod:`rltops.exec.evaluate`),
 the greedy runner with the CLI (:mod:`rltops.cli.hexapod_run`).
 """
 
@@ -20,7 +21,13 @@ from rltops.envs.hexapod.task import BeaconTask, Bins
 from rltops.envs.hexapod.urdf import joint_names, urdf_text
 
 if TYPE_CHECKING:
-    from rltops.envs.hexapod.env import HexapodEnv, HexapodObs, from_binding
+    from rltops.envs.hexapod.env import (
+        ContinuousHexapodEnv,
+        HexapodEnv,
+        HexapodObs,
+        HexapodWorld,
+        from_binding,
+    )
 
 __all__ = [
     "GAIT_PRIMITIVES",
@@ -30,10 +37,12 @@ __all__ = [
     "TRIPOD_B",
     "BeaconTask",
     "Bins",
+    "ContinuousHexapodEnv",
     "GaitParams",
     "HexapodEnv",
     "HexapodObs",
     "HexapodSpec",
+    "HexapodWorld",
     "LegConfig",
     "from_binding",
     "joint_names",
@@ -41,7 +50,7 @@ __all__ = [
     "urdf_text",
 ]
 
-_LAZY = {"HexapodEnv", "HexapodObs", "from_binding"}
+_LAZY = {"ContinuousHexapodEnv", "HexapodEnv", "HexapodObs", "HexapodWorld", "from_binding"}
 
 
 def pybullet_available() -> bool:

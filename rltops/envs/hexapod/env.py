@@ -1,7 +1,9 @@
 """The hexapod environment: the :class:`~rltops.envs.Env` protocol over the PyBullet robot.
 
 ``environment hexapod(...)`` in a ``.tops`` file builds a :class:`HexapodEnv`
-through :func:`from_binding`.  The observation is a :class:`HexapodObs`: the
+through :func:`from_binding` (with ``continuous = true``, a :class:`ContinuousHexapodEnv`:
+the same robot, whose state is real features instead of bins; both are a
+:class:`HexapodWorld`).  The observation is a :class:`HexapodObs`: the
 discrete state index a tabular Q-module uses, and beside it the continuous
 pose and features.  One primitive action is one gait cycle (``gait`` action
 set: 0.5 s of simulated time) or one tripod move (``legs``: 0.2 s, one of four toggles).
@@ -19,12 +21,13 @@ import hashlib
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
 from rltops.envs.base import Seed, condition_holds
 from rltops.envs.binding import binding_error
-from rltops.envs.features import Feature
+from rltops.envs.features import TILING_KEYS, Feature, RealFeature
 from rltops.envs.hexapod.gait import (
     GAIT_PRIMITIVES,
     LEG_MOVES,
@@ -41,7 +44,14 @@ from rltops.envs.hexapod.task import BeaconTask, Bins
 from rltops.errors import UsageError
 from rltops.model import Atom, Domain, Environment, Literal
 
-__all__ = ["BEACON_PREDICATES", "HexapodEnv", "HexapodObs", "from_binding"]
+__all__ = [
+    "BEACON_PREDICATES",
+    "ContinuousHexapodEnv",
+    "HexapodEnv",
+    "HexapodObs",
+    "HexapodWorld",
+    "from_binding",
+]
 
 BEACON_PREDICATES = ("facing", "facing_away", "near", "at", "far")
 
@@ -51,6 +61,7 @@ class HexapodObs:
     """What the robot senses after a primitive: the discrete state and the continuous one."""
 
     index: int
+    """The bins' state (0 fallen); a :class:`ContinuousHexapodEnv` reads only whether it is 0."""
     pose: Pose
     features: tuple[tuple[float, float], ...]
     """Per beacon ``(distance, bearing)``."""
@@ -60,8 +71,13 @@ class HexapodObs:
     """``legs`` mode: the :class:`LegConfig` index."""
 
 
-class HexapodEnv:
-    """A six-legged robot on a plane, walking among named beacons (or just walking)."""
+class HexapodWorld:
+    """A six-legged robot on a plane, walking among named beacons (or just walking).
+
+    The simulator, the primitives, resets and the labeller, shared by the two views of
+    its state: :class:`HexapodEnv` (bins, a state index) and :class:`ContinuousHexapodEnv`
+    (real features).  ``rltops run`` and the video recorder drive either alike.
+    """
 
     def __init__(
         self,
@@ -120,18 +136,18 @@ class HexapodEnv:
         self._beacons: tuple[tuple[float, float], ...] = ()
         self._legs = self._start_legs
         self._origin = (0.0, 0.0, 0.0)
-        self._atoms: list[frozenset[Atom] | None] = [None] * self.task.n_states
         self.primitives = 0
-        digest = hashlib.sha256(
-            repr((self.spec, self.task.bins, self.task.beacons, self.gait, self._actions)).encode()
-        ).hexdigest()[:12]
-        self._space_id = f"hexapod/{self.mode}/{digest}"
         self._obs = self._observe()
 
     def _pose_of(self, config: LegConfig) -> np.ndarray:
         return leg_pose(self.spec, self.gait, config)
 
-    # -- the Env protocol ---------------------------------------------------------------
+    def _digest(self, *extra: object) -> str:
+        """12 hex digits of a hash of robot, bins, beacons, gait, actions (and ``extra``)."""
+        key = (self.spec, self.task.bins, self.task.beacons, self.gait, self._actions, *extra)
+        return hashlib.sha256(repr(key).encode()).hexdigest()[:12]
+
+    # -- what both protocols share ------------------------------------------------------
 
     @property
     def actions(self) -> tuple[str, ...]:
@@ -139,30 +155,11 @@ class HexapodEnv:
         return self._actions
 
     @property
-    def n_states(self) -> int:
-        """The task's discrete states (its bins; index 0 is fallen)."""
-        return self.task.n_states
-
-    @property
-    def features(self) -> tuple[Feature, ...]:
-        """The state's bins by name (:attr:`BeaconTask.named_features`), what a TOP may see."""
-        return self.task.named_features
-
-    def feature_table(self) -> np.ndarray:
-        """Every state's bins."""
-        return self.task.feature_table()
-
-    @property
     def predicates(self) -> frozenset[str]:
         """The dynamic predicates this mode reports atoms of."""
         if self.mode == "legs":
             return frozenset({"upright", "advanced"})
         return frozenset({"upright", *BEACON_PREDICATES})
-
-    @property
-    def state_space_id(self) -> str:
-        """A hash of robot, bins, beacons, gait and actions: saved Q-modules check it."""
-        return self._space_id
 
     def reset(self, seed: Seed = None, *, avoid: Sequence[Literal] | None = None) -> HexapodObs:
         """Restore the standing robot; draw beacons (``gait``) until ``avoid`` does not hold."""
@@ -207,17 +204,9 @@ class HexapodEnv:
         self._obs = self._observe()
         return self._obs
 
-    def state_index(self, observation: HexapodObs) -> int:
-        """The discrete state the observation carries."""
-        return observation.index
-
     def atoms(self, observation: HexapodObs) -> frozenset[Atom]:
-        """The high-level state of the observation's index, computed once per index."""
-        s = observation.index
-        atoms = self._atoms[s]
-        if atoms is None:
-            atoms = self._atoms[s] = self.task.index_atoms(s)
-        return atoms
+        """The high-level state: the labeller on the raw observation (:meth:`label`)."""
+        return self.label(observation)
 
     # -- beyond the protocol ------------------------------------------------------------
 
@@ -300,9 +289,125 @@ class HexapodEnv:
         features = self.task.features(pose.x, pose.y, pose.yaw, self._beacons)
         return HexapodObs(self.task.index(upright, features), pose, features)
 
+
+class HexapodEnv(HexapodWorld):
+    """The hexapod as a tabular world: the low-level state is the bins' state index."""
+
+    @property
+    def n_states(self) -> int:
+        """The task's discrete states (its bins; index 0 is fallen)."""
+        return self.task.n_states
+
+    @property
+    def features(self) -> tuple[Feature, ...]:
+        """The state's bins by name (:attr:`BeaconTask.named_features`), what a TOP may see."""
+        return self.task.named_features
+
+    def feature_table(self) -> np.ndarray:
+        """Every state's bins."""
+        return self.task.feature_table()
+
+    @cached_property
+    def state_space_id(self) -> str:
+        """A hash of robot, bins, beacons, gait and actions: saved Q-modules check it."""
+        return f"hexapod/{self.mode}/{self._digest()}"
+
+    @cached_property
+    def _index_atoms(self) -> list[frozenset[Atom] | None]:
+        return [None] * self.task.n_states
+
+    def state_index(self, observation: HexapodObs) -> int:
+        """The discrete state the observation carries."""
+        return observation.index
+
+    def atoms(self, observation: HexapodObs) -> frozenset[Atom]:
+        """The high-level state of the observation's index, computed once per index."""
+        s = observation.index
+        cache = self._index_atoms
+        atoms = cache[s]
+        if atoms is None:
+            atoms = cache[s] = self.task.index_atoms(s)
+        return atoms
+
     def __repr__(self) -> str:
         return (
             f"HexapodEnv({self.mode}: {self.n_states} states x {len(self.actions)} actions "
+            f"({', '.join(self.actions)}), beacons {list(self.task.beacons)})"
+        )
+
+
+class ContinuousHexapodEnv(HexapodWorld):
+    """The hexapod without bins: a :class:`~rltops.envs.base.ContinuousEnv` (``gait`` only).
+
+    The state is :attr:`real_features` (``upright``, then per beacon its distance and
+    bearing; :meth:`BeaconTask.real_features`), read off the raw pose after every
+    primitive.  The atoms are the labeller's on that raw observation, with the bins'
+    edges as thresholds (so the same atoms as :class:`HexapodEnv` with the same
+    ``sectors`` and ``distance_edges``):
+
+    * ``upright``: the up axis' z ≥ 0.7;
+    * ``facing(b)``: −w/2 ≤ bearing < w/2, w = 2π / ``sectors`` (±15° by default);
+    * ``facing_away(b)``: the bearing at or beyond the edge of the first sector whose
+      centre is more than 90° off (bearing ≥ 105° or < −105° by default);
+    * ``at(b)``: distance < the first edge (0.3 m); ``near(b)``: < the second (0.7 m);
+    * ``far(b)``: distance ≥ the last edge (2.2 m).
+
+    Resets, primitives, seeds and starts are :class:`HexapodWorld`'s, as for the tabular
+    view; there is no ``n_states`` nor ``state_index``.
+    """
+
+    def __init__(
+        self,
+        task: BeaconTask | None = None,
+        spec: HexapodSpec | None = None,
+        gait: GaitParams | None = None,
+        *,
+        back: bool = False,
+        stop: bool = False,
+        stride_noise: float = 0.05,
+        gui: bool = False,
+        markers: bool = False,
+        solver_iterations: int = 50,
+        substeps: int = 4,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        if task is not None and task.mode != "gait":
+            raise UsageError("continuous states are for the gait action set, not legs")
+        super().__init__(
+            task,
+            spec,
+            gait,
+            back=back,
+            stop=stop,
+            stride_noise=stride_noise,
+            gui=gui,
+            markers=markers,
+            solver_iterations=solver_iterations,
+            substeps=substeps,
+            rng=rng,
+        )
+        self._features = self.task.real_features()
+
+    @property
+    def real_features(self) -> tuple[RealFeature, ...]:
+        """``upright``, then per beacon ``distance[_B]`` and ``bearing[_B]`` (with ranges)."""
+        return self._features
+
+    @cached_property
+    def state_space_id(self) -> str:
+        """``hexapod/continuous/gait/…``: a hash of robot, thresholds, beacons, gait, actions
+        and the features' ranges and resolutions."""
+        extra = (self._features, self.task.upright_min)
+        return f"hexapod/continuous/{self.mode}/{self._digest(*extra)}"
+
+    def feature_values(self, observation: HexapodObs) -> np.ndarray:
+        """The observation's features (float64, :attr:`real_features`' order), from its pose."""
+        return self.task.feature_vector(observation.pose.up, observation.features)
+
+    def __repr__(self) -> str:
+        feats = ", ".join(str(f) for f in self._features)
+        return (
+            f"ContinuousHexapodEnv({self.mode}: features {feats}; {len(self.actions)} actions "
             f"({', '.join(self.actions)}), beacons {list(self.task.beacons)})"
         )
 
@@ -336,14 +441,20 @@ _PARAMS = (
 
 def from_binding(
     binding: Environment, domain: Domain, *, gui: bool = False, markers: bool = False
-) -> HexapodEnv:
+) -> HexapodEnv | ContinuousHexapodEnv:
     """``environment hexapod(actions = "gait" | "legs", sectors = 12, ...)``.
 
     Beacons are the constants of the argument type of the domain's beacon
     predicates (``facing``, ``near``, ``at``, ...), in declaration order.
+
+    ``continuous`` means two things, by action set: with ``gait``, ``continuous = true``
+    (default false) builds a :class:`ContinuousHexapodEnv`, whose ``sectors`` and
+    ``distance_edges`` are then the labeller's thresholds, not bins, and whose tile-coding
+    keys (:data:`~rltops.envs.features.TILING_KEYS`) are left to the executor; with
+    ``legs`` (default true) each trial goes on walking from where the last one stopped.
     """
     for key, _ in binding.params:
-        if key not in _PARAMS:
+        if key not in _PARAMS and key not in TILING_KEYS:
             raise binding_error(
                 binding, f"hexapod has no parameter {key!r} (parameters: {', '.join(_PARAMS)})"
             )
@@ -361,6 +472,14 @@ def from_binding(
         return value
 
     mode = binding.get("actions", "gait")
+    real = mode == "gait" and flag("continuous", False)
+    for key, _ in binding.params:
+        if key in TILING_KEYS and not real:
+            raise binding_error(
+                binding,
+                f"hexapod {key} chooses a tile coding, so it needs "
+                'actions = "gait", continuous = true (this hexapod has bins)',
+            )
     edges_text = binding.get("distance_edges", "0.3 0.7 1.1 1.6 2.2")
     if not isinstance(edges_text, str):
         raise binding_error(binding, 'hexapod distance_edges must be a string like "0.3 0.7"')
@@ -375,6 +494,17 @@ def from_binding(
             start_min=number("start_min", 1.0),
             start_max=number("start_max", 2.2),
         )
+        if real:
+            return ContinuousHexapodEnv(
+                task,
+                HexapodSpec(dof=int(number("dof", 3))),
+                back=flag("back"),
+                stop=flag("stop"),
+                stride_noise=number("stride_noise", 0.05),
+                solver_iterations=int(number("solver_iterations", 50)),
+                gui=gui,
+                markers=markers,
+            )
         return HexapodEnv(
             task,
             HexapodSpec(dof=int(number("dof", 3))),

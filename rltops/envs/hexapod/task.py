@@ -24,6 +24,10 @@ Predicates (``b`` a beacon):
 
 A state in which the robot is not upright is one index of its own (``0``)
 where no atom holds.
+
+Without bins (the continuous mode, :class:`~rltops.envs.hexapod.env.ContinuousHexapodEnv`)
+the same labeller runs on every raw observation, and :meth:`BeaconTask.real_features` /
+:meth:`BeaconTask.feature_vector` give the state as real features for tile coding.
 """
 
 from __future__ import annotations
@@ -36,13 +40,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rltops.envs.features import Feature
+from rltops.envs.features import Feature, RealFeature
 from rltops.errors import UsageError
 from rltops.model import Atom
 
-__all__ = ["BeaconTask", "Bins", "wrap_angle"]
+__all__ = ["DISTANCE_TILE", "BeaconTask", "Bins", "wrap_angle"]
 
 TAU = 2 * math.pi
+
+DISTANCE_TILE = 0.4
+"""Metres one distance tile spans by default in the continuous mode: about one default
+distance bin (they are 0.3–0.6 m wide) and four forward cycles (0.1 m each)."""
 
 
 def wrap_angle(angle: float) -> float:
@@ -276,6 +284,57 @@ class BeaconTask:
             if distance >= d_edges[-1]:
                 atoms.add(Atom("far", (name,)))
         return frozenset(atoms)
+
+    # -- the continuous mode: real features -----------------------------------------------
+
+    @property
+    def arena(self) -> float:
+        """The top of the distance features' range (m): twice the farther of the start
+        radius and the last distance edge (4.4 m by default); the plane has no walls."""
+        return 2 * max(self.start_max, self.bins.distance_edges[-1])
+
+    def real_features(self) -> tuple[RealFeature, ...]:
+        """``upright``, then per beacon ``distance_B`` and ``bearing_B`` (``distance`` and
+        ``bearing`` when there is one beacon): the continuous mode's state.
+
+        Default resolutions (tiles across the range, per tiling):
+
+        * ``upright`` [0, 1], 1 tile: its values 0 and 1 are one tile width apart, so
+          every tiling puts them in different tiles (fallen and up never share a weight);
+        * ``distance`` [0, :attr:`arena`], ``round(arena / DISTANCE_TILE)`` tiles (11):
+          0.4 m tiles, about one default distance bin; 8 tilings resolve 0.05 m, half a
+          forward cycle;
+        * ``bearing`` [−π, π], ``sectors`` tiles (12): one tile is one bearing sector of
+          the binned mode (30°), so one tiling is as coarse as the bins; 8 tilings resolve
+          3.75°, under a fifth of a turn cycle (about 21°).
+        """
+        if self.mode != "gait":
+            raise UsageError("real features are for the gait action set (beacons), not legs")
+        arena = self.arena
+        out = [RealFeature("upright", 0.0, 1.0, 1)]
+        single = len(self.beacons) == 1
+        for name in self.beacons:
+            suffix = "" if single else f"_{name}"
+            out.append(
+                RealFeature(f"distance{suffix}", 0.0, arena, max(1, round(arena / DISTANCE_TILE)))
+            )
+            out.append(RealFeature(f"bearing{suffix}", -math.pi, math.pi, self.bins.sectors))
+        return tuple(out)
+
+    def feature_vector(self, up: float, features: Sequence[tuple[float, float]]) -> np.ndarray:
+        """:meth:`real_features`' values (float64) from the up axis' z and per beacon
+        ``(distance, bearing)``: ``upright`` is 1.0 or 0.0 by :attr:`upright_min`, a
+        distance beyond :attr:`arena` is given as ``arena`` (atoms read the raw one), a
+        bearing is as it is (in [−π, π)).  A fallen robot keeps its distances and bearings."""
+        if len(features) != len(self.beacons):
+            raise UsageError(f"expected {len(self.beacons)} (distance, bearing) pairs")
+        out = np.empty(1 + 2 * len(features), dtype=np.float64)
+        out[0] = 1.0 if up >= self.upright_min else 0.0
+        arena = self.arena
+        for k, (distance, bearing) in enumerate(features):
+            out[1 + 2 * k] = min(max(distance, 0.0), arena)
+            out[2 + 2 * k] = bearing
+        return out
 
     # -- features and starts ------------------------------------------------------------
 
