@@ -20,20 +20,25 @@ the library's checks (shape, checksum, signature, features) hold unchanged.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from rltops.envs import ContinuousEnv
+from rltops.envs import ContinuousEnv, is_continuous
 from rltops.envs.features import RealFeature
 from rltops.errors import RltopsError, UsageError, error_at
 from rltops.exec import kernel as K
 from rltops.exec import linear_loop as L
 from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
-from rltops.exec.executor import ExecutorConfig, LearnerName, TrialBatch, monolithic_top
+from rltops.exec.executor import (
+    ExecutorConfig,
+    LearnerName,
+    PlanExecutor,
+    TrialBatch,
+    monolithic_top,
+)
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
 from rltops.learning.learners import learner_settings
@@ -48,6 +53,7 @@ __all__ = [
     "GreedyEpisode",
     "GreedySuccess",
     "TilingDefaults",
+    "make_executor",
     "resolve_continuous_engine",
     "tile_coding_for",
     "tiling_defaults",
@@ -646,4 +652,16 @@ def combinations(atoms: Sequence[Atom]) -> list[frozenset[Atom]]:
     ]
 
 
-del itertools
+def make_executor(
+    domain: Domain,
+    goal: str | Goal,
+    env: Any,
+    config: ExecutorConfig | None = None,
+    *,
+    library: QLibrary | None = None,
+    rng: np.random.Generator | int | None = None,
+) -> PlanExecutor | ContinuousExecutor:
+    """The executor a world needs: linear modules over a continuous world, tables otherwise."""
+    if is_continuous(env):
+        return ContinuousExecutor(domain, goal, env, config, library=library, rng=rng)
+    return PlanExecutor(domain, goal, env, config, library=library, rng=rng)

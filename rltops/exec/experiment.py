@@ -57,8 +57,9 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
+from rltops.exec.continuous import make_executor
 from rltops.exec.core import DRAWS, Engine, preload
-from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, PlanExecutor
+from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName
 from rltops.exec.jobs import (
     DEFAULT_BACKEND,
     Backend,
@@ -701,7 +702,7 @@ def _run_job(job: _Job, tick: Tick) -> _Done:
     library = job.start if job.start is not None else QLibrary()
     phases: list[PhaseRecord] = []
     for phase, pseed in zip(job.config.phases, phase_seeds, strict=True):
-        executor = PlanExecutor(
+        executor = make_executor(
             domain,
             phase.goal,
             env,

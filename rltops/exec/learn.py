@@ -27,6 +27,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import UsageError
+from rltops.exec.continuous import ContinuousExecutor, make_executor
 from rltops.exec.core import preload
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
 from rltops.exec.jobs import (
@@ -184,8 +185,10 @@ def _load_library(root: str | None, run: int) -> QLibrary:
     )
 
 
-def greedy_summary(executor: PlanExecutor) -> GreedySummary | None:
+def greedy_summary(executor: PlanExecutor | ContinuousExecutor) -> GreedySummary | None:
     """Greedy paths from every non-goal state, when the environment knows BFS distances."""
+    if isinstance(executor, ContinuousExecutor):
+        return None
     dist = executor.goal_distances()
     if dist is None:
         return None
@@ -233,7 +236,7 @@ def _run_one(job: _Job, tick: Tick) -> RunResult:
     domain = job.domain.load()
     env = make_environment(domain)
     library = job.start if job.start is not None else QLibrary()
-    executor = PlanExecutor(
+    executor = make_executor(
         domain,
         job.goal,
         env,

@@ -1,0 +1,48 @@
+"""``rltops run`` on a continuous world: one greedy episode, each step's features and TOP."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from rltops.errors import UsageError
+from rltops.exec import ExecutorConfig
+from rltops.exec.continuous import ContinuousExecutor
+from rltops.learning import QLibrary
+from rltops.model import Domain
+
+__all__ = ["run_continuous"]
+
+
+def run_continuous(
+    args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary, env: Any
+) -> int:
+    """Follow the tree with the saved linear modules' greedy actions from a seeded start."""
+    if args.start is not None:
+        raise UsageError("--start names a state index or cell; a continuous world starts by --seed")
+    if getattr(args, "trq", None):
+        raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
+    executor = ContinuousExecutor(
+        domain,
+        goal,
+        env,
+        ExecutorConfig(epsilon=0.0, engine="python"),
+        library=library,
+        rng=args.seed,
+    )
+    first = env.reset(np.random.default_rng(args.seed), avoid=executor.goal.condition)
+    names = [f.name for f in env.real_features]
+    lines: list[str] = []
+
+    def show(step: int, top: int, observation: Any) -> None:
+        values = env.feature_values(observation)
+        where = ", ".join(f"{n}={v:+.4f}" for n, v in zip(names, values.tolist(), strict=True))
+        lines.append(f"{step:4d}  {where}  {executor.tops[top].name if top >= 0 else '-'}")
+
+    episode = executor.greedy_episode(first, cap=args.max_steps, on_step=show)
+    print("\n".join(lines))
+    status = "reached the goal" if episode.reached else "did NOT reach the goal"
+    print(f"{episode.steps} steps: {status} {goal} (TOPs run: {', '.join(episode.tops) or 'none'})")
+    return 0 if episode.reached else 1
