@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import UsageError
-from rltops.exec import ExecutorConfig
+from rltops.exec import Engine, ExecutorConfig
 from rltops.exec.continuous import ContinuousExecutor
 from rltops.learning import QLibrary
 from rltops.model import Domain
@@ -28,7 +28,7 @@ def run_continuous(
         domain,
         goal,
         env,
-        ExecutorConfig(epsilon=0.0, engine="python"),
+        ExecutorConfig(epsilon=0.0, engine=Engine.PYTHON),
         library=library,
         rng=args.seed,
     )
