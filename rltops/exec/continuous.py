@@ -431,9 +431,12 @@ class ContinuousExecutor:
 
     def _make(self, k: int) -> None:
         if self.modules[k] is None:
-            module = QModule.for_signature(self._signatures[k], epsilon=self.config.epsilon, rng=0)
+            view = self._view(k)
+            module = QModule.for_signature(
+                self._signatures[k], q=view, epsilon=self.config.epsilon, rng=0
+            )
             module.learner = dict(self._description)
-            module.adopt(self._view(k))
+            module.adopt(view)
             self.modules[k] = module
             self.library.add(module)
 

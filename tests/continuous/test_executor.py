@@ -1,0 +1,135 @@
+"""The linear plan executor: what learns from a transition, saved modules, engines, pinned runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rltops
+from rltops.envs import make_environment
+from rltops.errors import SourceError, UsageError
+from rltops.exec import Engine, ExecutorConfig
+from rltops.exec.continuous import ContinuousExecutor, make_executor
+from rltops.learning import ModuleMismatchError, QLibrary
+from tests.continuous.lineworld import LINE_TOPS, LineWorld
+
+MOUNTAIN_CAR = Path(__file__).resolve().parents[2] / "domains" / "mountain_car.tops"
+
+
+def line(config: ExecutorConfig, **kwargs: object) -> ContinuousExecutor:
+    domain = rltops.loads(LINE_TOPS)
+    return ContinuousExecutor(domain, "end", LineWorld(), config, rng=5, **kwargs)  # type: ignore[arg-type]
+
+
+def touched(ex: ContinuousExecutor) -> dict[str, bool]:
+    return {t.name: bool(ex._view(k).any()) for k, t in enumerate(ex.tops)}
+
+
+def test_concurrent_learning_moves_exactly_the_eligible_modules() -> None:
+    ex = line(ExecutorConfig(concurrent=True, engine=Engine.PYTHON, epsilon=0.2))
+    # idle's pre-image (never) holds nowhere: fed, it would learn −1 from every step
+    before = ex.trials(1)[0]
+    assert before.steps > 0
+    assert touched(ex) == {"go_mid": True, "go_end": True, "idle": False}
+    assert set(ex.library.names()) == {"go_mid", "go_end", "idle"}  # all made at the start
+
+
+def test_a_module_learns_only_while_its_top_runs() -> None:
+    ex = line(ExecutorConfig(engine=Engine.PYTHON, epsilon=0.2))
+    ex.trials(1)
+    assert touched(ex) == {"go_mid": True, "go_end": True, "idle": False}
+    assert set(ex.library.names()) == {"go_mid", "go_end"}  # made when first run
+    weights = {k: ex._view(k).copy() for k in range(3)}
+    # a trial cut after one step never reaches the right half: go_end does not move
+    short = line(ExecutorConfig(engine=Engine.PYTHON, epsilon=0.2, step_cap=1))
+    short.trials(3)
+    assert touched(short)["go_end"] is False
+    del weights
+
+
+def test_pinned_line_run() -> None:
+    ex = line(ExecutorConfig(engine=Engine.PYTHON))
+    assert ex.trial_batch(12).steps.tolist() == [13, 9, 13, 7, 11, 13, 7, 12, 9, 7, 9, 7]
+
+
+def test_save_load_then_identical_further_learning(tmp_path: Path) -> None:
+    config = ExecutorConfig(engine=Engine.PYTHON, learner="q-lambda")
+    domain = rltops.loads(LINE_TOPS)
+    first = ContinuousExecutor(domain, "end", LineWorld(), config, rng=1)  # type: ignore[arg-type]
+    first.trials(15)
+    first.library.save(tmp_path / "lib")
+    loaded = QLibrary.load(tmp_path / "lib")
+    runs = []
+    for library in (first.library, loaded):
+        ex = ContinuousExecutor(domain, "end", LineWorld(), config, library=library, rng=9)  # type: ignore[arg-type]
+        steps = ex.trial_batch(10).steps.tolist()
+        runs.append((steps, ex.w.copy()))
+    assert runs[0][0] == runs[1][0]
+    assert np.array_equal(runs[0][1], runs[1][1])
+    manifest = (tmp_path / "lib" / "manifest.json").read_text()
+    assert '"tiling": "8 tilings of x [0.0, 1.0] / 4; 1024 weights; fnv1a-32w-mix"' in manifest
+
+
+def test_a_module_saved_with_another_tiling_is_refused(tmp_path: Path) -> None:
+    ex = line(ExecutorConfig(engine=Engine.PYTHON))
+    ex.trials(3)
+    domain = rltops.loads(LINE_TOPS + "environment line(tilings = 4)\n")
+    with pytest.raises(ModuleMismatchError, match="tiled by 8 tilings of x"):
+        ContinuousExecutor(domain, "end", LineWorld(), library=ex.library)  # type: ignore[arg-type]
+
+
+def test_mountain_car_pinned_and_both_engines_agree() -> None:
+    domain = rltops.load(MOUNTAIN_CAR)
+    results = []
+    for engine in (Engine.PYTHON, Engine.COMPILED):
+        for learner in ("c-trace", "sarsa-lambda"):
+            config = ExecutorConfig(learner=learner, engine=engine, step_cap=3000)
+            ex = make_executor(domain, "over_the_hill", make_environment(domain), config, rng=2)
+            assert isinstance(ex, ContinuousExecutor) and ex.engine is engine
+            batch = ex.trial_batch(6)
+            results.append((learner, batch.steps.tolist(), ex.w.copy()))
+    for (la, sa, wa), (lb, sb, wb) in zip(results[:2], results[2:], strict=True):
+        assert la == lb and sa == sb and np.array_equal(wa, wb)
+    assert results[0][1] == [2087, 318, 3000, 1536, 878, 315]
+    assert results[1][1] == [2311, 1107, 445, 271, 276, 223]
+
+
+def test_greedy_success_after_learning() -> None:
+    domain = rltops.load(MOUNTAIN_CAR)
+    config = ExecutorConfig(learner="sarsa-lambda", beta=0.5, gamma=1.0, epsilon=0.0,
+                            engine=Engine.PYTHON, step_cap=5000)  # fmt: skip
+    ex = ContinuousExecutor(domain, "over_the_hill", make_environment(domain), config, rng=1)  # type: ignore[arg-type]
+    ex.trials(20)
+    got = ex.greedy_success(5, cap=1000)
+    assert (got.episodes, got.reached) == (5, 5)
+    assert got.mean_length == 138.4
+
+
+@pytest.mark.parametrize(
+    ("line_", "message"),
+    [
+        ("tilings = 0", "tilings must be a whole number ≥ 1, not 0"),
+        ('resolution = "8, 8, 8"', "gives 3 sizes; the world has 2 features"),
+        ('resolution = "speed: 4"', "resolution names 'speed', which the world does not have"),
+        ('resolution = "8, x"', "resolution of velocity is not a whole number: 'x'"),
+        ("colour = 3", "mountain_car has no parameter 'colour'"),
+        ("charged = 0.2", "need 0 < swinging < charged"),
+    ],
+)
+def test_environment_line_errors_point_at_it(tmp_path: Path, line_: str, message: str) -> None:
+    text = MOUNTAIN_CAR.read_text().replace(
+        'environment mountain_car(tilings = 8, resolution = "8, 8")',
+        f"environment mountain_car({line_})",
+    )
+    path = tmp_path / "mc.tops"
+    path.write_text(text)
+    domain = rltops.load(path)
+    with pytest.raises((SourceError, UsageError)) as caught:
+        ex = make_executor(domain, "over_the_hill", make_environment(domain))
+        del ex
+    text_of = str(caught.value)
+    assert message in text_of
+    assert text_of.startswith(f"{path}:19:1: error:")
+    assert f"environment mountain_car({line_})\n^" in text_of
