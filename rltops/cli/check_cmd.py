@@ -74,6 +74,21 @@ def _environment(domain: Domain) -> str:
 
     env = make_environment(domain)
     try:
+        from rltops.envs import is_continuous
+
+        if is_continuous(env):
+            from rltops.exec.continuous import tile_coding_for, tiling_defaults
+
+            defaults = tiling_defaults(domain.environment, env.real_features)
+            codings = [
+                tile_coding_for(t, env.real_features, defaults, domain)[0] for t in domain.tops
+            ]
+            shown = ", ".join(map(str, env.real_features))
+            tilings = sorted({c.tilings for c in codings})
+            return (
+                f"environment {domain.environment.name}: {len(env.actions)} actions, "
+                f"continuous features {shown}, {'/'.join(map(str, tilings))} tilings"
+            )
         n_states = getattr(env, "n_states", None)
         size = f", {n_states:,} states" if isinstance(n_states, int) else ""
         features = env.features if describes_features(env) else ()

@@ -149,16 +149,25 @@ def tiling_defaults(binding: Environment | None, features: Sequence[RealFeature]
 
 
 def tile_coding_for(
-    top: Top, features: Sequence[RealFeature], defaults: TilingDefaults
+    top: Top,
+    features: Sequence[RealFeature],
+    defaults: TilingDefaults,
+    domain: Domain | None = None,
 ) -> tuple[TileCoding, tuple[int, ...]]:
-    """The tile coding of ``top``'s module and where its features are in the world's vector."""
+    """The tile coding of ``top``'s module and where its features are in the world's vector;
+    a feature the world does not have is an error at its name in the ``sees`` clause."""
     index = {f.name: i for i, f in enumerate(features)}
     seen = top.sees or tuple(f.name for f in features)
-    for name in seen:
+    for i, name in enumerate(seen):
         if name not in index:
             known = ", ".join(f.name for f in features)
-            raise UsageError(
-                f"TOP {top.name} sees {name!r}, which the world does not have (features: {known})"
+            schema = (
+                next((x for x in domain.schemas if x.name == top.schema), None) if domain else None
+            )
+            spans = schema.sees_spans if schema is not None else ()
+            raise error_at(
+                spans[i] if i < len(spans) else None,
+                f"TOP {top.name} sees {name!r}, which the world does not have (features: {known})",
             )
     chosen = dict(defaults.resolution)
     cols = tuple(index[n] for n in seen)
@@ -314,7 +323,7 @@ class ContinuousExecutor:
         features = env.real_features
         self.features = features
         defaults = tiling_defaults(domain.environment, features)
-        pairs = [tile_coding_for(t, features, defaults) for t in self.tops]
+        pairs = [tile_coding_for(t, features, defaults, domain) for t in self.tops]
         self.codings = tuple(c for c, _ in pairs)
         self.engine = resolve_continuous_engine(cfg.engine, env)
         """The engine that runs this executor's loop (AUTO resolved)."""

@@ -29,6 +29,10 @@ SUMMARIES = {
         "domain five_rooms_shape: 1 type, 1 predicate, 8 ground TOPs, 2 goals"
     ),
     "hexapod.tops": "domain hexapod: 1 type, 6 predicates, 4 ground TOPs, 1 goal",
+    "hexapod_continuous.tops": (
+        "domain hexapod_continuous: 1 type, 6 predicates, 4 ground TOPs, 1 goal"
+    ),
+    "mountain_car.tops": "domain mountain_car: 0 types, 3 predicates, 3 ground TOPs, 1 goal",
     "hexapod_two_beacons.tops": (
         "domain hexapod_two_beacons: 1 type, 6 predicates, 7 ground TOPs, 2 goals"
     ),
