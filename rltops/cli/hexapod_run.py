@@ -14,6 +14,7 @@ from rltops.exec.evaluate import greedy_episode, walk_distance
 from rltops.exec.executor import ExecutorConfig, PlanExecutor
 from rltops.learning import QLibrary
 from rltops.model import Domain
+from rltops.render.frames import TreePanel, active_node
 from rltops.render.video import Recorder
 
 __all__ = ["run_greedy"]
@@ -31,6 +32,8 @@ def run_greedy(args: argparse.Namespace, domain: Domain, goal: str, library: QLi
             domain, goal, env, ExecutorConfig(epsilon=0.0), library=library, rng=args.seed
         )
         recorder = Recorder(env, video) if video is not None else None
+        if recorder is not None and executor.tree is not None:  # the tree beside, its node lit
+            recorder.panel = TreePanel(executor.tree, recorder.height)
 
         def hook() -> None:
             if recorder is not None:
@@ -45,6 +48,9 @@ def run_greedy(args: argparse.Namespace, domain: Domain, goal: str, library: QLi
         def show(step: int, top: str, obs: object) -> None:
             if recorder is not None:
                 recorder.caption = f"{domain.name}: {top}  (step {step})"
+                if executor.tree is not None:  # the tree beside the frames: this node lit
+                    atoms = env.atoms(obs)  # type: ignore[arg-type]
+                    recorder.node = active_node(executor.tree, atoms, top)
             pose = obs.pose  # type: ignore[attr-defined]
             feats = "  ".join(
                 f"{name} {d:.2f} m {math.degrees(b):+5.0f}°"
@@ -73,6 +79,8 @@ def run_greedy(args: argparse.Namespace, domain: Domain, goal: str, library: QLi
             status = "reached the goal" if ep.reached else "did NOT reach the goal"
             print(f"{ep.length} primitives: {status} {goal}")
             code = 0 if ep.reached else 1
+            if recorder is not None and ep.reached and executor.tree is not None:
+                recorder.node = executor.tree.root
         if recorder is not None:
             recorder.caption = f"{domain.name}: done"
             for _ in range(recorder.fps // 2):

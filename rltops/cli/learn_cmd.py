@@ -173,7 +173,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     r.add_argument("--gui", action="store_true", help="hexapod: watch in a PyBullet window")
     r.add_argument(
-        "--video", metavar="PATH", help="hexapod: film the run as a .gif (or .mp4 with ffmpeg)"
+        "--video",
+        metavar="PATH",
+        help="film the run as a .gif (or .mp4 with ffmpeg): the world beside its TR-tree, the "
+        "active node highlighted (gridworld, Gymnasium worlds with rgb_array frames, hexapod)",
     )
     r.set_defaults(func=run_run)
 
@@ -312,9 +315,15 @@ def run_run(args: argparse.Namespace) -> int:
         from rltops.cli.hexapod_run import run_greedy
 
         return run_greedy(args, domain, goal, library)
-    if getattr(args, "gui", False) or getattr(args, "video", None):
+    if getattr(args, "gui", False):
         raise UsageError("--gui and --video are for the hexapod environment")
-    env = make_environment(domain)
+    video = getattr(args, "video", None)
+    if video:
+        from rltops.cli.video_run import film_path, filmed_environment
+
+        env = filmed_environment(domain, video)
+    else:
+        env = make_environment(domain)
     if not isinstance(env, TabularEnv):
         raise UsageError(f"`rltops run` needs a tabular environment; {domain.environment} is not")
     trq = args.trq if args.trq is not None else goal in library.goals
@@ -328,6 +337,7 @@ def run_run(args: argparse.Namespace) -> int:
     else:
         start = _start_state(env, args.start)
     path = executor.greedy_path(start, max_steps=args.max_steps)
+    filmed = film_path(video, domain, env, executor, path) if video else None
     if isinstance(env, TextPicture):
         print(env.render(path.states))
     xy = getattr(env, "xy", None)
@@ -339,6 +349,8 @@ def run_run(args: argparse.Namespace) -> int:
     shortest = f" (shortest path: {dist[start]} steps)" if dist and dist[start] >= 0 else ""
     how = " with TRQ's goal-specific values" if trq else ""
     print(f"{path.length} steps{how}: {status} {goal}{shortest}")
+    if filmed is not None:
+        filmed.write()
     return 0 if path.reached else 1
 
 

@@ -360,6 +360,17 @@ class GymnasiumEnv(Episodic):
             )
         return atoms
 
+    def rgb_frame(self, observation: Any = None) -> Any:
+        """Gymnasium's own picture of the world's current state (``render()``), what
+        ``--video`` films: the environment must have been made with ``render_mode="rgb_array"``."""
+        mode = getattr(self.env, "render_mode", None)
+        if mode != "rgb_array":
+            raise UsageError(
+                f"{_spec_name(self.env)} was made with render_mode={mode!r}, not 'rgb_array': "
+                "it draws no frames"
+            )
+        return self.env.render()
+
     def close(self) -> None:
         """Close the wrapped Gymnasium environment."""
         self.env.close()
@@ -521,12 +532,16 @@ def _known_features(env: gymnasium.Env[Any, Any]) -> str | None:
     return None
 
 
-def from_binding(binding: Environment, domain: Domain) -> GymnasiumEnv:
+def from_binding(
+    binding: Environment, domain: Domain, *, render_mode: str | None = None
+) -> GymnasiumEnv:
     """Build ``environment gymnasium(id = …, labeller = … | labels = …, …)`` for a domain.
 
     Keys in :data:`RESERVED_KEYS` are rltops's; every other key is passed to
     ``gymnasium.make`` as a keyword argument.  Every problem is reported at the
-    ``environment`` line.
+    ``environment`` line.  ``render_mode`` (a run-time option: ``"rgb_array"``
+    when ``rltops run --video`` films) is passed to ``gymnasium.make`` over the
+    line's own; it leaves the state space's identity alone.
     """
     params = dict(binding.params)
     env_id = params.pop("id", None)
@@ -558,7 +573,8 @@ def from_binding(binding: Environment, domain: Domain) -> GymnasiumEnv:
         if ":" in env_id:  # gymnasium.make imports the module before the colon
             require_allowed(env_id.partition(":")[0].strip(), f"id {env_id!r}")
         try:
-            env = _make(env_id, max_steps, params)
+            made = params if render_mode is None else {**params, "render_mode": render_mode}
+            env = _make(env_id, max_steps, made)
         except RltopsError:
             raise
         except Exception as exc:
