@@ -35,6 +35,7 @@ from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
 from rltops.exec.executor import (
     ExecutorConfig,
     LearnerName,
+    MonolithicReward,
     PlanExecutor,
     TrialBatch,
     monolithic_top,
@@ -370,6 +371,9 @@ class ContinuousExecutor:
             self._woff[k] = total
             total += coding.memory * n_actions
         self.w = np.zeros(total, dtype=np.float64)
+        if cfg.initial_q:
+            for k in range(n_mod):  # Q = the sum of a state's tiles; a re-used module overwrites
+                self._view(k)[:] = cfg.initial_q / self._tilings[k]
         self._x = np.zeros(len(features), dtype=np.float64)
         self._coords = np.zeros(dmax, dtype=np.int64)
         self._acts = np.zeros(n_actions, dtype=np.int64)
@@ -468,6 +472,7 @@ class ContinuousExecutor:
         cf[L.CF_LEARN] = int(learn)
         cf[L.CF_CONCURRENT] = int(self.config.concurrent)
         cf[L.CF_CAP] = cap
+        cf[L.CF_STEP_COST] = int(self.config.monolithic_reward is MonolithicReward.STEP_COST)
         return cf
 
     def _world(

@@ -14,6 +14,7 @@ trial loop of :mod:`rltops.exec.kernel` on the engine its configuration names
 from __future__ import annotations
 
 import enum
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -66,6 +67,7 @@ __all__ = [
     "ExecutorConfig",
     "GreedyPath",
     "LearnerName",
+    "MonolithicReward",
     "PlanExecutor",
     "Reselect",
     "Starts",
@@ -108,6 +110,15 @@ class TreeMode(enum.StrEnum):
     """Only as far as the states met need (the paper's planner)."""
     UNIVERSAL = "universal"
     """Every node up front."""
+
+
+class MonolithicReward(enum.StrEnum):
+    """What the monolithic baseline is rewarded with."""
+
+    GOAL = "goal"
+    """+1 on reaching the goal, 0 elsewhere: the paper's baseline (section 5)."""
+    STEP_COST = "step-cost"
+    """−1 on every step until the goal: Sutton & Barto's Mountain Car (continuous worlds)."""
 
 
 class Starts(enum.StrEnum):
@@ -241,6 +252,11 @@ class ExecutorConfig:
     learner_params: tuple[tuple[str, ParamValue], ...] = ()
     concurrent: bool = False
     monolithic: bool = False
+    monolithic_reward: MonolithicReward = MonolithicReward.GOAL
+    """The monolithic baseline's reward (the paper's +1 at the goal, or −1 per step)."""
+    initial_q: float = 0.0
+    """Where a fresh module's Q-values start (0, the paper's; 1, the most a +1-at-success
+    return can be, is optimism: every action is tried before one is preferred)."""
     reselect: Reselect = Reselect.EVERY_STEP
     mode: TreeMode = TreeMode.LAZY
     step_cap: int = DEFAULT_STEP_CAP
@@ -255,6 +271,13 @@ class ExecutorConfig:
         object.__setattr__(self, "reselect", _choice(Reselect, self.reselect, "reselect"))
         object.__setattr__(self, "mode", _choice(TreeMode, self.mode, "tree mode"))
         object.__setattr__(self, "starts", _choice(Starts, self.starts, "start rule"))
+        object.__setattr__(
+            self,
+            "monolithic_reward",
+            _choice(MonolithicReward, self.monolithic_reward, "monolithic reward"),
+        )
+        if self.monolithic_reward is MonolithicReward.STEP_COST and not self.monolithic:
+            raise UsageError("the step-cost reward is the monolithic baseline's: add --monolithic")
         object.__setattr__(self, "engine", _choice(Engine, self.engine, "engine"))
         cls = learner_class(self.learner)
         if self.concurrent:
@@ -265,6 +288,8 @@ class ExecutorConfig:
                 )
         if self.trq and self.monolithic:
             raise UsageError("TRQ learns over a plan of TOPs; a monolithic learner has none")
+        if not math.isfinite(self.initial_q):
+            raise UsageError(f"the initial Q-value must be a finite number, not {self.initial_q}")
         if self.step_cap < 1:
             raise UsageError(f"step cap must be at least 1, not {self.step_cap}")
         if not 0.0 <= self.epsilon <= 1.0:
@@ -356,6 +381,11 @@ class PlanExecutor:
         self.goal = domain.goal(goal) if isinstance(goal, str) else goal
         self.env = env
         cfg = self.config = config or ExecutorConfig()
+        if cfg.monolithic_reward is not MonolithicReward.GOAL:
+            raise UsageError(
+                "the step-cost reward runs on continuous worlds only; a tabular world's "
+                "monolithic baseline is rewarded at the goal, as the paper's"
+            )
         self.library = library if library is not None else QLibrary()
         generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         if cfg.monolithic:
@@ -376,6 +406,9 @@ class PlanExecutor:
         sizes, projection = abstraction(self.tops, env, domain)
         cap = min(cfg.step_cap, SEGMENT_LIMIT)
         self._arrays = LearnerArrays(spec, len(self.tops), n, n_actions, cap, sizes=sizes)
+        if cfg.initial_q:
+            for k in range(len(self.tops)):
+                self._arrays.table(k)[:] = cfg.initial_q  # a re-used module overwrites its own
         self._trq: TRQArrays | None = None
         if cfg.trq:
             self._trq = TRQArrays(

@@ -59,7 +59,7 @@ from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.continuous import make_executor
 from rltops.exec.core import DRAWS, Engine, preload
-from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName
+from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, MonolithicReward
 from rltops.exec.jobs import (
     DEFAULT_BACKEND,
     Backend,
@@ -76,7 +76,7 @@ from rltops.fileio import atomic_write_text, writable_folder
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue, learner_settings
 from rltops.model import Domain
-from rltops.render.plots import Painter, plot_graph
+from rltops.render.plots import Painter, plot_graph, plot_steps
 from rltops.resources import shipped_experiment, shipped_experiments
 
 __all__ = [
@@ -112,6 +112,10 @@ _PHASE_KEYS = {
     "params",
     "record",
     "epsilon",
+    "beta",
+    "gamma",
+    "monolithic_reward",
+    "initial_q",
 }
 _CONFIG_KEYS = {"name", "label", "phases", "start_from", "learner", "params"}
 _TOP_KEYS = {
@@ -132,6 +136,7 @@ _TOP_KEYS = {
     "mode",
     "configs",
     "paper",
+    "curve",
 }
 
 
@@ -168,6 +173,9 @@ class ExperimentSpec:
     configs: tuple[ConfigSpec, ...]
     paper: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    curve: str = "cumulative"
+    """``"steps"`` also draws steps per trial on a log scale (``steps.png``), the form of
+    Sutton & Barto's Mountain Car curves; ``"cumulative"`` only Graph 1's form."""
 
     def config(self, name: str) -> ConfigSpec:
         """The configuration called ``name``; a usage error names the experiment."""
@@ -247,6 +255,16 @@ def _bool(path: str, where: str, value: Any) -> bool:
     if not isinstance(value, bool):
         raise _bad(path, f"{where} must be true or false (no quotes), not {value!r}")
     return value
+
+
+def _changed(config: ExecutorConfig) -> dict[str, Any]:
+    """The settings added after experiment folders existed, where they are not the default."""
+    out: dict[str, Any] = {}
+    if config.monolithic_reward is not MonolithicReward.GOAL:
+        out["monolithic_reward"] = str(config.monolithic_reward)
+    if config.initial_q != 0.0:
+        out["initial_q"] = config.initial_q
+    return out
 
 
 def _float(path: str, where: str, value: Any) -> float:
@@ -392,15 +410,21 @@ def parse_experiment(
             }
             record = _bool(path, f"{pw}.record", ph.get("record", j == len(raw_phases) - 1))
             epsilon = _float(path, f"{pw}.epsilon", ph.get("epsilon", defaults["epsilon"]))
+            beta = _float(path, f"{pw}.beta", ph.get("beta", defaults["beta"]))
+            gamma = _float(path, f"{pw}.gamma", ph.get("gamma", defaults["gamma"]))
+            initial_q = _float(path, f"{pw}.initial_q", ph.get("initial_q", 0.0))
+            reward = _str(path, f"{pw}.monolithic_reward", ph.get("monolithic_reward", "goal"))
             params = c_params if "params" not in ph else _params(path, pw, ph["params"])
             if learner != c_learner and "params" not in ph:
                 params = ()
             try:
                 cfg = ExecutorConfig(
                     learner=cast(LearnerName, learner),  # checked and converted by ExecutorConfig
-                    beta=float(defaults["beta"]),  # type: ignore[arg-type]
-                    gamma=float(defaults["gamma"]),  # type: ignore[arg-type]
+                    beta=beta,
+                    gamma=gamma,
                     epsilon=epsilon,
+                    monolithic_reward=cast(MonolithicReward, reward),  # checked by the config
+                    initial_q=initial_q,
                     learner_params=params,
                     concurrent=flags["concurrent"],
                     trq=flags["trq"],
@@ -438,6 +462,9 @@ def parse_experiment(
         unknown = [str(n) for n in ordering if str(n) not in known]
         if unknown:
             raise _bad(path, f"paper.ordering names no configuration: {', '.join(unknown)}")
+    curve = _str(path, "curve", data.get("curve", "cumulative"))
+    if curve not in ("cumulative", "steps"):
+        raise _bad(path, f'curve must be "cumulative" or "steps", not {curve!r}')
     return ExperimentSpec(
         str(data["name"]),
         str(data.get("title", data["name"])),
@@ -448,6 +475,7 @@ def parse_experiment(
         tuple(configs),
         paper,
         text,
+        curve,
     )
 
 
@@ -1069,6 +1097,8 @@ def _definition_text(spec: ExperimentSpec) -> str:
                 "starts": str(p.config.starts),
                 "reselect": str(p.config.reselect),
                 "mode": str(p.config.mode),
+                # new settings only where they differ from the default: older folders still match
+                **_changed(p.config),
             }
             for p in c.phases
         ]
@@ -1283,6 +1313,8 @@ def write_reports(
         labels = [f"({c.name}) {c.label}" for c in spec.configs]
         draw = painter.plot_graph if painter is not None else plot_graph
         files.extend(draw(curves, labels, title, folder / "graph1"))
+        if spec.curve == "steps":
+            files.extend(plot_steps(recorded, labels, title, folder / "steps"))
     return files
 
 

@@ -42,6 +42,7 @@ __all__ = [
     "CF_N_ACTIONS",
     "CF_N_MODULES",
     "CF_SIZE",
+    "CF_STEP_COST",
     "CF_TIES_FIRST",
     "OUT_CAPPED",
     "OUT_FAILURES",
@@ -62,7 +63,8 @@ CF_LEARN = 2
 CF_CONCURRENT = 3
 CF_CAP = 4
 CF_TIES_FIRST = 5
-CF_SIZE = 6
+CF_STEP_COST = 6  # every module's reward is −1 per step, terminal at the goal (flat baseline)
+CF_SIZE = 7
 
 OUT_STEPS = 0
 OUT_CAPPED = 1
@@ -203,6 +205,7 @@ def run_trial(
     conc = cf[CF_CONCURRENT] != 0
     cap = cf[CF_CAP]
     ties_first = cf[CF_TIES_FIRST] != 0
+    step_cost = cf[CF_STEP_COST] != 0
     for i in range(OUT_SIZE + n_mod):
         out[i] = 0
     h = label_fn(state)
@@ -245,7 +248,7 @@ def run_trial(
             a2, coin2 = _choose(
                 w, tiles, q, k2, tilings[k2], n_actions, eps[k2], ties_first, acts, rng
             )
-        r_k = hl_rew[h2 * n_mod + k]
+        r_k = 1 if step_cost and goal2 else hl_rew[h2 * n_mod + k]
         if r_k > 0:
             out[OUT_SUCCESSES] += 1
         elif r_k < 0:
@@ -254,8 +257,12 @@ def run_trial(
             for m in range(n_mod):
                 if frozen[m] != 0 or not (m == k or (conc and hl_pre[h * n_mod + m] != 0)):
                     continue
-                r = hl_rew[h2 * n_mod + m]
-                terminal = r != 0
+                if step_cost:
+                    r = -1
+                    terminal = goal2
+                else:
+                    r = hl_rew[h2 * n_mod + m]
+                    terminal = r != 0
                 cont = (
                     (not over)
                     and (not terminal)

@@ -20,7 +20,7 @@ import numpy as np
 
 from rltops.fileio import atomic_write_bytes
 
-__all__ = ["Painter", "plot_curve", "plot_graph", "plot_sweep"]
+__all__ = ["Painter", "plot_curve", "plot_graph", "plot_steps", "plot_sweep"]
 
 _STYLES: list[Any] = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1))]
 _GREYS = ["0.0", "0.25", "0.45", "0.6", "0.3", "0.5"]
@@ -109,6 +109,38 @@ def plot_graph(
     ax.set_title(title, fontsize=10)
     ax.grid(True, color="0.92")
     ax.legend(frameon=False, loc="upper left")
+    fig.subplots_adjust(left=0.12, right=0.97, top=0.88, bottom=0.11)  # no tight_layout: a draw
+    return _write_png_svg(fig, stem)
+
+
+def plot_steps(
+    steps: Sequence[np.ndarray], labels: Sequence[str], title: str, stem: Path
+) -> list[Path]:
+    """Steps per trial on a log scale, as ``stem.png`` and ``stem.svg``: the form of Sutton &
+    Barto's Mountain Car curves.  The line is the geometric mean over runs and the band its
+    95 % interval (a mean and interval of log steps): a few capped runs would otherwise
+    stretch an arithmetic band below zero, where a log axis cannot show it."""
+    figure = _figure_class()
+    if figure is None:
+        return []
+    fig = figure(figsize=(7.0, 4.6), dpi=130)
+    ax = fig.subplots()
+    for i, (runs, label) in enumerate(zip(steps, labels, strict=True)):
+        if runs.size == 0:
+            continue
+        x, mean, half = _mean_band(np.log10(np.maximum(np.asarray(runs, dtype=np.float64), 1.0)))
+        grey = _GREYS[i % len(_GREYS)]
+        ax.plot(x, 10**mean, color=grey, ls=_STYLES[i % len(_STYLES)], lw=1.3, label=label)
+        if half is not None:
+            ax.fill_between(
+                x, 10 ** (mean - half), 10 ** (mean + half), color=grey, alpha=0.15, lw=0
+            )
+    ax.set_yscale("log")
+    ax.set_xlabel("trial (episode)")
+    ax.set_ylabel("steps per trial (geometric mean over runs)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, color="0.92", which="both")
+    ax.legend(frameon=False, loc="upper right", fontsize=8)
     fig.subplots_adjust(left=0.12, right=0.97, top=0.88, bottom=0.11)  # no tight_layout: a draw
     return _write_png_svg(fig, stem)
 
