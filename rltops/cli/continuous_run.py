@@ -41,8 +41,34 @@ def run_continuous(
         where = ", ".join(f"{n}={v:+.4f}" for n, v in zip(names, values.tolist(), strict=True))
         lines.append(f"{step:4d}  {where}  {executor.tops[top].name if top >= 0 else '-'}")
 
-    episode = executor.greedy_episode(first, cap=args.max_steps, on_step=show)
+    film = None
+    video = getattr(args, "video", None)
+    if video:
+        from rltops.render.frames import Film, world_frames
+        from rltops.render.video import video_target
+
+        video_target(video)
+        film = Film(
+            world_frames(env, goal=executor.goal.condition),
+            executor.tree,
+            env.atoms,
+            tops=[t.name for t in executor.tops],
+            title=f"{domain.name}: {executor.goal.name}",
+        )
+
+    def hook(step: int, top: int, observation: Any) -> None:
+        show(step, top, observation)
+        if film is not None:
+            film.on_step(step, top, observation)
+
+    episode = executor.greedy_episode(first, cap=args.max_steps, on_step=hook)
+    if film is not None:
+        film.end(episode.steps, episode.observation, reached=episode.reached)
     print("\n".join(lines))
     status = "reached the goal" if episode.reached else "did NOT reach the goal"
     print(f"{episode.steps} steps: {status} {goal} (TOPs run: {', '.join(episode.tops) or 'none'})")
+    if film is not None:
+        from rltops.cli.video_run import PendingVideo
+
+        PendingVideo(film, str(video)).write()
     return 0 if episode.reached else 1

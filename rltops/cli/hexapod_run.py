@@ -9,7 +9,9 @@ import time
 import numpy as np
 
 from rltops.envs import make_environment
-from rltops.envs.hexapod.env import HexapodEnv
+from rltops.envs.hexapod.env import HexapodWorld
+from rltops.exec.continuous import make_executor
+from rltops.exec.core import Engine
 from rltops.exec.evaluate import greedy_episode, walk_distance
 from rltops.exec.executor import ExecutorConfig, PlanExecutor
 from rltops.learning import QLibrary
@@ -25,11 +27,16 @@ def run_greedy(args: argparse.Namespace, domain: Domain, goal: str, library: QLi
     video = getattr(args, "video", None)
     gui = bool(getattr(args, "gui", False))
     made = make_environment(domain, gui=gui, markers=video is not None)  # the registry's road
-    assert isinstance(made, HexapodEnv)
-    env: HexapodEnv = made
+    assert isinstance(made, HexapodWorld)
+    env: HexapodWorld = made
     try:
-        executor = PlanExecutor(
-            domain, goal, env, ExecutorConfig(epsilon=0.0), library=library, rng=args.seed
+        executor = make_executor(
+            domain,
+            goal,
+            env,
+            ExecutorConfig(epsilon=0.0, engine=Engine.PYTHON),
+            library=library,
+            rng=args.seed,
         )
         recorder = Recorder(env, video) if video is not None else None
         if recorder is not None and executor.tree is not None:  # the tree beside, its node lit
@@ -63,6 +70,7 @@ def run_greedy(args: argparse.Namespace, domain: Domain, goal: str, library: QLi
 
         if env.mode == "legs":
             seconds = args.max_steps * env.gait.move_time
+            assert isinstance(executor, PlanExecutor)  # legs mode is tabular only
             dist = walk_distance(executor, seconds=seconds, on_step=show)
             print(f"walked {dist:+.3f} m along the start heading in {seconds:.1f} simulated s")
             code = 0 if dist > 0 else 1

@@ -71,6 +71,20 @@ def _add_learning_options(p: argparse.ArgumentParser) -> None:
         "--monolithic", action="store_true", help="one Q-module over the whole state space"
     )
     g.add_argument(
+        "--monolithic-reward",
+        choices=("goal", "step-cost"),
+        default=str(default.monolithic_reward),
+        help="the monolithic baseline's reward: +1 at the goal (the paper's) or -1 per step "
+        "(Sutton & Barto's Mountain Car; continuous worlds)",
+    )
+    g.add_argument(
+        "--initial-q",
+        type=float,
+        default=default.initial_q,
+        metavar="Q",
+        help="where fresh modules' Q-values start (default 0; 1 is optimism for the +1/-1 schema)",
+    )
+    g.add_argument(
         "--concurrent",
         action="store_true",
         help="update every TOP whose pre-image held (section 6)",
@@ -115,6 +129,8 @@ def _config(args: argparse.Namespace) -> Any:
         learner_params=tuple(args.param),
         concurrent=args.concurrent,
         monolithic=args.monolithic,
+        monolithic_reward=args.monolithic_reward,
+        initial_q=args.initial_q,
         trq=args.trq,
         reselect=args.reselect,
         mode=args.mode,
@@ -286,7 +302,7 @@ def run_run(args: argparse.Namespace) -> int:
     """``rltops run``: follow the tree with the learnt modules' greedy actions."""
     import numpy as np
 
-    from rltops.envs import TabularEnv, TextPicture, make_environment
+    from rltops.envs import TabularEnv, TextPicture, is_continuous, make_environment
     from rltops.exec import ExecutorConfig, PlanExecutor, library_dir
     from rltops.lang import load
     from rltops.learning import QLibrary
@@ -316,7 +332,7 @@ def run_run(args: argparse.Namespace) -> int:
 
         return run_greedy(args, domain, goal, library)
     if getattr(args, "gui", False):
-        raise UsageError("--gui and --video are for the hexapod environment")
+        raise UsageError("--gui is for the hexapod environment")
     video = getattr(args, "video", None)
     if video:
         from rltops.cli.video_run import film_path, filmed_environment
@@ -324,6 +340,10 @@ def run_run(args: argparse.Namespace) -> int:
         env = filmed_environment(domain, video)
     else:
         env = make_environment(domain)
+    if is_continuous(env):
+        from rltops.cli.continuous_run import run_continuous
+
+        return run_continuous(args, domain, goal, library, env)
     if not isinstance(env, TabularEnv):
         raise UsageError(f"`rltops run` needs a tabular environment; {domain.environment} is not")
     trq = args.trq if args.trq is not None else goal in library.goals

@@ -214,6 +214,8 @@ class GreedyEpisode:
     steps: int
     reached: bool
     tops: tuple[str, ...]
+    observation: Any = None
+    """Where the episode ended."""
 
 
 @dataclass(frozen=True)
@@ -635,7 +637,7 @@ class ContinuousExecutor:
         )  # fmt: skip
         batch = self._batch(rows)
         record = batch.records()[0]
-        return GreedyEpisode(record.steps, not record.capped, record.tops_used)
+        return GreedyEpisode(record.steps, not record.capped, record.tops_used, self._holder[0])
 
     def goal_distances(self) -> None:
         """Continuous worlds know no shortest distances (the greedy summary is skipped)."""

@@ -11,19 +11,34 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from rltops.exec.continuous import ContinuousExecutor
 from rltops.exec.executor import GreedyPath, PlanExecutor
 
 __all__ = ["greedy_episode", "walk_distance"]
 
 
 def greedy_episode(
-    executor: PlanExecutor,
+    executor: PlanExecutor | ContinuousExecutor,
     observation: Any,
     *,
     max_steps: int = 500,
     on_step: Callable[[int, str, Any], None] | None = None,
 ) -> GreedyPath:
-    """:meth:`PlanExecutor.greedy_episode` with the first argmax (deterministic)."""
+    """One greedy episode from ``observation`` on either executor; ``on_step(step, top name,
+    observation)`` before each action.  A continuous world's path records no state indices
+    (``states`` counts the steps: ``-1`` each)."""
+    if isinstance(executor, ContinuousExecutor):
+        names = [t.name for t in executor.tops]
+        tops: list[str] = []
+
+        def hook(step: int, k: int, obs: Any) -> None:
+            name = names[k] if k >= 0 else "-"
+            tops.append(name)
+            if on_step is not None:
+                on_step(step, name, obs)
+
+        ep = executor.greedy_episode(observation, cap=max_steps, on_step=hook)
+        return GreedyPath((-1,) * (ep.steps + 1), tuple(tops), ep.reached)
     return executor.greedy_episode(observation, max_steps=max_steps, on_step=on_step)
 
 

@@ -11,7 +11,8 @@ MP4 through :func:`rltops.render.video.write_video`.
 How a world gives its picture (:func:`world_frames`), first match wins:
 
 * the gridworld is drawn here with Pillow (:class:`GridFrames`): walls, rooms,
-  the goal's cells, the agent and its trail so far;
+  the goal's cells, the agent and its trail so far; so is Mountain Car
+  (:class:`MountainCarFrames`: the hill, the car and its energy gauge);
 * a world with ``rgb_frame(observation)`` returning an H×W×3 ``uint8`` array
   (a Gymnasium world made with ``render_mode="rgb_array"``);
 * a world whose ``render()`` returns such an array.
@@ -35,6 +36,7 @@ import numpy as np
 
 from rltops.envs.base import Env
 from rltops.envs.gridworld import Gridworld
+from rltops.envs.mountain_car import MountainCar, energy_fraction
 from rltops.errors import RltopsError, UsageError
 from rltops.model import Atom, Literal
 from rltops.planning.trtree import TRTree
@@ -54,6 +56,7 @@ __all__ = [
     "Film",
     "FrameSource",
     "GridFrames",
+    "MountainCarFrames",
     "RgbFrames",
     "TreePanel",
     "active_node",
@@ -186,6 +189,50 @@ class GridFrames:
         return np.asarray(image)
 
 
+class MountainCarFrames:
+    """Mountain Car drawn with Pillow: the hill, the goal flag, the car, and an energy gauge
+    marked at the ``swinging`` and ``charged`` levels (what the atoms are read from)."""
+
+    def __init__(self, env: MountainCar, *, width: int = 400, height: int = 260) -> None:
+        from PIL import Image, ImageDraw
+
+        self.env = env
+        self.width, self.height = width, height
+        image = Image.new("RGB", (width, height), (255, 255, 255))
+        draw = ImageDraw.Draw(image)
+        xs = np.linspace(-1.2, 0.6, 200)
+        draw.line([self._at(x) for x in xs.tolist()], fill=(60, 60, 60), width=2)
+        fx, fy = self._at(0.5)
+        draw.line([(fx, fy), (fx, fy - 28)], fill=(0, 0, 0), width=2)
+        draw.polygon([(fx, fy - 28), (fx + 14, fy - 23), (fx, fy - 18)], fill=(40, 160, 60))
+        self._background = image
+
+    def _at(self, x: float) -> tuple[float, float]:
+        """Pixel of the hill at position ``x`` (the hill is sin 3x, as Gymnasium draws it)."""
+        u = (x + 1.2) / 1.8
+        y = 0.45 * np.sin(3 * x) + 0.55
+        return 30 + u * (self.width - 60), self.height - 40 - y * (self.height - 90)
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        """The car at ``observation = (x, v)`` and its energy on the gauge."""
+        from PIL import ImageDraw
+
+        x, v = float(observation[0]), float(observation[1])
+        image = self._background.copy()
+        draw = ImageDraw.Draw(image)
+        cx, cy = self._at(x)
+        draw.ellipse([cx - 7, cy - 14, cx + 7, cy], fill=_AGENT)
+        # the gauge: energy as a fraction of the climb, levels marked
+        left, top, length = 30, 12, self.width - 60
+        e = max(0.0, min(1.2, energy_fraction(x, v)))
+        draw.rectangle([left, top, left + length, top + 10], outline=(120, 120, 120))
+        draw.rectangle([left, top, left + length * e / 1.2, top + 10], fill=_TRAIL)
+        for level in (self.env.swinging, self.env.charged, 1.0):
+            mark = left + length * level / 1.2
+            draw.line([(mark, top - 3), (mark, top + 13)], fill=(0, 0, 0), width=1)
+        return np.asarray(image)
+
+
 class RgbFrames:
     """A world's own pictures: ``env.rgb_frame(observation)``, else ``env.render()``, checked
     to be H×W×3 ``uint8`` (an alpha channel is dropped)."""
@@ -228,7 +275,7 @@ def _rgb(got: Any, what: str) -> np.ndarray:
     return np.ascontiguousarray(array[:, :, :3])
 
 
-def world_frames(env: Env[Any], *, goal: Sequence[Literal] | None = None) -> FrameSource:
+def world_frames(env: Env[Any] | Any, *, goal: Sequence[Literal] | None = None) -> FrameSource:
     """How ``env`` is filmed: the gridworld drawn here (``goal``'s cells shaded), else the
     world's ``rgb_frame(observation)``, else its ``render()`` returning an RGB array."""
     if isinstance(env, Gridworld):
@@ -240,6 +287,8 @@ def world_frames(env: Env[Any], *, goal: Sequence[Literal] | None = None) -> Fra
                 outside = set()
             goal_states = (s for s in range(env.n_states) if s not in outside)
         return GridFrames(env, goal_states=goal_states)
+    if isinstance(env, MountainCar):
+        return MountainCarFrames(env)
     if callable(getattr(env, "rgb_frame", None)) or callable(getattr(env, "render", None)):
         return RgbFrames(env)
     raise UsageError(

@@ -65,7 +65,7 @@ def test_run_prints_the_path_and_the_shortest_one(
     [
         (["--load", "/nonexistent/q"], "no Q-library at /nonexistent/q"),
         (["--start", "0,0"], "(0, 0) is not a free cell of layout five_rooms"),
-        (["--gui"], "--gui and --video are for the hexapod environment"),
+        (["--gui"], "--gui is for the hexapod environment"),
     ],
 )
 def test_run_errors_are_one_line(
