@@ -75,7 +75,8 @@ def energy_fraction(position: float, velocity: float) -> float:
 
 def mc_step(state: Any, action: int) -> int:
     """One step of ``state = [x, v, swinging, charged]`` in place; 1 when the episode ends."""
-    v = state[1] + (action - 1) * FORCE + math.cos(3.0 * state[0]) * (-GRAVITY)
+    # Gymnasium's order of operations: v += (a − 1) F + cos(3x) (−G), the sum first
+    v = state[1] + ((action - 1) * FORCE + math.cos(3.0 * state[0]) * (-GRAVITY))
     if v > MAX_SPEED:
         v = MAX_SPEED
     elif v < -MAX_SPEED:

@@ -381,6 +381,11 @@ class PlanExecutor:
         self.goal = domain.goal(goal) if isinstance(goal, str) else goal
         self.env = env
         cfg = self.config = config or ExecutorConfig()
+        if dict(cfg.learner_params).get("replacing", True) is False:
+            raise UsageError(
+                "accumulating traces (replacing = false) are for linear modules on continuous "
+                "worlds; tabular traces are replacing, kept by the time of the last visit"
+            )
         if cfg.monolithic_reward is not MonolithicReward.GOAL:
             raise UsageError(
                 "the step-cost reward runs on continuous worlds only; a tabular world's "

@@ -46,7 +46,13 @@ from rltops.envs.base import (
     condition_holds,
 )
 from rltops.envs.binding import binding_error
-from rltops.envs.features import Feature, mixed_radix_table, parse_features
+from rltops.envs.features import (
+    TILING_KEYS,
+    Feature,
+    RealFeature,
+    mixed_radix_table,
+    parse_features,
+)
 from rltops.errors import RltopsError, UsageError
 from rltops.gym.discretise import UniformDiscretiser
 from rltops.gym.labelling import (
@@ -61,8 +67,10 @@ from rltops.model import Atom, Domain, Environment, EnvValue, Literal
 __all__ = [
     "EAGER_LABELS",
     "KNOWN_ACTIONS",
+    "KNOWN_REAL_FEATURES",
     "MAX_RESETS",
     "RESERVED_KEYS",
+    "ContinuousGymnasiumEnv",
     "GymnasiumEnv",
     "TabularGymnasiumEnv",
     "bfs_distances",
@@ -101,6 +109,8 @@ RESERVED_KEYS = (
     "tabular",
     "max_episode_steps",
     "features",
+    "continuous",
+    *sorted(TILING_KEYS),
 )
 """``environment gymnasium(…)`` keys rltops reads; every other key goes to ``gymnasium.make``."""
 
@@ -132,7 +142,10 @@ class GymnasiumEnv(Episodic):
         actions: Sequence[str] | None = None,
         discretiser: UniformDiscretiser | None = None,
         space_id: str | None = None,
+        raw: bool = False,
     ) -> None:
+        """``raw``: a ``Box`` space is not discretised; the labeller sees every observation
+        (:class:`ContinuousGymnasiumEnv`)."""
         self.env = env
         self.labeller = labeller
         self.domain = domain
@@ -170,16 +183,20 @@ class GymnasiumEnv(Episodic):
                     f"{_spec_name(env)}: Box observations of shape {obs.shape} are not "
                     "supported (1-D only)"
                 )
-            if discretiser is None:
+            if raw:
+                self._first = 0
+                self._n = 0
+            elif discretiser is None:
                 raise UsageError(f"{_spec_name(env)}: a Box observation space needs a discretiser")
-            if discretiser.dims != obs.shape[0]:
+            elif discretiser.dims != obs.shape[0]:
                 raise UsageError(
                     f"discretiser has {discretiser.dims} dimensions, "
                     f"the observations {obs.shape[0]}"
                 )
-            self.discretiser = discretiser
-            self._first = 0
-            self._n = discretiser.n_cells
+            else:
+                self.discretiser = discretiser
+                self._first = 0
+                self._n = discretiser.n_cells
         else:
             raise UsageError(
                 f"{_spec_name(env)}: observation space {obs} is not supported "
@@ -339,8 +356,12 @@ class GymnasiumEnv(Episodic):
 
     def _label(self, state: int) -> frozenset[Atom]:
         where = f"labeller {getattr(self.labeller, '__name__', self.labeller)!r} in state {state}"
+        return self._labelled(self.representative(state), where)
+
+    def _labelled(self, observation: Any, where: str) -> frozenset[Atom]:
+        """The labeller's atoms for what it is shown, each checked (``where`` names the call)."""
         try:
-            out = self.labeller(self.representative(state))
+            out = self.labeller(observation)
         except RltopsError:
             raise
         except Exception as exc:
@@ -378,6 +399,77 @@ class GymnasiumEnv(Episodic):
     def __repr__(self) -> str:
         kind = f"{self._n} states" if self.discretiser is None else repr(self.discretiser)
         return f"{type(self).__name__}({_spec_name(self.env)}: {kind}, actions {self._actions})"
+
+
+KNOWN_REAL_FEATURES: dict[str, tuple[str, ...]] = {
+    "MountainCar": ("position", "velocity"),
+    "CartPole": ("cart_position", "cart_velocity", "pole_angle", "pole_velocity"),
+    "Acrobot": ("cos1", "sin1", "cos2", "sin2", "velocity1", "velocity2"),
+    "Pendulum": ("cos", "sin", "velocity"),
+}
+"""Names of a continuous Gymnasium world's observation dimensions, when the line gives none."""
+
+
+class ContinuousGymnasiumEnv(GymnasiumEnv):
+    """A Gymnasium world with a 1-D ``Box`` observation, not discretised: a
+    :class:`~rltops.envs.base.ContinuousEnv`.
+
+    The labeller is called on every actual observation (nothing is cached per
+    cell); the features are the observation's dimensions, named and given the
+    ranges tile coding covers (``low``/``high``, default the space's bounds,
+    which must then be finite).
+    """
+
+    def __init__(
+        self,
+        env: gymnasium.Env[Any, Any],
+        labeller: Labeller,
+        *,
+        features: Sequence[RealFeature],
+        domain: Domain | None = None,
+        predicates: Iterable[str] | None = None,
+        actions: Sequence[str] | None = None,
+        space_id: str | None = None,
+    ) -> None:
+        super().__init__(
+            env,
+            labeller,
+            domain=domain,
+            predicates=predicates,
+            actions=actions,
+            space_id=space_id,
+            raw=True,
+        )
+        obs = env.observation_space
+        if not isinstance(obs, spaces.Box):
+            raise UsageError(f"{_spec_name(env)}: a continuous world needs a Box observation space")
+        if len(features) != obs.shape[0]:
+            raise UsageError(f"features: {len(features)} for {obs.shape[0]} observation dimensions")
+        self._real = tuple(features)
+        self._labelled_count = 0
+
+    @property
+    def real_features(self) -> tuple[RealFeature, ...]:
+        """The observation's dimensions, named, with the ranges tile coding covers."""
+        return self._real
+
+    def feature_values(self, observation: Any) -> np.ndarray:
+        """The observation as float64."""
+        return np.asarray(observation, dtype=np.float64).reshape(-1)
+
+    def atoms(self, observation: Any) -> frozenset[Atom]:
+        """The labeller's atoms for this very observation (checked every call)."""
+        self._labelled_count += 1
+        where = f"labeller {getattr(self.labeller, '__name__', self.labeller)!r} at {observation!r}"
+        return self._labelled(observation, where)
+
+    def state_index(self, observation: Any) -> int:
+        """A continuous world has no state indices."""
+        raise UsageError(f"{_spec_name(self.env)} is continuous: it has no state indices")
+
+    def __repr__(self) -> str:
+        names = ", ".join(f.name for f in self._real)
+        return f"ContinuousGymnasiumEnv({_spec_name(self.env)}: {names}; actions {self._actions})"
 
 
 class TabularGymnasiumEnv(GymnasiumEnv, SettableState, KnowsDistances):
@@ -532,6 +624,66 @@ def _known_features(env: gymnasium.Env[Any, Any]) -> str | None:
     return None
 
 
+def _continuous(
+    env: gymnasium.Env[Any, Any],
+    env_id: str,
+    params: dict[str, Any],
+    domain: Domain,
+    actions: tuple[str, ...] | None,
+    labeller_spec: EnvValue | None,
+    table_text: EnvValue | None,
+    bins_v: EnvValue | None,
+    tabular_v: EnvValue,
+    low_v: EnvValue | None,
+    high_v: EnvValue | None,
+    features_v: EnvValue | None,
+) -> ContinuousGymnasiumEnv:
+    """``continuous = true``: a Box world whose labeller sees every raw observation."""
+    obs = env.observation_space
+    if not isinstance(obs, spaces.Box) or len(obs.shape) != 1:
+        raise UsageError(f"continuous = true needs a 1-D Box observation space, not {obs}")
+    if bins_v is not None or tabular_v or table_text is not None:
+        raise UsageError(
+            "continuous = true takes no bins, tabular or labels: it is not cut into cells"
+        )
+    if not isinstance(labeller_spec, str):
+        raise UsageError('labeller must be "module:function" in quotes')
+    n = obs.shape[0]
+
+    def per_dim(key: str, value: EnvValue | None, bound: np.ndarray) -> list[float]:
+        got = _floats(key, value) if value is not None else bound.reshape(-1).astype(float).tolist()
+        out = [got] * n if isinstance(got, float) else list(got)
+        if len(out) != n:
+            raise UsageError(f"{key}: {len(out)} values for {n} observation dimensions")
+        return [float(v) for v in out]
+
+    low = per_dim("low", low_v, np.asarray(obs.low))
+    high = per_dim("high", high_v, np.asarray(obs.high))
+    if features_v is not None:
+        if not isinstance(features_v, str):
+            raise UsageError('features must be names in quotes, "position, velocity"')
+        names = [f.name for f in parse_features(features_v)]
+    else:
+        names = list(KNOWN_REAL_FEATURES.get(_spec_name(env), [f"x{i}" for i in range(n)]))
+    if len(names) != n:
+        raise UsageError(f"features: {len(names)} names for {n} observation dimensions")
+    for name, lo, hi in zip(names, low, high, strict=True):
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise UsageError(
+                f"{name}'s range [{lo}, {hi}] is not finite: give low and high for tile coding"
+            )
+    features = [RealFeature(name, lo, hi) for name, lo, hi in zip(names, low, high, strict=True)]
+    labeller = import_labeller(labeller_spec)
+    dims = ",".join(f"{f.name}[{f.low!r},{f.high!r}]" for f in features)
+    desc = json.dumps(
+        [env_id, sorted((k, v) for k, v in params.items()), str(obs), dims], default=str
+    )
+    space_id = f"gymnasium/{env_id}/continuous/{hashlib.sha256(desc.encode()).hexdigest()[:12]}"
+    return ContinuousGymnasiumEnv(
+        env, labeller, features=features, domain=domain, actions=actions, space_id=space_id
+    )
+
+
 def from_binding(
     binding: Environment, domain: Domain, *, render_mode: str | None = None
 ) -> GymnasiumEnv:
@@ -558,7 +710,12 @@ def from_binding(
     tabular_v = params.pop("tabular", False)
     max_steps = params.pop("max_episode_steps", None)
     features_v = params.pop("features", None)
+    continuous_v = params.pop("continuous", False)
+    for key in TILING_KEYS:  # the executor's (rltops.exec.continuous)
+        params.pop(key, None)
     try:
+        if not isinstance(continuous_v, bool):
+            raise UsageError(f"continuous must be true or false, not {continuous_v!r}")
         if (labeller_spec is None) == (table_text is None):
             raise UsageError(
                 'give exactly one of labeller = "module:function" and labels = "STATES: ATOMS; …"'
@@ -584,6 +741,15 @@ def from_binding(
                 f"{type(exc).__name__}: {exc}"
             ) from None
         obs = env.observation_space
+        if continuous_v:
+            return _continuous(
+                env, env_id, params, domain, actions, labeller_spec, table_text, bins_v, tabular_v,
+                low_v, high_v, features_v,
+            )  # fmt: skip
+        if any(binding.get(k) is not None for k in TILING_KEYS):
+            raise UsageError(
+                "tilings, resolution and memory choose a tile coding: add continuous = true"
+            )
         discretiser = None
         if isinstance(obs, spaces.Box):
             if table_text is not None:

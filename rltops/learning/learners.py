@@ -250,8 +250,12 @@ class _TraceLearner(Learner):
         gamma: float = DEFAULT_GAMMA,
         lam: float = 0.9,
         trace_cutoff: float = 1e-3,
+        replacing: bool = True,
     ) -> None:
+        """``replacing``: a visit sets the pair's trace to 1 (else adds 1, accumulating traces:
+        linear modules over tile codings only, docs/continuous.md)."""
         self.lam = _unit("lam", lam)
+        self.replacing = bool(replacing)
         if not 0.0 < trace_cutoff < 1.0:
             raise UsageError(f"trace_cutoff must be in (0, 1), not {trace_cutoff}")
         self.trace_cutoff = float(trace_cutoff)
@@ -265,7 +269,14 @@ class _TraceLearner(Learner):
 
     def params(self) -> dict[str, ParamValue]:
         """The parameters, as saved in a Q-library manifest."""
-        return {**super().params(), "lam": self.lam, "trace_cutoff": self.trace_cutoff}
+        out: dict[str, ParamValue] = {
+            **super().params(),
+            "lam": self.lam,
+            "trace_cutoff": self.trace_cutoff,
+        }
+        if not self.replacing:
+            out["replacing"] = False
+        return out
 
 
 class WatkinsQLambda(_TraceLearner):

@@ -33,6 +33,9 @@ SUMMARIES = {
         "domain hexapod_continuous: 1 type, 6 predicates, 4 ground TOPs, 1 goal"
     ),
     "mountain_car.tops": "domain mountain_car: 0 types, 3 predicates, 3 ground TOPs, 1 goal",
+    "mountain_car_gym.tops": (
+        "domain mountain_car_gym: 0 types, 3 predicates, 3 ground TOPs, 1 goal"
+    ),
     "hexapod_two_beacons.tops": (
         "domain hexapod_two_beacons: 1 type, 6 predicates, 7 ground TOPs, 2 goals"
     ),

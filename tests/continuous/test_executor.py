@@ -13,6 +13,7 @@ from rltops.errors import SourceError, UsageError
 from rltops.exec import Engine, ExecutorConfig
 from rltops.exec.continuous import ContinuousExecutor, make_executor
 from rltops.learning import ModuleMismatchError, QLibrary
+from rltops.learning.linear import I_REPLACING as LR_REPLACING
 from tests.continuous.lineworld import LINE_TOPS, LineWorld
 
 MOUNTAIN_CAR = Path(__file__).resolve().parents[2] / "domains" / "mountain_car.tops"
@@ -133,3 +134,39 @@ def test_environment_line_errors_point_at_it(tmp_path: Path, line_: str, message
     assert message in text_of
     assert text_of.startswith(f"{path}:19:1: error:")
     assert f"environment mountain_car({line_})\n^" in text_of
+
+
+def test_accumulating_traces_are_linear_only(five_rooms: object) -> None:
+    from rltops.exec import PlanExecutor
+
+    accumulating = (("replacing", False),)
+    ex = line(ExecutorConfig(learner="sarsa-lambda", learner_params=accumulating))
+    assert ex.li[LR_REPLACING] == 0
+    assert line(ExecutorConfig(learner="sarsa-lambda")).li[LR_REPLACING] == 1
+    domain = rltops.loads(LINE_TOPS)
+    config = ExecutorConfig(learner="q-lambda", learner_params=accumulating)
+    grid = make_environment(five_rooms)  # type: ignore[arg-type]
+    with pytest.raises(UsageError, match=r"accumulating traces .* are for linear modules"):
+        PlanExecutor(five_rooms, "room4", grid, config)  # type: ignore[arg-type]
+    del domain
+
+
+def test_step_cost_is_the_monolithic_baselines_and_continuous_only(five_rooms: object) -> None:
+    from rltops.exec import PlanExecutor
+
+    with pytest.raises(UsageError, match="the step-cost reward is the monolithic baseline's"):
+        ExecutorConfig(monolithic_reward="step-cost")  # type: ignore[arg-type]
+    config = ExecutorConfig(monolithic=True, monolithic_reward="step-cost")  # type: ignore[arg-type]
+    with pytest.raises(UsageError, match="the step-cost reward runs on continuous worlds only"):
+        PlanExecutor(five_rooms, "room4", make_environment(five_rooms), config)  # type: ignore[arg-type]
+
+
+def test_initial_q_starts_fresh_modules_there(five_rooms: object) -> None:
+    from rltops.exec import PlanExecutor
+
+    ex = line(ExecutorConfig(initial_q=1.0, engine=Engine.PYTHON))
+    assert ex._view(0).sum(axis=0).tolist() == [1024 / 8] * 2  # Q = 1 in every state
+    grid = PlanExecutor(
+        five_rooms, "room4", make_environment(five_rooms), ExecutorConfig(initial_q=1.0)
+    )  # type: ignore[arg-type]
+    assert float(grid._arrays.table(0).min()) == 1.0
