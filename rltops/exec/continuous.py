@@ -55,6 +55,7 @@ __all__ = [
     "GreedySuccess",
     "TilingDefaults",
     "make_executor",
+    "preload_world",
     "resolve_continuous_engine",
     "tile_coding_for",
     "tiling_defaults",
@@ -684,3 +685,24 @@ def make_executor(
     if is_continuous(env):
         return ContinuousExecutor(domain, goal, env, config, library=library, rng=rng)
     return PlanExecutor(domain, goal, env, config, library=library, rng=rng)
+
+
+def preload_world(domain: Domain, engines: Sequence[Engine]) -> None:
+    """Compile the continuous trial loop for ``domain``'s world now, if it will run compiled:
+    worker processes forked afterwards inherit it (each would pay numba's ~4 s otherwise)."""
+    from rltops.envs import make_environment
+
+    if compiled_unavailable() is not None or all(e is Engine.PYTHON for e in engines):
+        return
+    if domain.environment is None:
+        return
+    env = make_environment(domain)
+    try:
+        if not (is_continuous(env) and hasattr(env, "kernel_world")) or not domain.goals:
+            return
+        config = ExecutorConfig(engine=Engine.COMPILED, step_cap=1)
+        ContinuousExecutor(domain, domain.goals[0], env, config, rng=0).trial_batch(1)
+    finally:
+        close = getattr(env, "close", None)
+        if callable(close):
+            close()

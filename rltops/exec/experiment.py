@@ -57,7 +57,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.continuous import make_executor
+from rltops.exec.continuous import make_executor, preload_world
 from rltops.exec.core import DRAWS, Engine, preload
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, MonolithicReward
 from rltops.exec.jobs import (
@@ -983,6 +983,9 @@ def run_folders(
         return False
     # the compiled kernel loaded before local workers fork
     preload(p.config.engine for f in folders for c in f.spec.configs for p in c.phases)
+    engines = [p.config.engine for f in folders for c in f.spec.configs for p in c.phases]
+    for text in {job.domain for job in todo}:  # a continuous world's compiled loop, likewise
+        preload_world(text.load(), engines)
 
     def write(done: _Done) -> None:
         by_index[done.folder].write(done)

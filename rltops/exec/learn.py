@@ -27,7 +27,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import UsageError
-from rltops.exec.continuous import ContinuousExecutor, make_executor
+from rltops.exec.continuous import ContinuousExecutor, make_executor, preload_world
 from rltops.exec.core import preload
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
 from rltops.exec.jobs import (
@@ -330,6 +330,7 @@ def learn(
             bar.update(1)
 
         preload([cfg.engine])  # the compiled kernel loaded once, before the workers fork
+        preload_world(domain, [cfg.engine])  # likewise a continuous world's compiled loop
 
         def write(res: RunResult) -> None:  # a run's library, saved here
             if save is not None and res.library is not None:
