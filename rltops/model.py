@@ -167,6 +167,11 @@ class TopSchema:
     """The features its behaviour depends on (``sees``); () = the whole low-level state."""
     sees_spans: tuple[Span, ...] = field(default=(), compare=False)
     """Where each of ``sees`` is written, for diagnostics."""
+    tiles: tuple[tuple[str, EnvValue], ...] = ()
+    """Its own tile coding (``tiles(tilings = …, resolution = …, memory = …)``), as written;
+    a key not given keeps the ``environment`` line's choice."""
+    tiles_span: Span | None = field(default=None, compare=False)
+    """Where the ``tiles(…)`` clause is written, for diagnostics."""
 
 
 @dataclass(frozen=True)
@@ -174,7 +179,8 @@ class Top:
     """A ground teleo-operator: executing it while ``pre`` holds eventually makes ``post`` true.
 
     ``pre`` holds only dynamic literals: static ones were checked when grounding.
-    ``cost`` is its schema's (1 unless declared); ``sees`` its schema's abstraction.
+    ``cost`` is its schema's (1 unless declared); ``sees`` its schema's abstraction and
+    ``tiles`` its schema's tile coding.
     """
 
     name: str
@@ -186,6 +192,8 @@ class Top:
     cost: int = 1
     sees: tuple[str, ...] = ()
     """The low-level features its behaviour depends on (its Q-module's state); () = all."""
+    tiles: tuple[tuple[str, EnvValue], ...] = ()
+    """Its schema's own tile coding on a continuous world (``tiles(…)``); () = the defaults."""
 
     @cached_property
     def pre_set(self) -> frozenset[Literal]:

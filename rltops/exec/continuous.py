@@ -28,7 +28,7 @@ import numpy as np
 
 from rltops.envs import ContinuousEnv, is_continuous
 from rltops.envs.features import RealFeature
-from rltops.errors import RltopsError, UsageError, error_at
+from rltops.errors import RltopsError, Span, UsageError, error_at
 from rltops.exec import kernel as K
 from rltops.exec import linear_loop as L
 from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
@@ -89,24 +89,37 @@ def _whole(binding: Environment, key: str, value: object, low: int) -> int:
     return value
 
 
-def _binding_error(binding: Environment | None, message: str) -> RltopsError:
+def _binding_error(
+    binding: Environment | None, message: str, span: Span | None = None
+) -> RltopsError:
+    if span is not None:  # a TOP's own tiles(…) clause
+        return error_at(span, message)
     if binding is None or binding.span is None:
         return UsageError(message)
     return error_at(binding.span, message)
 
 
 def parse_resolution(
-    text: object, features: Sequence[RealFeature], binding: Environment | None, what: str
+    text: object,
+    features: Sequence[RealFeature],
+    binding: Environment | None,
+    what: str,
+    span: Span | None = None,
 ) -> tuple[tuple[str, int], ...]:
-    """``8``, ``"8, 8"`` (one per feature, in order) or ``"position: 8, velocity: 6"``."""
+    """``8``, ``"8, 8"`` (one per feature, in order) or ``"position: 8, velocity: 6"``;
+    an error is placed at ``span`` when given, else at the ``binding``."""
     names = [f.name for f in features]
     if isinstance(text, int) and not isinstance(text, bool):
         if text < 1:
-            raise _binding_error(binding, f"{what}: resolution must be at least 1, not {text}")
+            raise _binding_error(
+                binding, f"{what}: resolution must be at least 1, not {text}", span
+            )
         return tuple((n, text) for n in names)
     if not isinstance(text, str):
         raise _binding_error(
-            binding, f'{what}: resolution is a whole number or text such as "8, 8", not {text!r}'
+            binding,
+            f'{what}: resolution is a whole number or text such as "8, 8", not {text!r}',
+            span,
         )
     parts = [p.strip() for p in text.split(",")]
     out: list[tuple[str, int]] = []
@@ -118,6 +131,7 @@ def parse_resolution(
                     binding,
                     f"{what}: resolution {text!r} gives {len(parts)} sizes; the world has "
                     f"{len(names)} features ({', '.join(names)})",
+                    span,
                 )
             name, size = names[i], part
         name = name.strip()
@@ -126,15 +140,18 @@ def parse_resolution(
                 binding,
                 f"{what}: resolution names {name!r}, which the world does not have "
                 f"(features: {', '.join(names)})",
+                span,
             )
         try:
             n = int(size)
         except ValueError:
             raise _binding_error(
-                binding, f"{what}: resolution of {name} is not a whole number: {size.strip()!r}"
+                binding,
+                f"{what}: resolution of {name} is not a whole number: {size.strip()!r}",
+                span,
             ) from None
         if n < 1:
-            raise _binding_error(binding, f"{what}: resolution of {name} must be at least 1")
+            raise _binding_error(binding, f"{what}: resolution of {name} must be at least 1", span)
         out.append((name, n))
     return tuple(out)
 
@@ -173,13 +190,30 @@ def tile_coding_for(
             )
     chosen = dict(defaults.resolution)
     cols = tuple(index[n] for n in seen)
+    tilings, memory = defaults.tilings, defaults.memory
+    if top.tiles:  # the TOP's own tiles(…) over the environment line's
+        own = dict(top.tiles)
+        schema = next((x for x in domain.schemas if x.name == top.schema), None) if domain else None
+        span = schema.tiles_span if schema is not None else None
+        what = f"TOP {top.name}"
+
+        def whole(key: str, default: int, low: int) -> int:
+            value = own.get(key, default)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise error_at(span, f"{what}: {key} must be a whole number ≥ {low}, not {value!r}")
+            return value
+
+        tilings, memory = whole("tilings", tilings, 1), whole("memory", memory, 0)
+        if "resolution" in own:  # "8, 8": one size per feature it sees, in order
+            mine = [features[c] for c in cols]
+            chosen.update(parse_resolution(own["resolution"], mine, None, what, span))
     coding = TileCoding(
         features=tuple(seen),
         lows=tuple(features[c].low for c in cols),
         highs=tuple(features[c].high for c in cols),
         resolutions=tuple(chosen.get(features[c].name, features[c].resolution) for c in cols),
-        tilings=defaults.tilings,
-        memory=defaults.memory,
+        tilings=tilings,
+        memory=memory,
     )
     return coding, cols
 

@@ -143,6 +143,10 @@ class TopDecl:
     """The ``cost N`` clause (``N`` as an integer :class:`Ident`), when written."""
     sees: tuple[Ident, ...] = ()
     """The ``sees f1, f2`` clause: the low-level features its behaviour depends on."""
+    tiles: tuple[EnvArgNode, ...] = ()
+    """The ``tiles(key = value, …)`` clause's arguments: its own tile coding."""
+    tiles_loc: Loc | None = None
+    """Where the ``tiles(…)`` clause is (its keyword to its ``)``), when written."""
 
 
 @dataclass(frozen=True, slots=True)

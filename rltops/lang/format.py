@@ -21,6 +21,7 @@ from rltops.lang.ast import (
     ConstraintNode,
     Decl,
     DomainDecl,
+    EnvArgNode,
     EnvironmentDecl,
     FactDecl,
     FileNode,
@@ -121,8 +122,9 @@ def format_top(t: TopSchema) -> str:
     pre, post = _condition(t.pre), _condition(t.post)
     cost = f" cost {t.cost}" if t.cost != 1 else ""
     sees = f" sees {', '.join(t.sees)}" if t.sees else ""
+    tiles = f"tiles({_args(t.tiles)})" if t.tiles else ""
     if not t.params and not t.where and not t.effects:
-        one = f"{head} pre {pre} post {post}{cost}{sees}"
+        one = f"{head} pre {pre} post {post}{cost}{sees}{' ' if tiles else ''}{tiles}"
         if len(one) <= LINE_WIDTH:
             return one
     clauses: list[tuple[str, str]] = []
@@ -137,7 +139,10 @@ def format_top(t: TopSchema) -> str:
     if t.sees:
         clauses.append(("sees", ", ".join(t.sees)))
     width = max(len(k) for k, _ in clauses) + 1
-    return "\n".join([head] + [f"{INDENT}{k.ljust(width)}{v}" for k, v in clauses])
+    lines = [head] + [f"{INDENT}{k.ljust(width)}{v}" for k, v in clauses]
+    if tiles:  # written like an environment line's arguments, unpadded
+        lines.append(INDENT + tiles)
+    return "\n".join(lines)
 
 
 def _constraint(c: Constraint) -> str:
@@ -149,7 +154,7 @@ def _constraint(c: Constraint) -> str:
 
 def _one_line_parts(t: TopSchema) -> tuple[str, str, str] | None:
     """(name, pre, post) of a TOP printed on one line, or None when it needs several."""
-    if t.params or t.where or t.effects or t.cost != 1 or t.sees:
+    if t.params or t.where or t.effects or t.cost != 1 or t.sees or t.tiles:
         return None
     pre, post = _condition(t.pre), _condition(t.post)
     if len(f"top {t.name} pre {pre} post {post}") > LINE_WIDTH:
@@ -198,8 +203,12 @@ def format_environment(e: Environment) -> str:
     """An ``environment`` line with values re-quoted so they read back unchanged."""
     if not e.params:
         return f"environment {e.name}"
-    args = ", ".join(f"{k} = {_value(v)}" for k, v in e.params)
-    return f"environment {e.name}({args})"
+    return f"environment {e.name}({_args(e.params)})"
+
+
+def _args(params: tuple[tuple[str, EnvValue], ...]) -> str:
+    """``key = value, …``: an ``environment`` line's or a ``tiles`` clause's arguments."""
+    return ", ".join(f"{k} = {_value(v)}" for k, v in params)
 
 
 def format_domain(domain: Domain) -> str:
@@ -300,8 +309,13 @@ def format_decl(decl: Decl) -> str:
     if isinstance(decl, InitDecl):
         return _init_text(decl.name.value, [_literal(lit) for lit in _condition_of(decl.condition)])
     assert isinstance(decl, EnvironmentDecl)
+    return format_environment(Environment(decl.name.value, _args_of(decl.args)))
+
+
+def _args_of(args: tuple[EnvArgNode, ...]) -> tuple[tuple[str, EnvValue], ...]:
+    """The ``key = value`` arguments as written, their values typed (a bare name: a string)."""
     params: list[tuple[str, EnvValue]] = []
-    for arg in decl.args:
+    for arg in args:
         v = arg.value
         value: EnvValue = v.text
         if v.kind == "int":
@@ -311,7 +325,7 @@ def format_decl(decl: Decl) -> str:
         elif v.kind == "bool":
             value = v.text == "true"
         params.append((arg.key.value, value))
-    return format_environment(Environment(decl.name.value, tuple(params)))
+    return tuple(params)
 
 
 def _schema_of(decl: TopDecl) -> TopSchema:
@@ -324,6 +338,7 @@ def _schema_of(decl: TopDecl) -> TopSchema:
         tuple(_literal_of(e) for e in decl.effects),
         cost=int(decl.cost.value) if decl.cost is not None else 1,
         sees=tuple(i.value for i in decl.sees),
+        tiles=_args_of(decl.tiles),
     )
 
 
@@ -331,9 +346,13 @@ def _check_numbers(node: FileNode, lines: list[str]) -> None:
     """Refuse a number no float can hold (``1e400``): formatted, it would read ``inf``."""
     diags = []
     for decl in node.decls:
-        if not isinstance(decl, EnvironmentDecl):
+        if isinstance(decl, EnvironmentDecl):
+            args = decl.args
+        elif isinstance(decl, TopDecl):
+            args = decl.tiles
+        else:
             continue
-        for arg in decl.args:
+        for arg in args:
             v = arg.value
             if v.kind == "float" and not math.isfinite(float(v.text)):
                 loc = v.loc

@@ -56,6 +56,7 @@ KEYWORDS = DECL_KEYWORDS | {
     "effects",
     "cost",
     "sees",
+    "tiles",
     "and",
     "not",
     "true",
@@ -215,8 +216,12 @@ class _ToAst(Transformer[Token, Any]):
         _keyword, *items = c  # NAME (COMMA NAME)*
         return tuple(_ident(t) for t in items[::2])
 
+    def tiles_clause(self, c: list[Any]) -> tuple[tuple[EnvArgNode, ...], Loc]:
+        keyword, (args, end) = c  # TILES env_args
+        return args, _loc(keyword).to(end)
+
     def top_decl(self, c: list[Any]) -> TopDecl:
-        keyword, name, params_part, where_part, pre, post, effects_part, cost, sees_part = c
+        keyword, name, params_part, where_part, pre, post, effects_part, cost, sees_part, tiles = c
         params: tuple[ParamNode, ...] = params_part[0] if params_part is not None else ()
         where: tuple[ConstraintNode, ...] = where_part or ()
         effects: tuple[LiteralNode, ...] = effects_part or ()
@@ -226,8 +231,15 @@ class _ToAst(Transformer[Token, Any]):
             end = cost.loc
         if sees:
             end = sees[-1].loc
+        tiles_args: tuple[EnvArgNode, ...] = ()
+        tiles_loc: Loc | None = None
+        if tiles is not None:
+            tiles_args, tiles_loc = tiles
+            end = tiles_loc
         loc = _loc(keyword).to(end)
-        return TopDecl(_ident(name), params, where, pre, post, effects, loc, cost, sees)
+        return TopDecl(
+            _ident(name), params, where, pre, post, effects, loc, cost, sees, tiles_args, tiles_loc
+        )
 
     def goal_decl(self, c: list[Any]) -> GoalDecl:
         keyword, name, _eq, cond = c

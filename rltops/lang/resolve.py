@@ -21,6 +21,7 @@ from rltops.lang.ast import (
     ConditionNode,
     ConstraintNode,
     DomainDecl,
+    EnvArgNode,
     EnvironmentDecl,
     FactDecl,
     FileNode,
@@ -34,6 +35,7 @@ from rltops.lang.ast import (
     PredicateDecl,
     TopDecl,
     TypeDecl,
+    ValueNode,
 )
 from rltops.lang.diagnose import Unit, plural, suggest
 from rltops.model import (
@@ -73,6 +75,17 @@ class _Unit(Unit):
     def __init__(self, node: FileNode) -> None:
         super().__init__(node.path, node.source)
         self.node = node
+
+
+_TILE_KEYS = ("tilings", "resolution", "memory")
+"""The keys of a TOP's ``tiles(…)`` clause."""
+
+
+def _shown(v: ValueNode) -> str:
+    """A ``tiles`` value as written (a string in its quotes)."""
+    if v.kind == "string":
+        return '"' + v.text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return v.text
 
 
 def _text(node: LiteralNode) -> str:
@@ -464,23 +477,70 @@ class _Resolver:
                 )
                 continue
             keys.add(arg.key.value)
-            v = arg.value
-            value: EnvValue
-            if v.kind == "int":
-                value = int(v.text)
-            elif v.kind == "float":
-                value = float(v.text)
-                if not math.isfinite(value):
-                    self.error(
-                        unit, v.loc, f"number {v.text} is too large for a floating-point value"
-                    )
-                    continue
-            elif v.kind == "bool":
-                value = v.text == "true"
-            else:
-                value = v.text
+            value = self.env_value(unit, arg.value)
+            if value is None:
+                continue
             params.append((arg.key.value, value))
         self.environment = Environment(decl.name.value, tuple(params), unit.span(decl.loc))
+
+    def env_value(self, unit: _Unit, v: ValueNode) -> EnvValue | None:
+        """The value of an ``environment`` or ``tiles`` argument (a bare name is a string);
+        None, reported, for a number no float can hold."""
+        if v.kind == "int":
+            return int(v.text)
+        if v.kind == "float":
+            value = float(v.text)
+            if not math.isfinite(value):
+                self.error(unit, v.loc, f"number {v.text} is too large for a floating-point value")
+                return None
+            return value
+        if v.kind == "bool":
+            return v.text == "true"
+        return v.text
+
+    def tiles(
+        self, unit: _Unit, args: tuple[EnvArgNode, ...], owner: str
+    ) -> tuple[tuple[str, EnvValue], ...] | None:
+        """A TOP's ``tiles(…)`` arguments, checked (what a resolution text means is the
+        executor's to check, against the world's features); None after an error."""
+        out: dict[str, EnvValue] = {}
+        seen: set[str] = set()
+        ok = True
+        for arg in args:
+            key = arg.key.value
+            where = f"tiles argument '{key}' of {owner}"
+            if key not in _TILE_KEYS:
+                self.error(
+                    unit,
+                    arg.key.loc,
+                    f"unknown {where}: the keys are tilings, resolution and memory"
+                    + suggest(key, _TILE_KEYS),
+                )
+                ok = False
+                continue
+            if key in seen:
+                self.error(unit, arg.key.loc, f"{where} is given twice")
+                ok = False
+                continue
+            seen.add(key)
+            value = self.env_value(unit, arg.value)
+            if value is None:
+                ok = False
+                continue
+            out[key] = value
+            whole = isinstance(value, int) and not isinstance(value, bool)
+            low = 0 if key == "memory" else 1
+            if whole and int(value) >= low:
+                continue
+            if key == "resolution":
+                if isinstance(value, str):
+                    continue
+                wanted = 'an integer ≥ 1 or a string such as "8, 8"'
+            else:
+                wanted = f"an integer ≥ {low}"
+            self.error(unit, arg.key.loc, f"{where} must be {wanted}, not {_shown(arg.value)}")
+            ok = False
+        return tuple(out.items()) if ok else None
 
     def declare_top(self, unit: _Unit, decl: TopDecl) -> None:
         name = decl.name.value
@@ -538,7 +598,8 @@ class _Resolver:
                 self.error(unit, ident.loc, f"{owner} names feature {ident.value!r} twice")
                 ok = False
             seen[ident.value] = ident
-        if not ok:
+        tiles = self.tiles(unit, decl.tiles, owner)
+        if not ok or tiles is None:
             return
         self.schemas.append(
             TopSchema(
@@ -552,6 +613,8 @@ class _Resolver:
                 cost,
                 tuple(seen),
                 tuple(unit.span(i.loc) for i in seen.values()),
+                tiles,
+                unit.span(decl.tiles_loc) if decl.tiles_loc is not None else None,
             )
         )
 

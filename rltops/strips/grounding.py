@@ -231,7 +231,19 @@ def ground_schema(
             effects = strips_effects(post, effects)
             args = tuple(env[n] for n in names)
             name = f"{schema.name}({','.join(args)})"
-            out.append(Top(name, schema.name, args, pre, post, effects, schema.cost, schema.sees))
+            out.append(
+                Top(
+                    name,
+                    schema.name,
+                    args,
+                    pre,
+                    post,
+                    effects,
+                    schema.cost,
+                    schema.sees,
+                    schema.tiles,
+                )
+            )
             if budget is not None:
                 budget.tops += 1
                 spent = budget.spent()
@@ -297,7 +309,19 @@ def _ground_plain(
     if not coherent(tuple(pre), post, effects, exclusive):
         return []
     effects = strips_effects(post, effects)
-    return [Top(schema.name, schema.name, (), tuple(pre), post, effects, schema.cost, schema.sees)]
+    return [
+        Top(
+            schema.name,
+            schema.name,
+            (),
+            tuple(pre),
+            post,
+            effects,
+            schema.cost,
+            schema.sees,
+            schema.tiles,
+        )
+    ]
 
 
 def coherent(
@@ -564,7 +588,17 @@ def ground_reachable(
                     continue
                 effects = strips_effects(post, effects)
                 name = f"{schema.name}({','.join(args)})" if names else schema.name
-                top = Top(name, schema.name, args, pre, post, effects, schema.cost, schema.sees)
+                top = Top(
+                    name,
+                    schema.name,
+                    args,
+                    pre,
+                    post,
+                    effects,
+                    schema.cost,
+                    schema.sees,
+                    schema.tiles,
+                )
                 found[key] = top
                 if budget is not None:
                     budget.tops += 1
