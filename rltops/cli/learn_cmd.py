@@ -283,6 +283,14 @@ def run_learn(args: argparse.Namespace) -> int:
                 f"  greedy: reached the goal from {greedy['reached_mean']:.1f} of {greedy['states']} states"
                 f" (mean over runs), path/BFS length ratio {greedy['ratio_mean']:.2f}"
             )
+        held = summary.get("greedy_held_out")
+        if held:
+            length = held["mean_length_reached"]
+            shown = f", mean length {length:.1f}" if length is not None else ""
+            print(
+                f"  greedy: reached the goal from {held['reached_mean']:.1f} of "
+                f"{held['episodes']} held-out starts (mean over runs){shown}"
+            )
     if args.save and n:
         print(f"  Q-modules saved in {args.save}/run-NNN")
     if args.out and n:

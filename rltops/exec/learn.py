@@ -27,7 +27,12 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import UsageError
-from rltops.exec.continuous import ContinuousExecutor, make_executor, preload_world
+from rltops.exec.continuous import (
+    ContinuousExecutor,
+    GreedySuccess,
+    make_executor,
+    preload_world,
+)
 from rltops.exec.core import preload
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
 from rltops.exec.jobs import (
@@ -93,6 +98,8 @@ class RunResult:
     seconds: float
     greedy: GreedySummary | None = None
     library: QLibrary | None = None
+    held_out: GreedySuccess | None = None
+    """Continuous worlds: greedy episodes from held-out starts after learning."""
 
 
 @dataclass
@@ -152,6 +159,14 @@ class LearningResult:
                     "mean_bfs_distance_reached": float(np.mean([g.mean_optimal for g in greedy])),
                     "mean_bfs_distance_all": greedy[0].mean_optimal_all,
                     "ratio_mean": float(np.mean([g.ratio for g in greedy])),
+                }
+            held = [r.held_out for r in self.runs if r.held_out is not None]
+            if held:
+                lengths = [h.mean_length for h in held if h.reached]
+                out["greedy_held_out"] = {
+                    "episodes": held[0].episodes,
+                    "reached_mean": float(np.mean([h.reached for h in held])),
+                    "mean_length_reached": float(np.mean(lengths)) if lengths else None,
                 }
         return out
 
@@ -227,6 +242,10 @@ class _Job:
     keep_library: bool  # returned to the driver: kept, or saved there
 
 
+HELD_OUT = 20
+"""Greedy episodes from held-out starts a continuous world's run is evaluated on (the same
+starts for every run of a seed: ``ContinuousExecutor.greedy_success``)."""
+
 TRIAL_CHUNK = 50
 """Trials run per call to the loop (results do not depend on it; progress moves per chunk)."""
 
@@ -251,8 +270,13 @@ def _run_one(job: _Job, tick: Tick) -> RunResult:
         for _ in chunk:
             tick()
     greedy = greedy_summary(executor) if job.evaluate else None
+    held_out = None
+    if job.evaluate and isinstance(executor, ContinuousExecutor):
+        held_out = executor.greedy_success(HELD_OUT, cap=job.config.step_cap)
     seconds = time.perf_counter() - start
-    return RunResult(job.run, records, seconds, greedy, library if job.keep_library else None)
+    return RunResult(
+        job.run, records, seconds, greedy, library if job.keep_library else None, held_out
+    )
 
 
 def learn(
@@ -279,6 +303,8 @@ def learn(
     a folder of ``run-NNN`` libraries as written by ``save``, one per run.
     ``jobs``: worker processes (``None``: one per core); results do not depend on it.
     ``evaluate``: after learning, follow the greedy policy from every state (tabular
+    environments with BFS distances), or from :data:`HELD_OUT` held-out starts (continuous
+    worlds),
     environments with BFS distances) and summarise it against the optimum.
     ``progress``: a bar of trials on stderr (``None``: when stderr is a terminal).
     ``backend``/``address``: local processes or Ray tasks (:class:`rltops.exec.jobs.Dispatch`);

@@ -170,3 +170,14 @@ def test_initial_q_starts_fresh_modules_there(five_rooms: object) -> None:
         five_rooms, "room4", make_environment(five_rooms), ExecutorConfig(initial_q=1.0)
     )  # type: ignore[arg-type]
     assert float(grid._arrays.table(0).min()) == 1.0
+
+
+def test_learn_evaluates_continuous_runs_on_held_out_starts() -> None:
+    from rltops.exec import learn
+
+    domain = rltops.load(MOUNTAIN_CAR)
+    config = ExecutorConfig(learner="sarsa-lambda", beta=0.5, gamma=0.99, epsilon=0.0,
+                            initial_q=1.0, engine=Engine.PYTHON)  # fmt: skip
+    result = learn(domain, "over_the_hill", config, trials=10, runs=1, seed=0, progress=False)
+    held = result.summary()["greedy_held_out"]
+    assert held == {"episodes": 20, "reached_mean": 20.0, "mean_length_reached": 161.7}
