@@ -38,7 +38,7 @@ from rltops.exec.executor import (
     MonolithicReward,
     PlanExecutor,
     TrialBatch,
-    monolithic_top,
+    plan_modules,
 )
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
@@ -47,7 +47,7 @@ from rltops.learning.library import mismatch
 from rltops.learning.schema import StateTables
 from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
 from rltops.model import Atom, Domain, Environment, Goal, Top
-from rltops.planning import TRTree, build_tree
+from rltops.planning import TRTree
 
 __all__ = [
     "ContinuousExecutor",
@@ -347,14 +347,7 @@ class ContinuousExecutor:
             raise UsageError("on a continuous world the plan executor re-reads the tree every step")
         self.library = library if library is not None else QLibrary()
         generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-        if cfg.monolithic:
-            self.tops: tuple[Top, ...] = (monolithic_top(self.goal),)
-            self.tree: TRTree | None = None
-        else:
-            self.tops = domain.tops
-            self.tree = (
-                tree if tree is not None else build_tree(domain, self.goal, mode=cfg.mode.value)
-            )
+        self.tops, self.tree = plan_modules(domain, self.goal, cfg, tree)
         n_mod = len(self.tops)
         self.n_modules = n_mod
         self.n_actions = n_actions = len(env.actions)

@@ -75,6 +75,7 @@ __all__ = [
     "TrialBatch",
     "TrialRecord",
     "monolithic_top",
+    "plan_modules",
 ]
 
 TRQ_OPTIMISM = 1.0
@@ -353,6 +354,18 @@ def monolithic_top(goal: Goal) -> Top:
     return Top(f"monolithic[{goal.name}]", "monolithic", (), (), goal.condition)
 
 
+def plan_modules(
+    domain: Domain, goal: Goal, config: ExecutorConfig, tree: TRTree | None = None
+) -> tuple[tuple[Top, ...], TRTree | None]:
+    """The TOPs that get modules and the tree that chooses among them (built unless given):
+    the domain's TOPs and the goal's TR-tree, or the monolithic baseline's one pseudo-TOP."""
+    if config.monolithic:
+        return (monolithic_top(goal),), None
+    if tree is None:
+        tree = build_tree(domain, goal, mode=config.mode.value)
+    return domain.tops, tree
+
+
 _TIES = ("random", "first")
 
 
@@ -393,14 +406,7 @@ class PlanExecutor:
             )
         self.library = library if library is not None else QLibrary()
         generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-        if cfg.monolithic:
-            self.tops: tuple[Top, ...] = (monolithic_top(self.goal),)
-            self.tree: TRTree | None = None
-        else:
-            self.tops = domain.tops
-            self.tree = (
-                tree if tree is not None else build_tree(domain, self.goal, mode=cfg.mode.value)
-            )
+        self.tops, self.tree = plan_modules(domain, self.goal, cfg, tree)
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
         spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
         n, n_actions = env.n_states, len(env.actions)
