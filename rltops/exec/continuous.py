@@ -129,8 +129,9 @@ def parse_resolution(
             if i >= len(names):
                 raise _binding_error(
                     binding,
-                    f"{what}: resolution {text!r} gives {len(parts)} sizes; the world has "
-                    f"{len(names)} features ({', '.join(names)})",
+                    f"{what}: resolution {text!r} gives {len(parts)} sizes; "
+                    f"{'it sees' if span is not None else 'the world has'} {len(names)} "
+                    f"{'feature' if len(names) == 1 else 'features'} ({', '.join(names)})",
                     span,
                 )
             name, size = names[i], part
@@ -138,7 +139,8 @@ def parse_resolution(
         if name not in names:
             raise _binding_error(
                 binding,
-                f"{what}: resolution names {name!r}, which the world does not have "
+                f"{what}: resolution names {name!r}, which "
+                f"{'it does not see' if span is not None else 'the world does not have'} "
                 f"(features: {', '.join(names)})",
                 span,
             )
