@@ -326,7 +326,7 @@ def test_a_resolution_the_world_cannot_take_is_an_error_at_the_clause(tmp_path: 
         ContinuousExecutor(domain, "end", LineWorld(), ExecutorConfig(engine=Engine.PYTHON))
     assert str(err.value) == (
         f"{tmp_path / 'line.tops'}:7:43: error: TOP go_mid: resolution '3, 3' gives 2 sizes; "
-        "the world has 1 features (x)\n"
+        "it sees 1 feature (x)\n"
         'top go_mid pre true       post right_half tiles(resolution = "3, 3")\n'
         "                                          ^~~~~~~~~~~~~~~~~~~~~~~~~~"
     )
