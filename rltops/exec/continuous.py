@@ -487,12 +487,8 @@ class ContinuousExecutor:
 
     def _enumerate(self, world: Any) -> tuple[Any, ...]:
         """A kernel world: every combination of its atoms gets its rows now (mask = id)."""
-        atoms = world.atoms
-        ids: list[int] = []
-        for mask in range(1 << len(atoms)):
-            state = frozenset(a for i, a in enumerate(atoms) if mask >> i & 1)
-            ids.append(self._high.id_of(state))
-        assert ids == list(range(len(ids)))
+        ids = [self._high.id_of(state) for state in combinations(world.atoms)]
+        assert ids == list(range(len(ids)))  # the first states met: a mask is its own id
         return (world,)
 
     # -- trials -----------------------------------------------------------------------------
