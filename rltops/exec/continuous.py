@@ -288,7 +288,10 @@ class _HighLevel:
         code = self.policy.code(atoms)
         if code == K.UNKNOWN:  # not covered yet: grow the tree (every entry may change)
             self.tables.atoms[0] = atoms
-            self.policy.resolve(0)
+            try:
+                self.policy.resolve(0)
+            except RltopsError:  # the planner cannot cover it: an error if a trial meets it
+                return K.UNCOVERED_STATE
             code = self.policy.code(atoms)
             for i, seen in enumerate(self.distinct):
                 self.active[i] = self.policy.code(seen)
@@ -559,7 +562,8 @@ class ContinuousExecutor:
             if status == L.STATUS_UNCOVERED:
                 raise RltopsError(
                     "no TOP of the plan applies in the high-level state met "
-                    f"({sorted(map(str, self._high.distinct[-1]))}) and the planner cannot cover it"
+                    f"({sorted(map(str, self._high.distinct[int(rows[i, L.OUT_HIGH])]))}) and the "
+                    "planner cannot cover it"
                 )
             if learn:
                 counts = rows[i, L.OUT_SIZE : L.OUT_SIZE + self.n_modules]

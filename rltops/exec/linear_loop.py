@@ -46,6 +46,7 @@ __all__ = [
     "CF_TIES_FIRST",
     "OUT_CAPPED",
     "OUT_FAILURES",
+    "OUT_HIGH",
     "OUT_SIZE",
     "OUT_STATUS",
     "OUT_STEPS",
@@ -71,7 +72,8 @@ OUT_CAPPED = 1
 OUT_SUCCESSES = 2
 OUT_FAILURES = 3
 OUT_STATUS = 4
-OUT_SIZE = 5  # then each module's primitive steps this trial
+OUT_HIGH = 5  # the high-level state the trial ended in
+OUT_SIZE = 6  # then each module's primitive steps this trial
 
 STATUS_UNCOVERED = 1
 """The trial stopped in a high-level state where no TOP of the plan applies."""
@@ -212,6 +214,7 @@ def run_trial(
     if hl_goal[h] != 0:
         return 0
     k = hl_active[h]
+    out[OUT_HIGH] = h
     if k < 0:
         out[OUT_STATUS] = STATUS_UNCOVERED
         return STATUS_UNCOVERED
@@ -284,6 +287,7 @@ def run_trial(
         coin = coin2
     out[OUT_STEPS] = steps
     out[OUT_STATUS] = status
+    out[OUT_HIGH] = h2
     return status
 
 

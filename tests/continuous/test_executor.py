@@ -181,3 +181,16 @@ def test_learn_evaluates_continuous_runs_on_held_out_starts() -> None:
     result = learn(domain, "over_the_hill", config, trials=10, runs=1, seed=0, progress=False)
     held = result.summary()["greedy_held_out"]
     assert held == {"episodes": 20, "reached_mean": 20.0, "mean_length_reached": 161.7}
+
+
+def test_a_state_no_top_covers_is_a_clear_error() -> None:
+    from rltops.errors import RltopsError
+
+    text = LINE_TOPS.replace("top go_mid pre true       post right_half\n", "")
+    ex = ContinuousExecutor(
+        rltops.loads(text), "end", LineWorld(), ExecutorConfig(engine=Engine.PYTHON)
+    )  # type: ignore[arg-type]
+    with pytest.raises(
+        RltopsError, match=r"no TOP of the plan applies in the high-level state met \(\[\]\)"
+    ):
+        ex.trials(1)
