@@ -169,25 +169,21 @@ _LINEAR_CACHE: dict[str, Any] = {}
 
 
 def jit_linear_trial() -> Callable[..., int]:
-    """:func:`rltops.exec.linear_loop.run_trial` compiled just in time (cached by numba), with
-    the tile coding and the linear rules inlined into it."""
+    """:func:`rltops.exec.linear_loop.run_trial` compiled just in time, with the tile coding and
+    the linear rules compiled into it.
+
+    Not cached on disk: numba cannot re-use a cached function whose arguments are
+    functions (the world's step), so a cache would only grow by a file per process.
+    """
     found = _LINEAR_CACHE.get("trial")
     if found is not None:
         return found  # type: ignore[no-any-return]
     from rltops.exec import linear_loop
-    from rltops.exec.native import cache_dir
     from rltops.learning import linear, tiles
 
     for fn in (*tiles.JITTABLE, *linear.JITTABLE, *linear_loop.JITTABLE):
         register_jitable(inline="never")(fn)
-    saved = numba.config.CACHE_DIR
-    try:
-        numba.config.CACHE_DIR = str(cache_dir())
-        compiled: Callable[..., int] = njit(cache=True, nogil=True)(linear_loop.run_trial)
-    except RuntimeError:  # no writable cache folder anywhere: compile in memory
-        compiled = njit(nogil=True)(linear_loop.run_trial)
-    finally:
-        numba.config.CACHE_DIR = saved
+    compiled: Callable[..., int] = njit(nogil=True)(linear_loop.run_trial)
     _LINEAR_CACHE["trial"] = compiled
     return compiled
 

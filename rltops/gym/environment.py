@@ -115,6 +115,21 @@ RESERVED_KEYS = (
 """``environment gymnasium(…)`` keys rltops reads; every other key goes to ``gymnasium.make``."""
 
 
+class _Where:
+    """Where a labeller was called, as text only when a message is written (an observation's
+    repr costs more than most labellers)."""
+
+    def __init__(self, name: object, observation: Any, at: str | None) -> None:
+        self.name, self.observation, self.at = name, observation, at
+
+    def __str__(self) -> str:
+        at = self.at if self.at is not None else f"at {self.observation!r}"
+        return f"labeller {self.name!r} {at}"
+
+    def __format__(self, spec: str) -> str:
+        return format(str(self), spec)
+
+
 def _spec_name(env: gymnasium.Env[Any, Any]) -> str:
     spec = env.spec
     return spec.name if spec is not None else type(env.unwrapped).__name__
@@ -355,11 +370,13 @@ class GymnasiumEnv(Episodic):
         return state + self._first
 
     def _label(self, state: int) -> frozenset[Atom]:
-        where = f"labeller {getattr(self.labeller, '__name__', self.labeller)!r} in state {state}"
-        return self._labelled(self.representative(state), where)
+        return self._labelled(self.representative(state), f"in state {state}")
 
-    def _labelled(self, observation: Any, where: str) -> frozenset[Atom]:
-        """The labeller's atoms for what it is shown, each checked (``where`` names the call)."""
+    def _labelled(self, observation: Any, at: str | None = None) -> frozenset[Atom]:
+        """The labeller's atoms for what it is shown, each checked; ``at`` says where, for the
+        messages (default: the observation, written out only if a message needs it)."""
+        name = getattr(self.labeller, "__name__", self.labeller)
+        where = _Where(name, observation, at)
         try:
             out = self.labeller(observation)
         except RltopsError:
@@ -446,7 +463,6 @@ class ContinuousGymnasiumEnv(GymnasiumEnv):
         if len(features) != obs.shape[0]:
             raise UsageError(f"features: {len(features)} for {obs.shape[0]} observation dimensions")
         self._real = tuple(features)
-        self._labelled_count = 0
 
     @property
     def real_features(self) -> tuple[RealFeature, ...]:
@@ -459,9 +475,7 @@ class ContinuousGymnasiumEnv(GymnasiumEnv):
 
     def atoms(self, observation: Any) -> frozenset[Atom]:
         """The labeller's atoms for this very observation (checked every call)."""
-        self._labelled_count += 1
-        where = f"labeller {getattr(self.labeller, '__name__', self.labeller)!r} at {observation!r}"
-        return self._labelled(observation, where)
+        return self._labelled(observation)
 
     def state_index(self, observation: Any) -> int:
         """A continuous world has no state indices."""

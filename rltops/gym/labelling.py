@@ -138,7 +138,7 @@ class AtomReader:
         self._text: dict[str, Atom] = {}
         self._checked: set[Atom] = set()
 
-    def atom(self, item: Atom | str, where: str) -> Atom:
+    def atom(self, item: Atom | str, where: object) -> Atom:
         """A checked ground atom of a dynamic predicate, from an Atom or its text."""
         if isinstance(item, str):
             got = self._text.get(item)
@@ -153,13 +153,13 @@ class AtomReader:
             self._checked.add(item)
         return item
 
-    def atoms(self, items: Iterable[Atom | str], where: str) -> frozenset[Atom]:
+    def atoms(self, items: Iterable[Atom | str], where: object) -> frozenset[Atom]:
         """Every item checked as :meth:`atom` does; one item alone is accepted too."""
         if isinstance(items, str | Atom):
             items = (items,)
         return frozenset(self.atom(x, where) for x in items)
 
-    def _parse(self, text: str, where: str) -> Atom:
+    def _parse(self, text: str, where: object) -> Atom:
         from rltops.lang import parse_condition
 
         try:
@@ -173,7 +173,7 @@ class AtomReader:
         self._checked.add(atom)
         return atom
 
-    def _check(self, atom: Atom, where: str) -> None:
+    def _check(self, atom: Atom, where: object) -> None:
         try:
             pred = self.domain.predicate(atom.predicate)
         except UsageError as exc:

@@ -23,8 +23,8 @@ The rules, for module ``k`` fed the transition (s, a, r, s′):
   ``(1 − λ) max_b Q(s_{i+1}, b)`` at every step, latest pair first.
 
 Traces are Sutton's (1996) sparse list: pairs whose trace falls below
-``floor`` (0.01) leave it, and at most ``cap`` pairs are kept (the smallest
-leaves).  ``replacing`` sets a pair's trace to 1 each visit, else it adds 1.
+``floor`` (the learner's ``trace_cutoff``, 1e-3 by default as for tables) leave
+it, and at most ``cap`` pairs are kept (the smallest leaves).  ``replacing`` sets a pair's trace to 1 each visit, else it adds 1.
 
 Every function is plain Python over numpy arrays and scalars; numba compiles
 the same source for the compiled engine, which is why both give the same weights.

@@ -64,6 +64,8 @@ def hash_coordinates(tiling: int, coords: Any, n: int, memory: int) -> int:
     h ^= h >> 16
     h = (h * _MIX) & _MASK32
     h ^= h >> 16
+    if memory & (memory - 1) == 0:  # a power of two (the default): a mask, not a division
+        return h & (memory - 1)
     return h % memory
 
 
@@ -86,6 +88,11 @@ def tile_indices(
     per unit (``resolution / (high - low)``) and ``tops[d]`` the resolution,
     where a clipped value lands.  ``coords`` is scratch of ``n_dims`` ints.
     """
+    shift = 0  # tilings a power of two (the default 8): a shift, not a division (q + b ≥ 0)
+    while (1 << shift) < tilings:
+        shift += 1
+    if (1 << shift) != tilings:
+        shift = -1
     for t in range(tilings):
         b = t
         for d in range(n_dims):
@@ -95,7 +102,7 @@ def tile_indices(
             elif x > tops[d]:
                 x = tops[d]
             q = math.floor(x * tilings)
-            coords[d] = (q + b) // tilings
+            coords[d] = (q + b) >> shift if shift >= 0 else (q + b) // tilings
             b += 2 * t
         out[out_at + t] = hash_coordinates(t, coords, n_dims, memory)
 
