@@ -619,19 +619,31 @@ class ContinuousExecutor:
 
     # -- greedy evaluation ------------------------------------------------------------------
 
-    def greedy_success(self, episodes: int, *, cap: int | None = None) -> GreedySuccess:
+    def greedy_success(
+        self, episodes: int, *, cap: int | None = None, seed: int | None = None
+    ) -> GreedySuccess:
         """Greedy episodes (ε = 0, no learning) from ``episodes`` held-out starts.
 
-        The starts are the same at every call (their own seed, drawn at set-up),
-        so calls during learning measure the same test set.
+        Start ``i`` is drawn by a generator of its own, ``default_rng([seed, i])``
+        (``seed``: by default one drawn at set-up from the run's generator), and
+        the world steps on with it: the test set, the world's own noise included,
+        is the same at every call whatever the earlier episodes did, so calls
+        during learning measure the same thing, and two executors given one
+        ``seed`` are tested alike.
         """
-        start_rng = np.random.default_rng(self._eval_seed)
+        base = self._eval_seed if seed is None else seed
         goal = self.goal.condition
-        rng = L.seed_state(self._eval_seed)
+        count = [0]
+
+        def reset() -> Any:
+            start = np.random.default_rng([base, count[0]])
+            count[0] += 1
+            return self.env.reset(start, avoid=goal)
+
         rows = self._run(
             episodes, learn=False, eps=[0.0] * self.n_modules,
-            cap=cap if cap is not None else self.config.step_cap, rng=rng,
-            reset=lambda: self.env.reset(start_rng, avoid=goal),
+            cap=cap if cap is not None else self.config.step_cap, rng=L.seed_state(base),
+            reset=reset,
         )  # fmt: skip
         reached = rows[:, L.OUT_CAPPED] == 0
         lengths = rows[reached, L.OUT_STEPS]

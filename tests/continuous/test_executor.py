@@ -105,7 +105,7 @@ def test_greedy_success_after_learning() -> None:
     ex.trials(20)
     got = ex.greedy_success(5, cap=1000)
     assert (got.episodes, got.reached) == (5, 5)
-    assert got.mean_length == 138.4
+    assert got.mean_length == 142.4
 
 
 @pytest.mark.parametrize(
@@ -180,7 +180,7 @@ def test_learn_evaluates_continuous_runs_on_held_out_starts() -> None:
                             initial_q=1.0, engine=Engine.PYTHON)  # fmt: skip
     result = learn(domain, "over_the_hill", config, trials=10, runs=1, seed=0, progress=False)
     held = result.summary()["greedy_held_out"]
-    assert held == {"episodes": 20, "reached_mean": 20.0, "mean_length_reached": 161.7}
+    assert held == {"episodes": 20, "reached_mean": 20.0, "mean_length_reached": 162.25}
 
 
 def test_a_state_no_top_covers_is_a_clear_error() -> None:
@@ -194,3 +194,39 @@ def test_a_state_no_top_covers_is_a_clear_error() -> None:
         RltopsError, match=r"no TOP of the plan applies in the high-level state met \(\[\]\)"
     ):
         ex.trials(1)
+
+
+class NoisyLine(LineWorld):
+    """A line world whose steps draw from the generator it was reset with (as the hexapod's)."""
+
+    starts: list[float]
+
+    def reset(self, seed: object = None, *, avoid: object = None) -> np.ndarray:
+        self.rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(0)
+        self.x = float(self.rng.uniform(0.0, 0.3))
+        self.starts.append(self.x)
+        return np.array([self.x])
+
+    def step(self, action: int) -> np.ndarray:
+        self.rng.random()  # the world's own noise
+        return super().step(action)
+
+
+def test_held_out_starts_do_not_depend_on_earlier_episodes() -> None:
+    world = NoisyLine()
+    world.starts = []
+    ex = ContinuousExecutor(
+        rltops.loads(LINE_TOPS), "end", world, ExecutorConfig(engine=Engine.PYTHON), rng=0
+    )  # type: ignore[arg-type]
+    seen = []
+    for cap in (1, 3, 50):
+        world.starts.clear()
+        ex.greedy_success(4, cap=cap)
+        seen.append(list(world.starts))
+    assert seen[0] == seen[1] == seen[2]
+    other = ContinuousExecutor(
+        rltops.loads(LINE_TOPS), "end", world, ExecutorConfig(engine=Engine.PYTHON), rng=1
+    )  # type: ignore[arg-type]
+    world.starts.clear()
+    other.greedy_success(4, cap=1, seed=ex._eval_seed)
+    assert world.starts == seen[0]  # one seed, one test set, whichever executor
