@@ -230,3 +230,29 @@ def test_held_out_starts_do_not_depend_on_earlier_episodes() -> None:
     world.starts.clear()
     other.greedy_success(4, cap=1, seed=ex._eval_seed)
     assert world.starts == seen[0]  # one seed, one test set, whichever executor
+
+
+def test_a_saved_linear_module_is_checked_like_a_table(tmp_path: Path) -> None:
+    import json
+
+    from rltops.learning.library import QLibraryError
+
+    ex = line(ExecutorConfig(engine=Engine.PYTHON))
+    ex.trials(3)
+    folder = tmp_path / "lib"
+    ex.library.save(folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    entry = manifest["modules"][0]
+    bad = dict(entry, tiling=8)
+    (folder / "manifest.json").write_text(json.dumps({**manifest, "modules": [bad]}))
+    with pytest.raises(QLibraryError, match="has tiling 8"):
+        QLibrary.load(folder)
+    wrong = dict(entry, n_states=2048)  # the weights are 1024 × 2
+    (folder / "manifest.json").write_text(json.dumps({**manifest, "modules": [wrong]}))
+    with pytest.raises(QLibraryError, match=r"table is float64 \(1024, 2\), the manifest says"):
+        QLibrary.load(folder)
+    data = (folder / entry["file"]).read_bytes()
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    (folder / entry["file"]).write_bytes(data[:-10])
+    with pytest.raises(QLibraryError, match="checksum does not match"):
+        QLibrary.load(folder)
