@@ -57,7 +57,7 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.continuous import make_executor, preload_world
+from rltops.exec.continuous import ContinuousExecutor, GreedySuccess, make_executor, preload_world
 from rltops.exec.core import DRAWS, Engine, preload
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, MonolithicReward
 from rltops.exec.jobs import (
@@ -71,7 +71,7 @@ from rltops.exec.jobs import (
     progress_bar,
     run_jobs,
 )
-from rltops.exec.learn import GreedySummary, greedy_summary
+from rltops.exec.learn import HELD_OUT, GreedySummary, greedy_summary
 from rltops.fileio import atomic_write_text, writable_folder
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue, learner_settings
@@ -609,27 +609,44 @@ class PhaseRecord:
     steps: tuple[int, ...]
     capped: tuple[bool, ...]
     greedy: GreedySummary | None = None
+    held_out: GreedySuccess | None = None
+    """Continuous worlds: greedy episodes from held-out starts at the phase's end."""
 
     def to_json(self) -> dict[str, Any]:
         """The phase as it is stored in ``run-NNN.json``."""
-        return {
+        out: dict[str, Any] = {
             "goal": self.goal,
             "record": self.record,
             "steps": list(self.steps),
             "capped": [int(c) for c in self.capped],
             "greedy": None if self.greedy is None else asdict(self.greedy),
         }
+        if self.held_out is not None:  # absent from run files of tabular worlds, as before
+            h = self.held_out
+            length = None if math.isnan(h.mean_length) else h.mean_length
+            out["held_out"] = {"episodes": h.episodes, "reached": h.reached, "mean_length": length}
+        return out
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> PhaseRecord:
         """A phase read back from :meth:`to_json`'s form."""
         greedy = data["greedy"]
+        held = data.get("held_out")
+        held_out = None
+        if held is not None:
+            length = held["mean_length"]
+            held_out = GreedySuccess(
+                int(held["episodes"]),
+                int(held["reached"]),
+                float("nan") if length is None else float(length),
+            )
         return cls(
             str(data["goal"]),
             bool(data["record"]),
             tuple(int(n) for n in data["steps"]),
             tuple(bool(c) for c in data["capped"]),
             None if greedy is None else GreedySummary(**greedy),
+            held_out,
         )
 
 
@@ -742,7 +759,12 @@ def _run_job(job: _Job, tick: Tick) -> _Done:
         steps: list[int] = batch.steps.tolist()
         capped: list[bool] = batch.capped.tolist()
         greedy = greedy_summary(executor) if phase.record else None
-        phases.append(PhaseRecord(phase.goal, phase.record, tuple(steps), tuple(capped), greedy))
+        held_out = None
+        if phase.record and isinstance(executor, ContinuousExecutor):
+            held_out = executor.greedy_success(HELD_OUT, cap=phase.config.step_cap)
+        phases.append(
+            PhaseRecord(phase.goal, phase.record, tuple(steps), tuple(capped), greedy, held_out)
+        )
     seconds = time.perf_counter() - start
     record = RunRecord(job.config.name, job.run, seconds, tuple(phases), job.fingerprint)
     return _Done(job.folder, record, library)
@@ -781,6 +803,15 @@ class ExperimentResult:
             for run in self.runs.get(config, [])
             for ph in run.phases
             if ph.record and ph.greedy is not None
+        ]
+
+    def held_out(self, config: str) -> list[GreedySuccess]:
+        """Continuous worlds: the held-out greedy results of a configuration's recorded phases."""
+        return [
+            ph.held_out
+            for run in self.runs.get(config, [])
+            for ph in run.phases
+            if ph.record and ph.held_out is not None
         ]
 
     def capped(self, config: str, *, recorded_only: bool = False) -> int:
@@ -1257,6 +1288,12 @@ def config_summary(result: ExperimentResult, config: ConfigSpec) -> dict[str, An
         out["greedy_reached_all_runs"] = sum(g.reached == g.states for g in greedy)
         out["greedy_mean_length"] = float(np.mean([g.mean_length for g in greedy]))
         out["greedy_ratio"] = float(np.mean([g.mean_length / g.mean_optimal_all for g in greedy]))
+    held = result.held_out(config.name)
+    if held:
+        lengths = [h.mean_length for h in held if h.reached]
+        out["held_out_episodes"] = held[0].episodes
+        out["held_out_reached_mean"] = float(np.mean([h.reached for h in held]))
+        out["held_out_mean_length"] = float(np.mean(lengths)) if lengths else None
     return out
 
 
@@ -1445,6 +1482,11 @@ def _table(
         columns += [
             ("optimal", _getter("optimal_mean_trial_length", 1)),
             ("greedy / optimal", _getter("greedy_ratio", 2)),
+        ]
+    if any("held_out_reached_mean" in r for r in rows):
+        columns += [
+            ("greedy: held-out starts reached", _getter("held_out_reached_mean", 1)),
+            ("greedy length", _getter("held_out_mean_length", 1)),
         ]
     columns.append(("capped", _capped_cell))
     out += [
