@@ -112,15 +112,6 @@ def test_bad_codings_are_refused(kwargs: dict[str, object], message: str) -> Non
 
 
 def test_any_tilings_and_memory_not_only_powers_of_two() -> None:
-    def words(c: list[int], memory: int) -> int:
-        h = 2166136261
-        for word in c:
-            h = ((h ^ word) * 16777619) % 2**32
-        h ^= h >> 16
-        h = (h * 0x045D9F3B) % 2**32
-        h ^= h >> 16
-        return h % memory  # the division itself, whatever memory is
-
     for tilings, memory in ((3, 1000), (5, 777), (8, 4096), (6, 1 << 12)):
         coding = TileCoding(("a", "b"), (0.0, -1.0), (1.0, 1.0), (4, 7), tilings, memory)
         rng = np.random.default_rng(tilings)
@@ -130,5 +121,5 @@ def test_any_tilings_and_memory_not_only_powers_of_two() -> None:
             scaled = [
                 (v - lo) * s for v, lo, s in zip(clipped, coding.lows, coding.scales, strict=True)
             ]
-            want = [words(c, memory) for c in tiles3_coordinates(scaled, tilings)]
+            want = [fnv_words(c, memory) for c in tiles3_coordinates(scaled, tilings)]  # h % memory
             assert coding.indices(point).tolist() == want
