@@ -20,7 +20,8 @@ the library's checks (shape, checksum, signature, features) hold unchanged.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,7 +41,7 @@ from rltops.exec.executor import (
     TrialBatch,
     plan_modules,
 )
-from rltops.learning import ModuleSignature, QLibrary, QModule
+from rltops.learning import ModuleMismatchError, ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
 from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
@@ -54,6 +55,8 @@ __all__ = [
     "GreedyEpisode",
     "GreedySuccess",
     "TilingDefaults",
+    "coding_arrays",
+    "learner_arrays",
     "make_executor",
     "preload_world",
     "resolve_continuous_engine",
@@ -244,6 +247,57 @@ def _compiled_trial() -> Any:
     return _LINEAR
 
 
+def learner_arrays(
+    config: ExecutorConfig, description: Mapping[str, str | float | bool], n_actions: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The learner's checked settings (``description``, as saved in manifests) as the linear
+    rules read them: the float and the int parameters."""
+    lp = np.zeros(LR.P_SIZE, dtype=np.float64)
+    lp[LR.P_BETA] = config.beta
+    lp[LR.P_GAMMA] = config.gamma
+    lam = description.get("lam", 1.0 if config.learner is LearnerName.C_TRACE else 0.0)
+    lp[LR.P_LAM] = float(lam)
+    lp[LR.P_FLOOR] = float(description.get("trace_cutoff", 1e-3))
+    li = np.zeros(LR.I_SIZE, dtype=np.int64)
+    li[LR.I_KIND] = _KINDS[config.learner]
+    li[LR.I_REPLACING] = int(bool(description.get("replacing", True)))
+    li[LR.I_COIN] = int(bool(description.get("coin", True)))
+    li[LR.I_MAX_SEGMENT] = int(description.get("max_segment", 0))
+    li[LR.I_CAP] = TRACE_CAP
+    li[LR.I_N_ACTIONS] = n_actions
+    return lp, li
+
+
+def coding_arrays(
+    pairs: Sequence[tuple[TileCoding, tuple[int, ...]]], n_actions: int
+) -> tuple[np.ndarray, ...]:
+    """Every module's tile coding as the loop reads it, one row each: feature columns, lows,
+    tiles per unit, resolutions; dimensions, tilings, memory and the offset of its weights."""
+    n_mod = len(pairs)
+    dmax = max(len(cols) for _, cols in pairs)
+    cols_a = np.zeros((n_mod, dmax), dtype=np.int64)
+    lows = np.zeros((n_mod, dmax), dtype=np.float64)
+    scales = np.zeros((n_mod, dmax), dtype=np.float64)
+    tops = np.zeros((n_mod, dmax), dtype=np.float64)
+    dims = np.zeros(n_mod, dtype=np.int64)
+    tilings = np.zeros(n_mod, dtype=np.int64)
+    memory = np.zeros(n_mod, dtype=np.int64)
+    woff = np.zeros(n_mod, dtype=np.int64)
+    total = 0
+    for k, (coding, cols) in enumerate(pairs):
+        d = len(cols)
+        cols_a[k, :d] = cols
+        lows[k, :d] = coding.lows
+        scales[k, :d] = coding.scales
+        tops[k, :d] = coding.resolutions
+        dims[k] = d
+        tilings[k] = coding.tilings
+        memory[k] = coding.memory
+        woff[k] = total
+        total += coding.memory * n_actions
+    return cols_a, lows, scales, tops, dims, tilings, memory, woff
+
+
 @dataclass(frozen=True)
 class GreedyEpisode:
     """One greedy (ε = 0, no learning) episode: its length, whether it reached the goal, TOPs run."""
@@ -363,48 +417,14 @@ class ContinuousExecutor:
         self.codings = tuple(c for c, _ in pairs)
         self.engine = resolve_continuous_engine(cfg.engine, env)
         """The engine that runs this executor's loop (AUTO resolved)."""
-        # the learner: its checked settings, in the linear rules' two parameter arrays
-        spec, description = learner_settings(cfg.learner, **cfg.learner_kwargs())
-        self._description = description
-        params = dict(description)
-        self.lp = np.zeros(LR.P_SIZE, dtype=np.float64)
-        self.lp[LR.P_BETA] = cfg.beta
-        self.lp[LR.P_GAMMA] = cfg.gamma
-        self.lp[LR.P_LAM] = float(
-            params.get("lam", 1.0 if cfg.learner is LearnerName.C_TRACE else 0.0)
-        )
-        self.lp[LR.P_FLOOR] = float(params.get("trace_cutoff", 1e-3))
-        self.li = np.zeros(LR.I_SIZE, dtype=np.int64)
-        self.li[LR.I_KIND] = _KINDS[cfg.learner]
-        self.li[LR.I_REPLACING] = int(bool(params.get("replacing", True)))
-        self.li[LR.I_COIN] = int(bool(params.get("coin", True)))
-        self.li[LR.I_MAX_SEGMENT] = int(params.get("max_segment", 0))
-        self.li[LR.I_CAP] = TRACE_CAP
-        self.li[LR.I_N_ACTIONS] = n_actions
-        del spec
-        # the codings as the loop reads them, one row per module
-        dmax = max(len(c.features) for c in self.codings)
-        tmax = max(c.tilings for c in self.codings)
-        self._cols = np.zeros((n_mod, dmax), dtype=np.int64)
-        self._lows = np.zeros((n_mod, dmax), dtype=np.float64)
-        self._scales = np.zeros((n_mod, dmax), dtype=np.float64)
-        self._tops = np.zeros((n_mod, dmax), dtype=np.float64)
-        self._dims = np.zeros(n_mod, dtype=np.int64)
-        self._tilings = np.zeros(n_mod, dtype=np.int64)
-        self._memory = np.zeros(n_mod, dtype=np.int64)
-        self._woff = np.zeros(n_mod, dtype=np.int64)
-        total = 0
-        for k, (coding, cols) in enumerate(pairs):
-            d = len(cols)
-            self._cols[k, :d] = cols
-            self._lows[k, :d] = coding.lows
-            self._scales[k, :d] = coding.scales
-            self._tops[k, :d] = coding.resolutions
-            self._dims[k] = d
-            self._tilings[k] = coding.tilings
-            self._memory[k] = coding.memory
-            self._woff[k] = total
-            total += coding.memory * n_actions
+        _spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
+        self.lp, self.li = learner_arrays(cfg, self._description, n_actions)
+        arrays = coding_arrays(pairs, n_actions)
+        self._cols, self._lows, self._scales, self._tops = arrays[:4]
+        self._dims, self._tilings, self._memory, self._woff = arrays[4:]
+        dmax = self._cols.shape[1]
+        tmax = int(self._tilings.max())
+        total = int(self._woff[-1] + self._memory[-1] * n_actions)
         self.w = np.zeros(total, dtype=np.float64)
         if cfg.initial_q:
             for k in range(n_mod):  # Q = the sum of a state's tiles; a re-used module overwrites
@@ -445,10 +465,9 @@ class ContinuousExecutor:
                 continue
             problem = mismatch(found.signature, sig, where)
             if problem is not None:
-                from rltops.learning import ModuleMismatchError
-
                 raise ModuleMismatchError(problem)
             found.adopt(self._view(k))
+            found.epsilon = cfg.epsilon  # as the tabular executor: this run's exploration
             self.modules[k] = found
         if cfg.concurrent:
             for k in range(n_mod):
@@ -460,17 +479,7 @@ class ContinuousExecutor:
         sig = ModuleSignature.for_top(
             top, self.domain.environment, _Space(self.env), n_states=coding.memory
         )
-        return ModuleSignature(
-            top=sig.top,
-            pre=sig.pre,
-            post=sig.post,
-            environment=sig.environment,
-            state_space=sig.state_space,
-            n_states=sig.n_states,
-            actions=sig.actions,
-            features=coding.features,
-            tiling=coding.describe(),
-        )
+        return dataclasses.replace(sig, features=coding.features, tiling=coding.describe())
 
     def _view(self, k: int) -> np.ndarray:
         start = int(self._woff[k])

@@ -256,3 +256,12 @@ def test_a_saved_linear_module_is_checked_like_a_table(tmp_path: Path) -> None:
     (folder / entry["file"]).write_bytes(data[:-10])
     with pytest.raises(QLibraryError, match="checksum does not match"):
         QLibrary.load(folder)
+
+
+def test_a_reused_module_explores_with_this_runs_epsilon(tmp_path: Path) -> None:
+    first = line(ExecutorConfig(engine=Engine.PYTHON))
+    first.trials(3)
+    first.library.save(tmp_path / "lib")
+    loaded = QLibrary.load(tmp_path / "lib")  # modules loaded with the default ε = 0.1
+    ex = line(ExecutorConfig(engine=Engine.PYTHON, epsilon=0.0), library=loaded)
+    assert ex._epsilons() == [0.0, 0.0, 0.0]
