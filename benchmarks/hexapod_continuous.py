@@ -1,4 +1,4 @@
-"""The hexapod without bins against today's tables: greedy success while learning ``at_beacon``.
+"""The hexapod without bins against today's tables: greedy success while learning a goal.
 
 Not run in CI (minutes of physics).  Two methods learn the goal ``at_beacon`` with
 the same TOPs (orient → approach → dock, get_up), the same learner (the paper's
@@ -12,9 +12,16 @@ and, run by run, the same seed:
 
 Both worlds label with the same thresholds, so the TR-tree, the TOPs' pre- and
 post-images and the reinforcement are the same; only the low-level state the
-Q-modules see differs.  (The 1,601-state tables of domains/hexapod_two_beacons.tops
-are two beacons' 8 sectors × 5 bins; a one-beacon world with those settings has
-41 states, fewer than the default 73, and other thresholds.)
+Q-modules see differs.
+
+``--pair two-beacons`` compares the same way on the two-beacon worlds, goal
+``at_food`` (the TOPs orient, approach and dock for food and for nest, get_up):
+
+* ``tables``: domains/hexapod_two_beacons.tops, the 1,601-state tables (8 bearing
+  sectors × 5 distance bins for each of two beacons, and fallen: 1 + 40²);
+* ``tiles``: domains/hexapod_two_beacons_continuous.tops, tile-coded linear
+  Q-modules over upright and both beacons' distance and bearing (8 tilings,
+  65,536 hashed weights per action), labelled with the same 8 sectors and edges.
 
 Every ``--eval-every`` trials each run measures greedy (ε = 0, no learning)
 success on ``--held-out`` starts with a cap of ``--greedy-cap`` primitives.  The
@@ -29,10 +36,13 @@ does not change what the learner sees.
 
     .venv/bin/python benchmarks/hexapod_continuous.py --runs 3 --trials 150 --jobs 1 \\
         --out out/hexapod-continuous --img docs/img
+    .venv/bin/python benchmarks/hexapod_continuous.py --pair two-beacons --runs 3 --trials 100 \\
+        --eval-every 20 --jobs 1 --out out/hexapod-continuous-two --img docs/img
 
 writes ``trials.csv`` (one row per trial), ``greedy.csv`` (one row per
-checkpoint), the plot ``hexapod_continuous.png`` and prints the markdown table
-of docs/hexapod.md ("Without bins (continuous mode)").
+checkpoint), the plot ``hexapod_continuous.png`` (``hexapod_continuous_two.png``
+with ``--pair two-beacons``, whose default ``--out`` is out/hexapod-continuous-two)
+and prints the markdown table of docs/hexapod.md ("Without bins (continuous mode)").
 """
 
 from __future__ import annotations
@@ -61,9 +71,46 @@ from rltops.lang import load  # noqa: E402
 
 EVAL_SEED = 20_260_100
 TARGET = 0.9
-METHODS = {
-    "tables": ("hexapod.tops", "tables, 73 states (domains/hexapod.tops)"),
-    "tiles": ("hexapod_continuous.tops", "tiles, 8 tilings (domains/hexapod_continuous.tops)"),
+METHODS = ("tables", "tiles")
+
+
+@dataclass(frozen=True)
+class Pair:
+    goal: str
+    domains: dict[str, tuple[str, str]]
+    """Per method: the domain file under domains/ and its label."""
+    plot: str
+    out: str
+
+
+PAIRS = {
+    "one-beacon": Pair(
+        "at_beacon",
+        {
+            "tables": ("hexapod.tops", "tables, 73 states (domains/hexapod.tops)"),
+            "tiles": (
+                "hexapod_continuous.tops",
+                "tiles, 8 tilings (domains/hexapod_continuous.tops)",
+            ),
+        },
+        "hexapod_continuous.png",
+        "out/hexapod-continuous",
+    ),
+    "two-beacons": Pair(
+        "at_food",
+        {
+            "tables": (
+                "hexapod_two_beacons.tops",
+                "tables, 1,601 states (domains/hexapod_two_beacons.tops)",
+            ),
+            "tiles": (
+                "hexapod_two_beacons_continuous.tops",
+                "tiles, 8 tilings (domains/hexapod_two_beacons_continuous.tops)",
+            ),
+        },
+        "hexapod_continuous_two.png",
+        "out/hexapod-continuous-two",
+    ),
 }
 _T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
 """Student's t, 97.5 % quantile, for 1..10 degrees of freedom (1.96 beyond)."""
@@ -80,6 +127,8 @@ class Job:
     eval_every: int
     held_out: int
     greedy_cap: int
+    pair: str = "one-beacon"
+    """A key of :data:`PAIRS` (the default reads logs written before there were two)."""
 
 
 @dataclass
@@ -118,10 +167,11 @@ def held_out(ex: Any, env: Any, job: Job) -> tuple[int, float, int]:
 
 def run_job(job: Job) -> Outcome:
     child = np.random.SeedSequence(job.seed).spawn(job.runs)[job.run]
-    domain = load(ROOT / "domains" / METHODS[job.method][0])
+    pair = PAIRS[job.pair]
+    domain = load(ROOT / "domains" / pair.domains[job.method][0])
     env = make_environment(domain)
     cfg = ExecutorConfig(step_cap=job.step_cap)
-    ex = make_executor(domain, "at_beacon", env, cfg, rng=np.random.default_rng(child))
+    ex = make_executor(domain, pair.goal, env, cfg, rng=np.random.default_rng(child))
     out = Outcome(job, n_states=int(getattr(env, "n_states", 0)))
     physics0 = env.sim.drive_seconds  # less the settling at construction
     done = 0
@@ -216,6 +266,7 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
     (out_dir / "greedy.csv").write_text("\n".join(greedy_rows) + "\n")
 
     any_job = outcomes[0].job
+    pair = PAIRS[any_job.pair]
     print(
         f"\n{len(by.get('tables', []))} + {len(by.get('tiles', []))} runs × {any_job.trials} "
         f"trials, step cap {any_job.step_cap}; greedy success on {any_job.held_out} held-out "
@@ -232,7 +283,7 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
     print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for m in (m for m in METHODS if m in by):
         os_ = by[m]
-        label = METHODS[m][1]
+        label = pair.domains[m][1]
         last = [100 * o.checkpoints[-1][1] / o.job.held_out for o in os_]
         lengths = [o.checkpoints[-1][2] for o in os_ if not math.isnan(o.checkpoints[-1][2])]
         steps = [np.asarray(o.steps, dtype=np.float64) for o in os_]
@@ -260,10 +311,10 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
                 f"{sum(o.steps):,} learning primitives ({sum(o.capped)} capped), "
                 f"{o.eval_primitives:,} held-out primitives, reached per checkpoint: {curve}"
             )
-    _plot(by, img_dir)
+    _plot(by, img_dir, pair)
 
 
-def _plot(by: dict[str, list[Outcome]], img_dir: Path) -> None:
+def _plot(by: dict[str, list[Outcome]], img_dir: Path, pair: Pair) -> None:
     try:
         import matplotlib
 
@@ -283,7 +334,8 @@ def _plot(by: dict[str, list[Outcome]], img_dir: Path) -> None:
         bands = [interval(list(col)) for col in rate.T]
         mean = np.array([b[0] for b in bands])
         half = np.array([b[1] for b in bands])
-        ax1.plot(x, mean, "o-", ms=3, color=colour, label=f"{METHODS[m][1]}, {len(os_)} runs")
+        label = f"{pair.domains[m][1]}, {len(os_)} runs"
+        ax1.plot(x, mean, "o-", ms=3, color=colour, label=label)
         if len(os_) > 1:
             ax1.fill_between(
                 x, np.clip(mean - half, 0, 100), np.clip(mean + half, 0, 100),
@@ -302,7 +354,7 @@ def _plot(by: dict[str, list[Outcome]], img_dir: Path) -> None:
     ax1.set_xlabel("learning trials")
     ax1.set_ylabel("greedy success on the held-out starts (%)")
     ax1.set_ylim(0, 105)
-    ax1.set_title("hexapod at_beacon: tables against tiles")
+    ax1.set_title(f"hexapod {pair.goal}: tables against tiles")
     ax1.legend(frameon=False, fontsize=8, loc="lower right")
     ax1.grid(True, color="0.9")
     ax2.set_xlabel("trial")
@@ -311,7 +363,7 @@ def _plot(by: dict[str, list[Outcome]], img_dir: Path) -> None:
     ax2.legend(frameon=False)
     ax2.grid(True, color="0.9")
     fig.tight_layout()
-    fig.savefig(img_dir / "hexapod_continuous.png")
+    fig.savefig(img_dir / pair.plot)
     plt.close(fig)
 
 
@@ -340,12 +392,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--methods", default="tables,tiles", help="comma-separated: tables, tiles")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--out", default="out/hexapod-continuous")
+    ap.add_argument(
+        "--pair", default="one-beacon", choices=list(PAIRS),
+        help="one-beacon: 73-state tables, goal at_beacon (default); "
+        "two-beacons: 1,601-state tables, goal at_food",
+    )  # fmt: skip
+    ap.add_argument("--out", default=None, help="default: out/hexapod-continuous(-two)")
     ap.add_argument("--img", default=None, help="folder of the plot (default: --out)")
     ap.add_argument(
         "--from-log", default=None, help="rebuild the report from an outcomes.jsonl, run nothing"
     )
     args = ap.parse_args(argv)
+    args.out = args.out or PAIRS[args.pair].out
     img_dir = Path(args.img) if args.img else Path(args.out)
     if args.from_log:
         report(read_log(Path(args.from_log)), Path(args.out), img_dir)
@@ -356,7 +414,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"methods are {', '.join(METHODS)}; runs, trials, eval-every, held-out ≥ 1")
     jobs = [
         Job(m, r, args.trials, args.seed, args.runs, args.step_cap, args.eval_every,
-            args.held_out, args.greedy_cap)
+            args.held_out, args.greedy_cap, args.pair)
         for r in range(args.runs)
         for m in methods
     ]  # fmt: skip
