@@ -341,9 +341,8 @@ class _HighLevel:
     def _code(self, atoms: frozenset[Atom]) -> int:
         code = self.policy.code(atoms)
         if code == K.UNKNOWN:  # not covered yet: grow the tree (every entry may change)
-            self.tables.atoms[0] = atoms
             try:
-                self.policy.resolve(0)
+                self.policy.cover(atoms)
             except RltopsError:  # the planner cannot cover it: an error if a trial meets it
                 return K.UNCOVERED_STATE
             code = self.policy.code(atoms)

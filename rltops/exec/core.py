@@ -313,9 +313,17 @@ class TRPolicy:
 
     def resolve(self, s: int) -> None:
         """State ``s`` is not covered: grow the tree to cover it and refresh every entry."""
-        tree = self.tree
         atoms = self.tables.atoms[s]
-        assert tree is not None and atoms is not None
+        assert atoms is not None
+        self.cover(atoms)
+
+    def cover(self, atoms: frozenset[Atom]) -> None:
+        """Grow the tree to cover a high-level state it does not cover; refresh every entry.
+
+        A planner that cannot extend the tree is an :class:`~rltops.errors.RltopsError`.
+        """
+        tree = self.tree
+        assert tree is not None
         before = tree.stats().nodes
         result = tree.grow(atoms)
         if result.status not in (Status.SOLVED, Status.GOAL_ALREADY_TRUE):
