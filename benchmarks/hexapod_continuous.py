@@ -23,6 +23,15 @@ Q-modules see differs.
   Q-modules over upright and both beacons' distance and bearing (8 tilings,
   65,536 hashed weights per action), labelled with the same 8 sectors and edges.
 
+``--pair two-beacons-sees`` is ``two-beacons`` with the tiles of
+domains/hexapod_two_beacons_sees.tops: the same world and goal, every TOP written out
+per beacon with a ``sees`` clause naming only its own beacon's features (``orient_food``
+tiles upright and bearing_food; ``approach_food`` and ``dock_food`` upright,
+distance_food and bearing_food; get_up upright), default memory (8,192 weights per
+action for three features).  Its tables are those of ``two-beacons``, same seeds, so
+``--methods tiles`` runs only the tiles and ``--from-log`` sets them beside the
+earlier log's rows.
+
 Every ``--eval-every`` trials each run measures greedy (ε = 0, no learning)
 success on ``--held-out`` starts with a cap of ``--greedy-cap`` primitives.  The
 starts are the same for every run, method and checkpoint: start ``i`` is
@@ -38,10 +47,16 @@ does not change what the learner sees.
         --out out/hexapod-continuous --img docs/img
     .venv/bin/python benchmarks/hexapod_continuous.py --pair two-beacons --runs 3 --trials 100 \\
         --eval-every 20 --jobs 1 --out out/hexapod-continuous-two --img docs/img
+    .venv/bin/python benchmarks/hexapod_continuous.py --pair two-beacons-sees --methods tiles \\
+        --runs 3 --trials 100 --eval-every 20 --jobs 2
+    .venv/bin/python benchmarks/hexapod_continuous.py --from-log \\
+        out/hexapod-continuous-two/outcomes.jsonl out/hexapod-continuous-two-sees/outcomes.jsonl \\
+        --out out/hexapod-continuous-two-sees --img docs/img
 
 writes ``trials.csv`` (one row per trial), ``greedy.csv`` (one row per
 checkpoint), the plot ``hexapod_continuous.png`` (``hexapod_continuous_two.png``
-with ``--pair two-beacons``, whose default ``--out`` is out/hexapod-continuous-two)
+with ``--pair two-beacons``, whose default ``--out`` is out/hexapod-continuous-two, and
+with ``--pair two-beacons-sees``, out/hexapod-continuous-two-sees)
 and prints the markdown table of docs/hexapod.md ("Without bins (continuous mode)").
 """
 
@@ -110,6 +125,21 @@ PAIRS = {
         },
         "hexapod_continuous_two.png",
         "out/hexapod-continuous-two",
+    ),
+    "two-beacons-sees": Pair(
+        "at_food",
+        {
+            "tables": (
+                "hexapod_two_beacons.tops",
+                "tables, 1,601 states (domains/hexapod_two_beacons.tops)",
+            ),
+            "tiles": (
+                "hexapod_two_beacons_sees.tops",
+                "tiles, own beacon's features only (domains/hexapod_two_beacons_sees.tops)",
+            ),
+        },
+        "hexapod_continuous_two.png",
+        "out/hexapod-continuous-two-sees",
     ),
 }
 _T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
@@ -247,28 +277,34 @@ def _first_text(os_: list[Outcome], first: Any = None) -> str:
 # -- report -----------------------------------------------------------------------------------
 
 
+def _order(o: Outcome) -> tuple[int, int, int]:
+    return list(PAIRS).index(o.job.pair), METHODS.index(o.job.method), o.job.run
+
+
 def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
+    """Table, CSVs and plot; one row (and line) per pair and method, so the outcomes of
+    several logs (``--from-log a.jsonl b.jsonl``) can be set side by side."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    by: dict[str, list[Outcome]] = {}
-    rows = ["method,run,trial,steps,capped"]
-    greedy_rows = ["method,run,trials,held_out,reached,mean_length"]
-    for o in sorted(outcomes, key=lambda o: (o.job.method, o.job.run)):
-        by.setdefault(o.job.method, []).append(o)
+    by: dict[tuple[str, str], list[Outcome]] = {}
+    rows = ["method,run,trial,steps,capped,pair"]
+    greedy_rows = ["method,run,trials,held_out,reached,mean_length,pair"]
+    for o in sorted(outcomes, key=_order):
+        by.setdefault((o.job.pair, o.job.method), []).append(o)
         rows += [
-            f"{o.job.method},{o.job.run},{t},{s},{int(c)}"
+            f"{o.job.method},{o.job.run},{t},{s},{int(c)},{o.job.pair}"
             for t, (s, c) in enumerate(zip(o.steps, o.capped, strict=True), 1)
         ]
         greedy_rows += [
-            f"{o.job.method},{o.job.run},{t},{o.job.held_out},{r},{m:.2f}"
+            f"{o.job.method},{o.job.run},{t},{o.job.held_out},{r},{m:.2f},{o.job.pair}"
             for t, r, m in o.checkpoints
         ]
     (out_dir / "trials.csv").write_text("\n".join(rows) + "\n")
     (out_dir / "greedy.csv").write_text("\n".join(greedy_rows) + "\n")
 
-    any_job = outcomes[0].job
+    any_job = next(iter(by.values()))[0].job
     pair = PAIRS[any_job.pair]
     print(
-        f"\n{len(by.get('tables', []))} + {len(by.get('tiles', []))} runs × {any_job.trials} "
+        f"\n{' + '.join(str(len(os_)) for os_ in by.values())} runs × {any_job.trials} "
         f"trials, step cap {any_job.step_cap}; greedy success on {any_job.held_out} held-out "
         f"starts (cap {any_job.greedy_cap}) every {any_job.eval_every} trials; "
         f"mean ± 95 % t-interval over runs\n"
@@ -281,9 +317,8 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
         "| physics share |"
     )
     print("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for m in (m for m in METHODS if m in by):
-        os_ = by[m]
-        label = pair.domains[m][1]
+    for (p, m), os_ in by.items():
+        label = PAIRS[p].domains[m][1]
         last = [100 * o.checkpoints[-1][1] / o.job.held_out for o in os_]
         lengths = [o.checkpoints[-1][2] for o in os_ if not math.isnan(o.checkpoints[-1][2])]
         steps = [np.asarray(o.steps, dtype=np.float64) for o in os_]
@@ -302,11 +337,11 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
             f"| {_fmt(walls, 0)} ({learn:,.0f} + {evals:,.0f}) | {100 * share:.0f} % |"
         )
     print("\nper run:")
-    for m, os_ in by.items():
+    for (p, m), os_ in by.items():
         for o in os_:
             curve = " ".join(f"{r}" for _, r, _ in o.checkpoints)
             print(
-                f"  {m} run {o.job.run}: first ≥ 90 % at {first_reaching(o)}, "
+                f"  {p} {m} run {o.job.run}: first ≥ 90 % at {first_reaching(o)}, "
                 f"from then on from {staying(o)}, "
                 f"{sum(o.steps):,} learning primitives ({sum(o.capped)} capped), "
                 f"{o.eval_primitives:,} held-out primitives, reached per checkpoint: {curve}"
@@ -314,7 +349,7 @@ def report(outcomes: list[Outcome], out_dir: Path, img_dir: Path) -> None:
     _plot(by, img_dir, pair)
 
 
-def _plot(by: dict[str, list[Outcome]], img_dir: Path, pair: Pair) -> None:
+def _plot(by: dict[tuple[str, str], list[Outcome]], img_dir: Path, pair: Pair) -> None:
     try:
         import matplotlib
 
@@ -325,16 +360,15 @@ def _plot(by: dict[str, list[Outcome]], img_dir: Path, pair: Pair) -> None:
         return
     img_dir.mkdir(parents=True, exist_ok=True)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
-    for m, colour in zip(METHODS, ("black", "tab:blue"), strict=True):
-        if m not in by:
-            continue
-        os_ = by[m]
+    colours = ("black", "tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
+    for ((p, m), os_), colour in zip(by.items(), colours, strict=False):
         x = np.array([t for t, _, _ in os_[0].checkpoints])
         rate = np.array([[100 * r / o.job.held_out for _, r, _ in o.checkpoints] for o in os_])
         bands = [interval(list(col)) for col in rate.T]
         mean = np.array([b[0] for b in bands])
         half = np.array([b[1] for b in bands])
-        label = f"{pair.domains[m][1]}, {len(os_)} runs"
+        short = PAIRS[p].domains[m][1].split(" (domains/")[0]  # the table's label less its file
+        label = f"{short}, {len(os_)} runs"
         ax1.plot(x, mean, "o-", ms=3, color=colour, label=label)
         if len(os_) > 1:
             ax1.fill_between(
@@ -346,7 +380,7 @@ def _plot(by: dict[str, list[Outcome]], img_dir: Path, pair: Pair) -> None:
         cum = [interval(list(col)) for col in steps.T]
         cmean = np.array([c[0] for c in cum])
         chalf = np.array([c[1] for c in cum])
-        ax2.plot(xs, cmean, color=colour, label=m)
+        ax2.plot(xs, cmean, color=colour, label=short)
         if len(os_) > 1:
             low = np.clip(cmean - chalf, 0, None)
             ax2.fill_between(xs, low, cmean + chalf, color=colour, alpha=0.15, lw=0)
@@ -395,18 +429,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--pair", default="one-beacon", choices=list(PAIRS),
         help="one-beacon: 73-state tables, goal at_beacon (default); "
-        "two-beacons: 1,601-state tables, goal at_food",
+        "two-beacons: 1,601-state tables, goal at_food; two-beacons-sees: the same "
+        "tables, tiles of domains/hexapod_two_beacons_sees.tops",
     )  # fmt: skip
     ap.add_argument("--out", default=None, help="default: out/hexapod-continuous(-two)")
     ap.add_argument("--img", default=None, help="folder of the plot (default: --out)")
     ap.add_argument(
-        "--from-log", default=None, help="rebuild the report from an outcomes.jsonl, run nothing"
-    )
+        "--from-log", nargs="+", default=None, metavar="JSONL",
+        help="rebuild the report from one or more outcomes.jsonl, run nothing; several "
+        "logs are set side by side, one row per pair and method (--out: where to write)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     args.out = args.out or PAIRS[args.pair].out
     img_dir = Path(args.img) if args.img else Path(args.out)
     if args.from_log:
-        report(read_log(Path(args.from_log)), Path(args.out), img_dir)
+        report([o for log in args.from_log for o in read_log(Path(log))], Path(args.out), img_dir)
         return 0
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHODS]

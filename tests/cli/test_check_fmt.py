@@ -42,6 +42,9 @@ SUMMARIES = {
     "hexapod_two_beacons_continuous.tops": (
         "domain hexapod_two_beacons_continuous: 1 type, 6 predicates, 7 ground TOPs, 2 goals"
     ),
+    "hexapod_two_beacons_sees.tops": (
+        "domain hexapod_two_beacons_sees: 1 type, 6 predicates, 7 ground TOPs, 2 goals"
+    ),
     "hexapod_walk.tops": "domain hexapod_walk: 0 types, 2 predicates, 2 ground TOPs, 1 goal",
 }
 
