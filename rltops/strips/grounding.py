@@ -227,23 +227,12 @@ def ground_schema(
 
     def emit() -> None:
         pre, post, effects = subst(dynamic_pre), subst(schema.post), subst(schema.effects)
-        if coherent(pre, post, effects, exclusive):
-            effects = strips_effects(post, effects)
-            args = tuple(env[n] for n in names)
-            name = f"{schema.name}({','.join(args)})"
-            out.append(
-                Top(
-                    name,
-                    schema.name,
-                    args,
-                    pre,
-                    post,
-                    effects,
-                    schema.cost,
-                    schema.sees,
-                    schema.tiles,
-                )
-            )
+        args = tuple(env[n] for n in names)
+        top = _ground_top(
+            schema, f"{schema.name}({','.join(args)})", args, pre, post, effects, exclusive
+        )
+        if top is not None:
+            out.append(top)
             if budget is not None:
                 budget.tops += 1
                 spent = budget.spent()
@@ -306,22 +295,25 @@ def _ground_plain(
         elif (lit.atom in facts) != lit.positive:
             return []
     post, effects = tuple(dict.fromkeys(schema.post)), tuple(dict.fromkeys(schema.effects))
-    if not coherent(tuple(pre), post, effects, exclusive):
-        return []
+    top = _ground_top(schema, schema.name, (), tuple(pre), post, effects, exclusive)
+    return [] if top is None else [top]
+
+
+def _ground_top(
+    schema: TopSchema,
+    name: str,
+    args: tuple[str, ...],
+    pre: tuple[Literal, ...],
+    post: tuple[Literal, ...],
+    effects: tuple[Literal, ...],
+    exclusive: frozenset[str],
+) -> Top | None:
+    """One ground TOP of ``schema`` with its literals substituted, or None where they contradict
+    each other: the one place a schema's cost, ``sees`` and ``tiles`` pass to its ground TOPs."""
+    if not coherent(pre, post, effects, exclusive):
+        return None
     effects = strips_effects(post, effects)
-    return [
-        Top(
-            schema.name,
-            schema.name,
-            (),
-            tuple(pre),
-            post,
-            effects,
-            schema.cost,
-            schema.sees,
-            schema.tiles,
-        )
-    ]
+    return Top(name, schema.name, args, pre, post, effects, schema.cost, schema.sees, schema.tiles)
 
 
 def coherent(
@@ -584,21 +576,10 @@ def ground_reachable(
                 )
                 pre = _subst(dynamic_pre, env)
                 post, effects = _subst(schema.post, env), _subst(schema.effects, env)
-                if not coherent(pre, post, effects, exclusive):
-                    continue
-                effects = strips_effects(post, effects)
                 name = f"{schema.name}({','.join(args)})" if names else schema.name
-                top = Top(
-                    name,
-                    schema.name,
-                    args,
-                    pre,
-                    post,
-                    effects,
-                    schema.cost,
-                    schema.sees,
-                    schema.tiles,
-                )
+                top = _ground_top(schema, name, args, pre, post, effects, exclusive)
+                if top is None:
+                    continue
                 found[key] = top
                 if budget is not None:
                     budget.tops += 1
