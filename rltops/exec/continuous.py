@@ -34,12 +34,13 @@ from rltops.exec import kernel as K
 from rltops.exec import linear_loop as L
 from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
 from rltops.exec.executor import (
+    ExecutorBase,
     ExecutorConfig,
     LearnerName,
     MonolithicReward,
     PlanExecutor,
+    Reselect,
     TrialBatch,
-    plan_modules,
 )
 from rltops.learning import ModuleMismatchError, ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
@@ -374,7 +375,7 @@ class _HighLevel:
         )
 
 
-class ContinuousExecutor:
+class ContinuousExecutor(ExecutorBase):
     """Runs trials of one goal in a continuous world, learning each TOP's linear Q-module.
 
     The same contract as :class:`~rltops.exec.executor.PlanExecutor`: modules the
@@ -383,6 +384,8 @@ class ContinuousExecutor:
     first runs.  TRQ, ``use_policy`` and reselection on termination are the
     tabular executor's only (refused here).
     """
+
+    env: ContinuousEnv[Any]
 
     def __init__(
         self,
@@ -395,17 +398,13 @@ class ContinuousExecutor:
         rng: np.random.Generator | int | None = None,
         tree: TRTree | None = None,
     ) -> None:
-        self.domain = domain
-        self.goal = domain.goal(goal) if isinstance(goal, str) else goal
-        self.env = env
-        cfg = self.config = config or ExecutorConfig()
+        cfg = config or ExecutorConfig()
         if cfg.trq:
             raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
-        if cfg.reselect.value != "every_step":
+        if cfg.reselect is not Reselect.EVERY_STEP:
             raise UsageError("on a continuous world the plan executor re-reads the tree every step")
-        self.library = library if library is not None else QLibrary()
-        generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-        self.tops, self.tree = plan_modules(domain, self.goal, cfg, tree)
+        super().__init__(domain, goal, env, cfg, library, rng, tree)
+        generator = self._generator
         n_mod = len(self.tops)
         self.n_modules = n_mod
         self.n_actions = n_actions = len(env.actions)
@@ -579,10 +578,6 @@ class ContinuousExecutor:
                     self._make(int(k))
         return rows
 
-    def _epsilons(self) -> list[float]:
-        eps = self.config.epsilon
-        return [eps if m is None else m.epsilon for m in self.modules]
-
     def _reset(self) -> Any:
         goal = self.goal.condition
         return self.env.reset(self._reset_rng, avoid=goal)
@@ -612,18 +607,9 @@ class ContinuousExecutor:
             tuple(t.name for t in self.tops),
         )
 
-    def trials(self, n: int) -> list[TrialRecord]:
-        """Run ``n`` learning trials (TOPs used listed in the plan's order)."""
-        return self.trial_batch(n).records()
-
     def trial(self) -> TrialRecord:
         """Run one learning trial."""
         return self.trials(1)[0]
-
-    @property
-    def growths(self) -> int:
-        """How often a trial met a high-level state the tree did not cover and the tree grew."""
-        return self._policy.growths
 
     # -- greedy evaluation ------------------------------------------------------------------
 

@@ -64,6 +64,7 @@ from rltops.planning import TRTree, build_tree
 __all__ = [
     "DEFAULT_STEP_CAP",
     "Engine",
+    "ExecutorBase",
     "ExecutorConfig",
     "GreedyPath",
     "LearnerName",
@@ -369,7 +370,55 @@ def plan_modules(
 _TIES = ("random", "first")
 
 
-class PlanExecutor:
+class ExecutorBase:
+    """What both plan executors share: the goal, its plan of TOPs, the library, the run's
+    generator, and trials read as records (:class:`PlanExecutor` over tables,
+    :class:`rltops.exec.continuous.ContinuousExecutor` over tile codings)."""
+
+    modules: list[QModule | None]
+    _policy: TRPolicy
+
+    def __init__(
+        self,
+        domain: Domain,
+        goal: str | Goal,
+        env: Any,
+        config: ExecutorConfig,
+        library: QLibrary | None,
+        rng: np.random.Generator | int | None,
+        tree: TRTree | None,
+    ) -> None:
+        self.domain = domain
+        self.goal = domain.goal(goal) if isinstance(goal, str) else goal
+        self.env = env
+        self.config = config
+        self.library = library if library is not None else QLibrary()
+        self._generator = (
+            rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        )
+        self.tops, self.tree = plan_modules(domain, self.goal, config, tree)
+
+    def trial_batch(self, n: int) -> TrialBatch:
+        """``n`` learning trials as arrays."""
+        raise NotImplementedError
+
+    def trials(self, n: int) -> list[TrialRecord]:
+        """``n`` trials, each from the environment's random start outside the goal (see
+        :meth:`trial_batch`, which gives the same trials as arrays)."""
+        return self.trial_batch(n).records()
+
+    def _epsilons(self) -> list[float]:
+        """Each module's ε: the configuration's, or what its module says (it may be changed)."""
+        eps = self.config.epsilon
+        return [eps if m is None else m.epsilon for m in self.modules]
+
+    @property
+    def growths(self) -> int:
+        """How often a trial met a state the TR-tree did not cover, so the planner grew it."""
+        return self._policy.growths
+
+
+class PlanExecutor(ExecutorBase):
     """Runs trials of one goal in one environment, learning the TOPs' Q-modules.
 
     ``library`` holds the Q-modules: modules of TOPs it already has are re-used
@@ -378,6 +427,8 @@ class PlanExecutor:
     to save.  A re-used module's table becomes a view into the executor's
     buffer (:meth:`QModule.adopt`): learning updates it in place.
     """
+
+    env: Env[Any]
 
     def __init__(
         self,
@@ -390,10 +441,7 @@ class PlanExecutor:
         rng: np.random.Generator | int | None = None,
         tree: TRTree | None = None,
     ) -> None:
-        self.domain = domain
-        self.goal = domain.goal(goal) if isinstance(goal, str) else goal
-        self.env = env
-        cfg = self.config = config or ExecutorConfig()
+        cfg = config or ExecutorConfig()
         if dict(cfg.learner_params).get("replacing", True) is False:
             raise UsageError(
                 "accumulating traces (replacing = false) are for linear modules on continuous "
@@ -404,9 +452,8 @@ class PlanExecutor:
                 "the step-cost reward runs on continuous worlds only; a tabular world's "
                 "monolithic baseline is rewarded at the goal, as the paper's"
             )
-        self.library = library if library is not None else QLibrary()
-        generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-        self.tops, self.tree = plan_modules(domain, self.goal, cfg, tree)
+        super().__init__(domain, goal, env, cfg, library, rng, tree)
+        generator = self._generator
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
         spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
         n, n_actions = env.n_states, len(env.actions)
@@ -543,11 +590,6 @@ class PlanExecutor:
             module.learner = dict(self._description)
             self.modules[k] = module
 
-    @property
-    def growths(self) -> int:
-        """How often a trial met a state the TR-tree did not cover, so the planner grew it."""
-        return self._policy.growths
-
     # -- trials -----------------------------------------------------------------------------
 
     def trial(self, *, start: int | None = None) -> TrialRecord:
@@ -563,11 +605,6 @@ class PlanExecutor:
             )  # fmt: skip
             return self._batch(rows).records()[0]
         return self.trials(1)[0]
-
-    def trials(self, n: int) -> list[TrialRecord]:
-        """``n`` trials, each from the environment's random start outside the goal (see
-        :meth:`trial_batch`, which gives the same trials as arrays)."""
-        return self.trial_batch(n).records()
 
     def trial_batch(self, n: int) -> TrialBatch:
         """``n`` trials as arrays: what an experiment of thousands of runs reads.
@@ -601,11 +638,6 @@ class PlanExecutor:
             )
         width = K.OUT_SIZE + len(self.tops)
         return self._batch(np.concatenate(parts) if parts else np.zeros((0, width), np.int64))
-
-    def _epsilons(self) -> list[float]:
-        """Each module's ε: the configuration's, or what its module says (it may be changed)."""
-        eps = self.config.epsilon
-        return [eps if m is None else m.epsilon for m in self.modules]
 
     def _batch(self, rows: np.ndarray) -> TrialBatch:
         self._take_made(learning=True)
