@@ -236,18 +236,6 @@ def resolve_continuous_engine(engine: Engine, env: ContinuousEnv[Any]) -> Engine
     return Engine.COMPILED if reason is None else Engine.PYTHON
 
 
-_LINEAR: Any = None
-
-
-def _compiled_trial() -> Any:
-    global _LINEAR
-    if _LINEAR is None:
-        from rltops.exec import compiled
-
-        _LINEAR = compiled.jit_linear_trial()
-    return _LINEAR
-
-
 def learner_arrays(
     config: ExecutorConfig, description: Mapping[str, str | float | bool], n_actions: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -416,6 +404,14 @@ class ContinuousExecutor(ExecutorBase):
         self.engine = resolve_continuous_engine(cfg.engine, env)
         """The engine that runs this executor's loop (AUTO resolved)."""
         _spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
+        for key in ("cut_ties", "correct_taken"):
+            if self._description.get(key):
+                raise UsageError(
+                    f"C-Trace's {key} is for tables; the linear C-Trace of a continuous world "
+                    "does not offer it"
+                )
+        if self._description.get("every_visit") is False:  # a continuous state never repeats:
+            self._description["every_visit"] = True  # every visit is the rule it runs
         self.lp, self.li = learner_arrays(cfg, self._description, n_actions)
         arrays = coding_arrays(pairs, n_actions)
         self._cols, self._lows, self._scales, self._tops = arrays[:4]
@@ -438,7 +434,7 @@ class ContinuousExecutor(ExecutorBase):
         self._seg = np.zeros((n_mod, TRACE_CAP + 2, 1, tmax), dtype=np.int64)
         self._ret = np.zeros(TRACE_CAP + 1, dtype=np.float64)
         self._frozen = np.zeros(n_mod, dtype=np.int64)
-        # randomness: trials' choices, resets, greedy episodes' resets (three streams)
+        # randomness: trials' choices, resets, held-out starts, greedy episodes' choices
         seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=4, dtype=np.int64)]
         self._rng = L.seed_state(seeds[0])
         self._reset_rng = np.random.default_rng(seeds[1])
@@ -545,7 +541,12 @@ class ContinuousExecutor(ExecutorBase):
              reset: Callable[[], Any], on_step: Callable[[int, Any], None] | None = None) -> np.ndarray:  # fmt: skip
         state, step, label, values, tables = self._world(on_step)
         compiled = self.engine is Engine.COMPILED and on_step is None
-        run = _compiled_trial() if compiled else L.run_trial
+        if compiled:
+            from rltops.exec.compiled import jit_linear_trial
+
+            run = jit_linear_trial()
+        else:
+            run = L.run_trial
         if compiled:
             from rltops.exec.compiled import jit_world
 
@@ -553,7 +554,7 @@ class ContinuousExecutor(ExecutorBase):
             step, label, values = jit_world(step, label, values, helpers=self._kernel[0].helpers)
         cf = self._config(learn=learn, cap=cap)
         epsilons = np.asarray(eps, dtype=np.float64)
-        width = L.OUT_SIZE + 2 * self.n_modules + 1
+        width = L.OUT_SIZE + self.n_modules
         rows = np.zeros((n, width), dtype=np.int64)
         for i in range(n):
             obs = reset()
@@ -566,7 +567,7 @@ class ContinuousExecutor(ExecutorBase):
                 self._acts, self.w, self.lp, self.li, self._tiles, self._tkey, self._tval,
                 self._tlen, self._pos, self._seg, self._ret, rng, rows[i],
             )  # fmt: skip
-            if status == L.STATUS_UNCOVERED:
+            if status == L.STATUS_UNCOVERED and learn:  # greedy: the episode failed (capped)
                 raise RltopsError(
                     "no TOP of the plan applies in the high-level state met "
                     f"({sorted(map(str, self._high.distinct[int(rows[i, L.OUT_HIGH])]))}) and the "

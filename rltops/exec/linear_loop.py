@@ -216,6 +216,7 @@ def run_trial(
     k = hl_active[h]
     out[OUT_HIGH] = h
     if k < 0:
+        out[OUT_CAPPED] = 1  # not reached: learning stops with an error, a greedy episode fails
         out[OUT_STATUS] = STATUS_UNCOVERED
         return STATUS_UNCOVERED
     values_fn(state, x)
@@ -241,8 +242,11 @@ def run_trial(
             status = STATUS_UNCOVERED
         q = 1 - p
         for m in range(n_mod):
+            # s′'s tiles: for every module learning from this step, and every module that will
+            # act or learn from the next one (a module entering its pre-image needs them then)
             fed = m == k or (conc and hl_pre[h * n_mod + m] != 0)
-            if (learn and fed and frozen[m] == 0) or (not over and m == k2):
+            fed_next = m == k2 or (conc and hl_pre[h2 * n_mod + m] != 0)
+            if (learn and fed and frozen[m] == 0) or (not over and fed_next):
                 _code(x, m, cols, lows, scales, tops, dims, tilings, memory, woff, n_actions,
                       coords, tiles, q)  # fmt: skip
         a2 = -1
@@ -251,7 +255,7 @@ def run_trial(
             a2, coin2 = _choose(
                 w, tiles, q, k2, tilings[k2], n_actions, eps[k2], ties_first, acts, rng
             )
-        r_k = 1 if step_cost and goal2 else hl_rew[h2 * n_mod + k]
+        r_k = hl_rew[h2 * n_mod + k]
         if r_k > 0:
             out[OUT_SUCCESSES] += 1
         elif r_k < 0:
@@ -260,12 +264,8 @@ def run_trial(
             for m in range(n_mod):
                 if frozen[m] != 0 or not (m == k or (conc and hl_pre[h * n_mod + m] != 0)):
                     continue
-                if step_cost:
-                    r = -1
-                    terminal = goal2
-                else:
-                    r = hl_rew[h2 * n_mod + m]
-                    terminal = r != 0
+                terminal = hl_rew[h2 * n_mod + m] != 0  # the monolithic module's: at the goal
+                r = -1 if step_cost else hl_rew[h2 * n_mod + m]
                 cont = (
                     (not over)
                     and (not terminal)

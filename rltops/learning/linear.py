@@ -273,8 +273,10 @@ def linear_observe(
         if length > 0:
             if li[I_COIN] != 0 and coin != NOT_ACTING:
                 cut = coin == COIN_FIRED
-            else:
+            elif li[I_COIN] != 0:  # a module that did not act: only its unique argmax goes on
                 cut = not _greedy(w, tiles, p, k, n, n_actions, a)
+            else:  # the argmax rule: an action outside the argmax (a tie counts as greedy)
+                cut = q_value(w, tiles, p, k, n, a) < _q_max(w, tiles, p, k, n, n_actions)
             if cut:
                 _ctrace_close(
                     w, lp, li, k, n, _q_max(w, tiles, p, k, n, n_actions), tkey, tval, tlen, seg,

@@ -265,3 +265,40 @@ def test_a_reused_module_explores_with_this_runs_epsilon(tmp_path: Path) -> None
     loaded = QLibrary.load(tmp_path / "lib")  # modules loaded with the default ε = 0.1
     ex = line(ExecutorConfig(engine=Engine.PYTHON, epsilon=0.0), library=loaded)
     assert ex._epsilons() == [0.0, 0.0, 0.0]
+
+
+class TracedLine(LineWorld):
+    """A line world that remembers where its last step started."""
+
+    before = 0.0
+
+    def step(self, action: int) -> np.ndarray:
+        self.before = self.x
+        return super().step(action)
+
+
+def test_concurrent_modules_entering_their_pre_image_learn_from_fresh_tiles() -> None:
+    import rltops.exec.linear_loop as loop
+
+    text = LINE_TOPS.replace("top idle   pre never", "top extra  pre right_half")
+    config = ExecutorConfig(concurrent=True, engine=Engine.PYTHON, epsilon=0.2)
+    world = TracedLine()
+    ex = ContinuousExecutor(rltops.loads(text), "end", world, config, rng=3)  # type: ignore[arg-type]
+    wrong: list[int] = []
+    calls: list[int] = []
+    original = loop.linear_observe
+
+    def spy(w, lp, li, tiles, p, k, n, *rest):  # type: ignore[no-untyped-def]
+        want = ex._woff[k] + 2 * ex.codings[k].indices([world.before])
+        calls.append(k)
+        if tiles[p, k, :n].tolist() != want.tolist():
+            wrong.append(k)
+        return original(w, lp, li, tiles, p, k, n, *rest)
+
+    loop.linear_observe = spy
+    try:
+        ex.trials(5)
+    finally:
+        loop.linear_observe = original
+    assert 2 in calls  # extra learnt concurrently, entering its pre-image mid-trial
+    assert wrong == []  # every transition learnt from the tiles of the state it started in

@@ -150,3 +150,13 @@ def test_a_full_trace_drops_its_smallest_pair() -> None:
     kept = sorted(int(k) // A for k in m.tkey[0, :CAP])
     assert kept == list(range(3, CAP + 3))  # the oldest (smallest) traces left
     assert all(m.pos[k] == i for i, k in enumerate(m.tkey[0, :CAP].tolist()))
+
+
+def test_the_argmax_rule_counts_a_tie_as_greedy() -> None:
+    # coin = false: a tie at s1 does not cut; the coin rule's non-acting module does cut there
+    for coin_rule, kept in ((0, 2), (1, 1)):
+        m = Module(LR.LC_TRACE, w=weights(w1a0=0.5, w1a1=0.5))
+        m.li[2] = coin_rule  # I_COIN
+        m.observe([0], 0, 0.0, [1], coin=LR.NOT_ACTING)
+        m.observe([1], 1, 0.0, [2], coin=LR.NOT_ACTING)
+        assert m.tlen[0] == kept
