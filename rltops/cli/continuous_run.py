@@ -20,6 +20,15 @@ def run_continuous(
     args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary, env: Any
 ) -> int:
     """Follow the tree with the saved linear modules' greedy actions from a seeded start."""
+    try:
+        return _run(args, domain, goal, library, env)
+    finally:
+        close = getattr(env, "close", None)
+        if callable(close):
+            close()
+
+
+def _run(args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary, env: Any) -> int:
     if args.start is not None:
         raise UsageError("--start names a state index or cell; a continuous world starts by --seed")
     if getattr(args, "trq", None):

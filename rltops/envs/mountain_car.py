@@ -173,19 +173,20 @@ class MountainCar:
         self.state[1] = 0.0
         return self.state[:2].copy()
 
-    def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """The positions of ``n`` consecutive :meth:`reset` calls with ``rng``."""
-        return np.asarray([rng.uniform(-0.6, -0.4) for _ in range(n)], dtype=np.float64)
-
     def step(self, action: int) -> np.ndarray:
         """Apply one action; the new ``(x, v)``."""
         mc_step(self.state, action)
         return self.state[:2].copy()
 
     @property
-    def episode_over(self) -> bool:
-        """Whether the car is at the goal."""
+    def terminated(self) -> bool:
+        """Whether the last step ended the episode at the goal (Gymnasium's ``terminated``)."""
         return bool(self.state[0] >= GOAL_POSITION)
+
+    @property
+    def episode_over(self) -> bool:
+        """Whether the car is at the goal: Mountain Car has no time limit."""
+        return self.terminated
 
     def feature_values(self, observation: np.ndarray) -> np.ndarray:
         """``(x, v)`` as float64."""

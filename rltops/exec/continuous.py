@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.envs import ContinuousEnv, is_continuous
+from rltops.envs import ContinuousEnv, is_continuous, is_episodic
 from rltops.envs.features import RealFeature
 from rltops.errors import RltopsError, Span, UsageError, error_at
 from rltops.exec import kernel as K
@@ -520,7 +520,7 @@ class ContinuousExecutor(ExecutorBase):
         env = self.env
         high = self._high
         holder: list[Any] = [None]
-        episodic = hasattr(env, "episode_over")
+        episodic = is_episodic(env)
 
         def step(_state: Any, action: int) -> int:
             if on_step is not None:

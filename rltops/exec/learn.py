@@ -303,9 +303,8 @@ def learn(
     a folder of ``run-NNN`` libraries as written by ``save``, one per run.
     ``jobs``: worker processes (``None``: one per core); results do not depend on it.
     ``evaluate``: after learning, follow the greedy policy from every state (tabular
-    environments with BFS distances), or from :data:`HELD_OUT` held-out starts (continuous
-    worlds),
-    environments with BFS distances) and summarise it against the optimum.
+    environments with BFS distances) and summarise it against the optimum, or from
+    :data:`HELD_OUT` held-out starts (continuous worlds).
     ``progress``: a bar of trials on stderr (``None``: when stderr is a terminal).
     ``backend``/``address``: local processes or Ray tasks (:class:`rltops.exec.jobs.Dispatch`);
     the numbers do not depend on it.

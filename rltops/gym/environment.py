@@ -422,7 +422,6 @@ KNOWN_REAL_FEATURES: dict[str, tuple[str, ...]] = {
     "MountainCar": ("position", "velocity"),
     "CartPole": ("cart_position", "cart_velocity", "pole_angle", "pole_velocity"),
     "Acrobot": ("cos1", "sin1", "cos2", "sin2", "velocity1", "velocity2"),
-    "Pendulum": ("cos", "sin", "velocity"),
 }
 """Names of a continuous Gymnasium world's observation dimensions, when the line gives none."""
 

@@ -24,7 +24,7 @@ from typing import Any, cast
 import gymnasium
 from gymnasium import spaces
 
-from rltops.envs import Env, Episodic, TabularEnv, make_environment
+from rltops.envs import Env, Episodic, TabularEnv, is_continuous, make_environment
 from rltops.errors import UsageError
 from rltops.learning.schema import StateTables, condition_holds
 from rltops.model import Domain, Literal, Top, format_condition
@@ -62,7 +62,13 @@ class _SchemaEnv(gymnasium.Env[int, int]):
             raise UsageError(f"{type(self).__name__} renders nothing (render_mode={render_mode!r})")
         self.render_mode = None
         self.domain = domain
-        self.rltops_env: Env[Any] = env if env is not None else make_environment(domain)
+        made = env if env is not None else make_environment(domain)
+        if is_continuous(made):
+            raise UsageError(
+                f"{name}: a TopEnv's observations are state indices; {type(made).__name__} is a "
+                "continuous world (learn it with rltops learn, tile-coded)"
+            )
+        self.rltops_env: Env[Any] = made
         self.name = name
         self.pre = tuple(pre)
         self.post = tuple(post)

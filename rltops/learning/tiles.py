@@ -155,11 +155,6 @@ class TileCoding:
             r / (h - lo) for r, lo, h in zip(self.resolutions, self.lows, self.highs, strict=True)
         )
 
-    @property
-    def step_divisor(self) -> int:
-        """What the learning rate is divided by per weight: every state has this many tiles."""
-        return self.tilings
-
     def describe(self) -> str:
         """The coding as one line, what a saved module's manifest records and compares."""
         dims = ", ".join(

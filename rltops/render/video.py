@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import RltopsError, UsageError
-from rltops.fileio import _mode, atomic_write_bytes
+from rltops.fileio import _mode, atomic_write_bytes, writable_file
 
 __all__ = ["Recorder", "side_by_side", "video_target", "write_video"]
 
@@ -41,7 +41,7 @@ def video_target(path: str | Path) -> Path:
         import PIL.Image  # noqa: F401
     except ImportError:
         raise UsageError("--video needs Pillow: pip install 'rltops[plot]'") from None
-    return target
+    return writable_file(target, "--video")  # not a folder, its folder writable: before the run
 
 
 def write_video(
@@ -110,6 +110,9 @@ def _write_mp4(target: Path, frames: Sequence[np.ndarray], *, fps: int, extra: i
                     proc.stdin.write(frame.astype(np.uint8, copy=False).tobytes())
             except BrokenPipeError:
                 pass  # ffmpeg stopped early: its exit code and message say why
+            except BaseException:
+                proc.kill()  # no partial film encoded after an error or an interrupt
+                raise
             finally:
                 with contextlib.suppress(BrokenPipeError):
                     proc.stdin.close()
@@ -121,6 +124,11 @@ def _write_mp4(target: Path, frames: Sequence[np.ndarray], *, fps: int, extra: i
                     f"ffmpeg failed to write {target.name}: {lines[-1] if lines else f'exit {code}'}"
                 )
         os.chmod(tmp, _mode(target))  # the target's mode, or a new file's 0o666 & ~umask
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)  # on disk before it takes the target's name
+        finally:
+            os.close(fd)
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

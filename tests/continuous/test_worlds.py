@@ -107,3 +107,21 @@ def test_gymnasium_continuous_errors(tmp_path: Path, args: str, message: str) ->
     domain = rltops.load(path)
     with pytest.raises((SourceError, UsageError), match=message.replace("[", r"\[")):
         make_environment(domain)
+
+
+def test_a_top_env_refuses_a_continuous_world() -> None:
+    pytest.importorskip("gymnasium")
+    from rltops.gym.top_env import TopEnv
+
+    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
+    with pytest.raises(UsageError, match="is a continuous world"):
+        TopEnv(domain, domain.tops[0])
+
+
+def test_a_video_target_is_checked_writable_before_the_run(tmp_path: Path) -> None:
+    pytest.importorskip("PIL")
+    from rltops.render.video import video_target
+
+    (tmp_path / "film.gif").mkdir()
+    with pytest.raises(UsageError, match="it is a folder, not a file"):
+        video_target(tmp_path / "film.gif")
