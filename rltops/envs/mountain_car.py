@@ -37,9 +37,12 @@ from rltops.model import Atom, Domain, Environment, Literal
 __all__ = [
     "ACTIONS",
     "ATOMS",
+    "CHARGED",
     "FEATURES",
+    "SWINGING",
     "KernelWorld",
     "MountainCar",
+    "energy_atoms",
     "energy_fraction",
     "from_binding",
     "mc_label",
@@ -56,6 +59,11 @@ FEATURES = (
 
 ATOMS = (Atom("at_goal"), Atom("swinging"), Atom("charged"))
 """The atoms a label reports, bit ``i`` of :func:`mc_label`'s mask for ``ATOMS[i]``."""
+
+SWINGING = 0.35
+"""Default energy fraction at which ``swinging`` holds."""
+CHARGED = 0.9
+"""Default energy fraction at which ``charged`` holds."""
 
 MIN_POSITION = -1.2
 MAX_POSITION = 0.6
@@ -112,6 +120,15 @@ def mc_values(state: Any, out: Any) -> None:
     out[1] = state[1]
 
 
+def energy_atoms(
+    observation: Any, swinging: float = SWINGING, charged: float = CHARGED
+) -> frozenset[Atom]:
+    """The atoms of one observation ``(x, v)`` at the given energy levels (:func:`mc_label`)."""
+    probe = np.array([observation[0], observation[1], swinging, charged], dtype=np.float64)
+    mask = mc_label(probe)
+    return frozenset(a for i, a in enumerate(ATOMS) if mask >> i & 1)
+
+
 @dataclass(frozen=True)
 class KernelWorld:
     """A world the compiled trial loop can run itself: its state and three plain functions."""
@@ -132,8 +149,8 @@ class MountainCar:
     def __init__(
         self,
         *,
-        swinging: float = 0.35,
-        charged: float = 0.9,
+        swinging: float = SWINGING,
+        charged: float = CHARGED,
         features: Sequence[RealFeature] = FEATURES,
     ) -> None:
         if not 0.0 < swinging < charged:
@@ -194,11 +211,7 @@ class MountainCar:
 
     def atoms(self, observation: np.ndarray) -> frozenset[Atom]:
         """The energy atoms of this very ``(x, v)``."""
-        probe = np.array(
-            [observation[0], observation[1], self.swinging, self.charged], dtype=np.float64
-        )
-        mask = mc_label(probe)
-        return frozenset(a for i, a in enumerate(ATOMS) if mask >> i & 1)
+        return energy_atoms(observation, self.swinging, self.charged)
 
     def kernel_world(self) -> KernelWorld:
         """The state and functions the compiled loop runs on (the same as :meth:`step`'s)."""
@@ -231,7 +244,7 @@ def from_binding(binding: Environment, domain: Domain) -> MountainCar:
             raise binding_error(binding, f"mountain_car: {key} must be a number, not {value!r}")
         return float(value)
 
-    swinging, charged = level("swinging", 0.35), level("charged", 0.9)
+    swinging, charged = level("swinging", SWINGING), level("charged", CHARGED)
     if not 0.0 < swinging < charged:
         raise binding_error(
             binding, f"mountain_car: need 0 < swinging < charged, not {swinging} and {charged}"

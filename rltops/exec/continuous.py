@@ -48,7 +48,7 @@ from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.schema import StateTables
 from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
-from rltops.model import Atom, Domain, Environment, Goal, Top
+from rltops.model import Atom, Domain, Environment, Goal, Top, TopSchema
 from rltops.planning import TRTree
 
 __all__ = [
@@ -87,10 +87,20 @@ class TilingDefaults:
     """Weights per action; 0: :func:`rltops.learning.tiles.default_memory`."""
 
 
-def _whole(binding: Environment, key: str, value: object, low: int) -> int:
+def _whole(
+    binding: Environment | None, key: str, value: object, low: int, span: Span | None = None
+) -> int:
+    """A whole number ≥ ``low``, else an error at the TOP's clause (``span``) or the line."""
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise _binding_error(binding, f"{key} must be a whole number ≥ {low}, not {value!r}")
+        raise _binding_error(binding, f"{key} must be a whole number ≥ {low}, not {value!r}", span)
     return value
+
+
+def _schema_of(domain: Domain | None, top: Top) -> TopSchema | None:
+    """The schema a ground TOP came from, where its clauses' places are."""
+    if domain is None:
+        return None
+    return next((x for x in domain.schemas if x.name == top.schema), None)
 
 
 def _binding_error(
@@ -186,9 +196,7 @@ def tile_coding_for(
     for i, name in enumerate(seen):
         if name not in index:
             known = ", ".join(f.name for f in features)
-            schema = (
-                next((x for x in domain.schemas if x.name == top.schema), None) if domain else None
-            )
+            schema = _schema_of(domain, top)
             spans = schema.sees_spans if schema is not None else ()
             raise error_at(
                 spans[i] if i < len(spans) else None,
@@ -199,17 +207,11 @@ def tile_coding_for(
     tilings, memory = defaults.tilings, defaults.memory
     if top.tiles:  # the TOP's own tiles(…) over the environment line's
         own = dict(top.tiles)
-        schema = next((x for x in domain.schemas if x.name == top.schema), None) if domain else None
+        schema = _schema_of(domain, top)
         span = schema.tiles_span if schema is not None else None
         what = f"TOP {top.name}"
-
-        def whole(key: str, default: int, low: int) -> int:
-            value = own.get(key, default)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise error_at(span, f"{what}: {key} must be a whole number ≥ {low}, not {value!r}")
-            return value
-
-        tilings, memory = whole("tilings", tilings, 1), whole("memory", memory, 0)
+        tilings = _whole(None, f"{what}: tilings", own.get("tilings", tilings), 1, span)
+        memory = _whole(None, f"{what}: memory", own.get("memory", memory), 0, span)
         if "resolution" in own:  # "8, 8": one size per feature it sees, in order
             mine = [features[c] for c in cols]
             chosen.update(parse_resolution(own["resolution"], mine, None, what, span))

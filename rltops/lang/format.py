@@ -49,7 +49,7 @@ from rltops.model import (
     TypeDef,
 )
 
-__all__ = ["format_domain", "format_file"]
+__all__ = ["format_domain", "format_file", "quoted"]
 
 LINE_WIDTH = 100
 INDENT = "    "
@@ -72,7 +72,8 @@ def _params(params: tuple[Param, ...]) -> str:
     return "(" + ", ".join(f"{p.name}: {p.type}" for p in params) + ")" if params else ""
 
 
-def _string(value: str) -> str:
+def quoted(value: str) -> str:
+    """A string as a ``.tops`` file writes it: in quotes, with its escapes (parse reads it back)."""
     escaped = (
         value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n").replace("\t", "\\t")
     )
@@ -84,7 +85,7 @@ def _value(value: EnvValue) -> str:
         return "true" if value else "false"
     if isinstance(value, int | float):
         return repr(value)
-    return _string(value)
+    return quoted(value)
 
 
 def format_type(t: TypeDef) -> str:
@@ -291,7 +292,7 @@ def format_decl(decl: Decl) -> str:
     if isinstance(decl, DomainDecl):
         return f"domain {decl.name.value}"
     if isinstance(decl, ImportDecl):
-        return f"import {_string(decl.path)}"
+        return f"import {quoted(decl.path)}"
     if isinstance(decl, TypeDecl):
         return format_type(TypeDef(decl.name.value, tuple(c.value for c in decl.constants)))
     if isinstance(decl, PredicateDecl):

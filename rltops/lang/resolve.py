@@ -38,6 +38,7 @@ from rltops.lang.ast import (
     ValueNode,
 )
 from rltops.lang.diagnose import Unit, plural, suggest
+from rltops.lang.format import quoted
 from rltops.model import (
     Atom,
     Constraint,
@@ -83,9 +84,7 @@ _TILE_KEYS = ("tilings", "resolution", "memory")
 
 def _shown(v: ValueNode) -> str:
     """A ``tiles`` value as written (a string in its quotes)."""
-    if v.kind == "string":
-        return '"' + v.text.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    return v.text
+    return quoted(v.text) if v.kind == "string" else v.text
 
 
 def _text(node: LiteralNode) -> str:
