@@ -48,22 +48,14 @@ def _run(args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary,
     def show(step: int, top: int, observation: Any) -> None:
         values = env.feature_values(observation)
         where = ", ".join(f"{n}={v:+.4f}" for n, v in zip(names, values.tolist(), strict=True))
-        lines.append(f"{step:4d}  {where}  {executor.tops[top].name if top >= 0 else '-'}")
+        lines.append(f"{step:4d}  {where}  {executor.tops[top].name}")  # a TOP acts each step
 
     film = None
     video = getattr(args, "video", None)
     if video:
-        from rltops.render.frames import Film, world_frames
-        from rltops.render.video import video_target
+        from rltops.cli.video_run import executor_film, note_text_tree
 
-        video_target(video)
-        film = Film(
-            world_frames(env, goal=executor.goal.condition),
-            executor.tree,
-            env.atoms,
-            tops=[t.name for t in executor.tops],
-            title=f"{domain.name}: {executor.goal.name}",
-        )
+        film = executor_film(domain, env, executor)  # the target was checked when env was made
 
     def hook(step: int, top: int, observation: Any) -> None:
         show(step, top, observation)
@@ -73,6 +65,7 @@ def _run(args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary,
     episode = executor.greedy_episode(first, cap=args.max_steps, on_step=hook)
     if film is not None:
         film.end(episode.steps, episode.observation, reached=episode.reached)
+        note_text_tree(film)
     print("\n".join(lines))
     status = "reached the goal" if episode.reached else "did NOT reach the goal"
     print(f"{episode.steps} steps: {status} {goal} (TOPs run: {', '.join(episode.tops) or 'none'})")

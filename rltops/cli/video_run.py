@@ -20,12 +20,18 @@ from typing import Any
 from rltops.envs import Env, make_environment, settable
 from rltops.envs.registry import environment_factory
 from rltops.errors import UsageError
-from rltops.exec.executor import GreedyPath, PlanExecutor
+from rltops.exec.executor import ExecutorBase, GreedyPath, PlanExecutor
 from rltops.model import Domain
 from rltops.render.frames import FPS, HOLD, Film, world_frames
 from rltops.render.video import video_target
 
-__all__ = ["PendingVideo", "film_path", "filmed_environment"]
+__all__ = [
+    "PendingVideo",
+    "executor_film",
+    "film_path",
+    "filmed_environment",
+    "note_text_tree",
+]
 
 
 def filmed_environment(domain: Domain, target: str | Path) -> Env[Any]:
@@ -69,26 +75,35 @@ def film_path(
 ) -> PendingVideo:
     """Film ``path`` (a tabular greedy path) by putting the world in each of its states in
     turn: one frame per state, the last one held; a note on stderr if the tree is drawn as text."""
-    world = env
     if not settable(env):
         raise UsageError(f"--video: {env!r} cannot be put in the path's states (no set_state)")
-    film = Film(
-        world_frames(world, goal=executor.goal.condition),
-        executor.tree,
-        world.atoms,
-        tops=[t.name for t in executor.tops],
-        title=f"{domain.name}: {executor.goal.name}",
-    )
+    film = executor_film(domain, env, executor)
     for i, state in enumerate(path.states):
         observation = env.set_state(state)
         if i < len(path.tops):
             film.on_step(i, path.tops[i], observation)
         else:
             film.end(i, observation, reached=path.reached)
+    note_text_tree(film)
+    return PendingVideo(film, target)
+
+
+def executor_film(domain: Domain, env: Any, executor: ExecutorBase) -> Film:
+    """A film of ``executor``'s run in ``env``: the world's pictures beside its tree."""
+    return Film(
+        world_frames(env, goal=executor.goal.condition),
+        executor.tree,
+        env.atoms,
+        tops=[t.name for t in executor.tops],
+        title=f"{domain.name}: {executor.goal.name}",
+    )
+
+
+def note_text_tree(film: Film) -> None:
+    """Once the frames are drawn: a note on stderr if the tree had to be drawn as text."""
     if film.panel is not None and film.panel.kind == "text":
         print(
             f"note: --video draws the TR-tree as text ({film.panel.why_text}); "
             "install Graphviz for the drawn tree",
             file=sys.stderr,
         )
-    return PendingVideo(film, target)

@@ -126,9 +126,6 @@ class _Where:
         at = self.at if self.at is not None else f"at {self.observation!r}"
         return f"labeller {self.name!r} {at}"
 
-    def __format__(self, spec: str) -> str:
-        return format(str(self), spec)
-
 
 def _spec_name(env: gymnasium.Env[Any, Any]) -> str:
     spec = env.spec
