@@ -56,11 +56,23 @@ def hash_coordinates(tiling: int, coords: Any, n: int, memory: int) -> int:
     FNV-1a over 32-bit words, then a multiply-xorshift finaliser so the low bits
     (what ``% memory`` keeps) depend on every word.  Every product stays below
     2^60: the arithmetic is exact in Python and in numba's int64, so both engines
-    hash alike.
+    hash alike.  :func:`tile_indices` folds the same hash in as it goes.
     """
-    h = ((_FNV_BASIS ^ (int(tiling) & _MASK32)) * _FNV_PRIME) & _MASK32
+    h = _hash_start(tiling)
     for i in range(n):
-        h = ((h ^ (int(coords[i]) & _MASK32)) * _FNV_PRIME) & _MASK32
+        h = _hash_word(h, int(coords[i]))
+    return _hash_end(h, memory)
+
+
+def _hash_start(tiling: int) -> int:
+    return ((_FNV_BASIS ^ (int(tiling) & _MASK32)) * _FNV_PRIME) & _MASK32
+
+
+def _hash_word(h: int, word: int) -> int:
+    return ((h ^ (word & _MASK32)) * _FNV_PRIME) & _MASK32
+
+
+def _hash_end(h: int, memory: int) -> int:
     h ^= h >> 16
     h = (h * _MIX) & _MASK32
     h ^= h >> 16
@@ -86,25 +98,29 @@ def tile_indices(
 
     Feature *d* of the coding is ``values[columns[d]]``; ``scales[d]`` is tiles
     per unit (``resolution / (high - low)``) and ``tops[d]`` the resolution,
-    where a clipped value lands.  ``coords`` is scratch of ``n_dims`` ints.
+    where a clipped value lands.  ``coords`` is scratch of ``n_dims`` ints: each
+    feature's position in ``1 / tilings`` of a tile, worked out once for every tiling.
     """
     shift = 0  # tilings a power of two (the default 8): a shift, not a division (q + b ≥ 0)
     while (1 << shift) < tilings:
         shift += 1
     if (1 << shift) != tilings:
         shift = -1
+    for d in range(n_dims):
+        x = (values[columns[d]] - lows[d]) * scales[d]
+        if x < 0.0:
+            x = 0.0
+        elif x > tops[d]:
+            x = tops[d]
+        coords[d] = math.floor(x * tilings)
     for t in range(tilings):
         b = t
+        h = _hash_start(t)
         for d in range(n_dims):
-            x = (values[columns[d]] - lows[d]) * scales[d]
-            if x < 0.0:
-                x = 0.0
-            elif x > tops[d]:
-                x = tops[d]
-            q = math.floor(x * tilings)
-            coords[d] = (q + b) >> shift if shift >= 0 else (q + b) // tilings
+            q = coords[d] + b
+            h = _hash_word(h, q >> shift if shift >= 0 else q // tilings)
             b += 2 * t
-        out[out_at + t] = hash_coordinates(t, coords, n_dims, memory)
+        out[out_at + t] = _hash_end(h, memory)
 
 
 def default_memory(tilings: int, resolutions: Sequence[int]) -> int:
@@ -189,5 +205,5 @@ class TileCoding:
         return out
 
 
-JITTABLE = (hash_coordinates, tile_indices)
+JITTABLE = (_hash_start, _hash_word, _hash_end, hash_coordinates, tile_indices)
 """The functions the compiled engine compiles into its trial loop."""
