@@ -641,9 +641,6 @@ def _continuous(
     domain: Domain,
     actions: tuple[str, ...] | None,
     labeller_spec: EnvValue | None,
-    table_text: EnvValue | None,
-    bins_v: EnvValue | None,
-    tabular_v: EnvValue,
     low_v: EnvValue | None,
     high_v: EnvValue | None,
     features_v: EnvValue | None,
@@ -652,10 +649,6 @@ def _continuous(
     obs = env.observation_space
     if not isinstance(obs, spaces.Box) or len(obs.shape) != 1:
         raise UsageError(f"continuous = true needs a 1-D Box observation space, not {obs}")
-    if bins_v is not None or tabular_v or table_text is not None:
-        raise UsageError(
-            "continuous = true takes no bins, tabular or labels: it is not cut into cells"
-        )
     if not isinstance(labeller_spec, str):
         raise UsageError('labeller must be "module:function" in quotes')
     n = obs.shape[0]
@@ -737,6 +730,15 @@ def from_binding(
             if not isinstance(actions_text, str):
                 raise UsageError('actions must be names in quotes, "left, right"')
             actions = tuple(a.strip() for a in actions_text.split(","))
+        # the keys' own checks first: no world is made for a line that cannot work
+        if continuous_v and (bins_v is not None or tabular_v or table_text is not None):
+            raise UsageError(
+                "continuous = true takes no bins, tabular or labels: it is not cut into cells"
+            )
+        if not continuous_v and any(binding.get(k) is not None for k in TILING_KEYS):
+            raise UsageError(
+                "tilings, resolution and memory choose a tile coding: add continuous = true"
+            )
         if ":" in env_id:  # gymnasium.make imports the module before the colon
             require_allowed(env_id.partition(":")[0].strip(), f"id {env_id!r}")
         try:
@@ -753,12 +755,7 @@ def from_binding(
         obs = env.observation_space
         if continuous_v:
             return _continuous(
-                env, env_id, params, domain, actions, labeller_spec, table_text, bins_v, tabular_v,
-                low_v, high_v, features_v,
-            )  # fmt: skip
-        if any(binding.get(k) is not None for k in TILING_KEYS):
-            raise UsageError(
-                "tilings, resolution and memory choose a tile coding: add continuous = true"
+                env, env_id, params, domain, actions, labeller_spec, low_v, high_v, features_v
             )
         discretiser = None
         if isinstance(obs, spaces.Box):
