@@ -435,7 +435,6 @@ class ContinuousExecutor(ExecutorBase):
         self._pos = np.full(total, -1, dtype=np.int64)
         self._seg = np.zeros((n_mod, TRACE_CAP + 2, 1, tmax), dtype=np.int64)
         self._ret = np.zeros(TRACE_CAP + 1, dtype=np.float64)
-        self._frozen = np.zeros(n_mod, dtype=np.int64)
         # randomness: trials' choices, resets, held-out starts, greedy episodes' choices
         seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=4, dtype=np.int64)]
         self._rng = L.seed_state(seeds[0])
@@ -564,7 +563,7 @@ class ContinuousExecutor(ExecutorBase):
                 self._holder[0] = obs
             status = run(
                 state if state is not None else self._x, step, label, values, *tables, cf,
-                epsilons, self._frozen, self._cols, self._lows, self._scales, self._tops,
+                epsilons, self._cols, self._lows, self._scales, self._tops,
                 self._dims, self._tilings, self._memory, self._woff, self._x, self._coords,
                 self._acts, self.w, self.lp, self.li, self._tiles, self._tkey, self._tval,
                 self._tlen, self._pos, self._seg, self._ret, rng, rows[i],

@@ -175,7 +175,6 @@ def run_trial(
     hl_rew: Array,
     cf: Array,
     eps: Array,
-    frozen: Array,
     cols: Array,
     lows: Array,
     scales: Array,
@@ -222,7 +221,7 @@ def run_trial(
     values_fn(state, x)
     p = 0
     for m in range(n_mod):
-        if m == k or (learn and conc and hl_pre[h * n_mod + m] != 0 and frozen[m] == 0):
+        if m == k or (learn and conc and hl_pre[h * n_mod + m] != 0):
             _code(x, m, cols, lows, scales, tops, dims, tilings, memory, woff, n_actions, coords,
                   tiles, p)  # fmt: skip
     a, coin = _choose(w, tiles, p, k, tilings[k], n_actions, eps[k], ties_first, acts, rng)
@@ -246,7 +245,7 @@ def run_trial(
             # act or learn from the next one (a module entering its pre-image needs them then)
             fed = m == k or (conc and hl_pre[h * n_mod + m] != 0)
             fed_next = m == k2 or (conc and hl_pre[h2 * n_mod + m] != 0)
-            if (learn and fed and frozen[m] == 0) or (not over and fed_next):
+            if (learn and fed) or (not over and fed_next):
                 _code(x, m, cols, lows, scales, tops, dims, tilings, memory, woff, n_actions,
                       coords, tiles, q)  # fmt: skip
         a2 = -1
@@ -262,7 +261,7 @@ def run_trial(
             out[OUT_FAILURES] += 1
         if learn:
             for m in range(n_mod):
-                if frozen[m] != 0 or not (m == k or (conc and hl_pre[h * n_mod + m] != 0)):
+                if not (m == k or (conc and hl_pre[h * n_mod + m] != 0)):
                     continue
                 terminal = hl_rew[h2 * n_mod + m] != 0  # the monolithic module's: at the goal
                 r = -1 if step_cost else hl_rew[h2 * n_mod + m]
