@@ -22,8 +22,8 @@ import time
 from pathlib import Path
 
 from rltops.exec.core import Engine
-from rltops.exec.jobs import Dispatch, Tick, run_jobs
-from rltops.exec.sweep import load_sweep, run_sweep, with_sweep_overrides
+from rltops.studies.jobs import Dispatch, Tick, run_jobs
+from rltops.studies.sweep import load_sweep, run_sweep, with_sweep_overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 SWEEP = ROOT / "experiments" / "sweep_max_segment.toml"

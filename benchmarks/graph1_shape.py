@@ -50,7 +50,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rltops.exec.experiment import (  # noqa: E402
+from rltops.studies.experiment import (  # noqa: E402
     config_summary,
     parse_experiment,
     run_experiment,

@@ -27,7 +27,7 @@ sys.path.insert(0, str(HERE))
 
 from graph1_shape import layout  # noqa: E402  (the stand-in's shape, doors and band as parameters)
 
-from rltops.exec.experiment import parse_experiment, run_experiment  # noqa: E402
+from rltops.studies.experiment import parse_experiment, run_experiment  # noqa: E402
 
 VARIANTS: dict[str, dict[str, object]] = {
     "stand-in (doors x=7, 22)": {},

@@ -35,7 +35,8 @@ sys.path.insert(0, str(ROOT))
 
 import rltops  # noqa: E402
 from rltops.envs import make_environment  # noqa: E402
-from rltops.exec import ExecutorConfig, LearningResult, PlanExecutor, learn  # noqa: E402
+from rltops.exec import ExecutorConfig, PlanExecutor  # noqa: E402
+from rltops.studies import LearningResult, learn  # noqa: E402
 from rltops.gym import TabularGymnasiumEnv  # noqa: E402
 from rltops.learning import QLibrary  # noqa: E402
 from rltops.model import Domain  # noqa: E402

@@ -29,7 +29,7 @@ __all__ = [
 ]
 
 _LAZY = {
-    "learn": ("rltops.exec.learn", "learn"),
+    "learn": ("rltops.studies.learn", "learn"),
     "QLibrary": ("rltops.learning.library", "QLibrary"),
     "build_tree": ("rltops.planning", "build_tree"),
 }

@@ -2,9 +2,9 @@
 
 An AST walk over every module (imports inside functions too, as the lazy ones are), so the
 contracts hold whatever is installed.  Layers, lowest first: errors, model (and the leaf
-utilities fileio, resources) → strips → lang, planning, learning, envs → exec, render → gym
-→ cli.  A module imports only lower layers, or its own; the one sibling edge allowed is exec →
-render (plots of results).  Known breaks still to be undone would be listed in KNOWN, and the
+utilities fileio, resources) → strips → lang, planning, learning, envs → exec, render → studies,
+gym → cli.  A module imports only lower layers, or its own; no sibling edge is allowed (exec
+imports neither render nor ray: whole studies, their plots and Ray are in studies).  Known breaks still to be undone would be listed in KNOWN, and the
 test fails when one is fixed but not removed, as when a new one appears.
 """
 
@@ -30,17 +30,18 @@ RANK = {
     "rltops": 2.5,  # the package's facade: load/loads from lang
     "rltops.exec": 3,
     "rltops.render": 3,
+    "rltops.studies": 4,
     "rltops.gym": 4,
     "rltops.cli": 5,
     "rltops.__main__": 6,
 }
-SIBLINGS = {("rltops.exec", "rltops.render")}
+SIBLINGS: set[tuple[str, str]] = set()
 DOORS = {
     "lark": ("rltops.lang",),
     "networkx": ("rltops.planning", "rltops.render"),
     "pybullet": ("rltops.envs.hexapod.sim",),
     "numba": ("rltops.exec.compiled",),
-    "ray": ("rltops.exec.ray_backend",),
+    "ray": ("rltops.studies.ray_backend",),
     "matplotlib": ("rltops.render",),
     "graphviz": ("rltops.render",),
 }

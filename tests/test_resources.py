@@ -8,7 +8,7 @@ import pytest
 
 from rltops import resources
 from rltops.errors import UsageError
-from rltops.exec.experiment import find_definition, load_experiment
+from rltops.studies.experiment import find_definition, load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,7 +12,7 @@ from rltops.errors import UsageError
 from rltops.model import Domain
 
 if TYPE_CHECKING:
-    from rltops.exec.experiment import ExperimentSpec
+    from rltops.studies.experiment import ExperimentSpec
 
 __all__ = [
     "BACKENDS",
@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 BACKENDS = ("local", "ray")
-"""``--backend``'s choices (the values of :class:`rltops.exec.jobs.Backend`; a test checks)."""
+"""``--backend``'s choices (the values of :class:`rltops.studies.jobs.Backend`; a test checks)."""
 
 
 def natural(text: str) -> int:
@@ -57,7 +57,7 @@ def positive(text: str) -> int:
 
 def step_cap(text: str) -> int:
     """A step cap: a whole number from 1 to the trial loop's largest."""
-    from rltops.exec.experiment import MAX_STEP_CAP
+    from rltops.studies.experiment import MAX_STEP_CAP
 
     value = positive(text)
     if value > MAX_STEP_CAP:
@@ -175,7 +175,7 @@ def add_backend_options(p: argparse._ActionsContainer) -> None:
 
 def backend_options(args: argparse.Namespace) -> tuple[str, str | None]:
     """``(backend, address)`` from the options; Ray asked for but absent is a one-line error."""
-    from rltops.exec.jobs import DEFAULT_BACKEND, default_jobs
+    from rltops.studies.jobs import DEFAULT_BACKEND, default_jobs
 
     backend: str = args.backend or DEFAULT_BACKEND.value
     address: str | None = args.address
@@ -188,7 +188,7 @@ def backend_options(args: argparse.Namespace) -> tuple[str, str | None]:
             f"({most:,} here), each a copy of this one; the results do not depend on --jobs"
         )
     if backend == "ray":
-        from rltops.exec.ray_backend import require_ray
+        from rltops.studies.ray_backend import require_ray
 
         require_ray()
     return backend, address

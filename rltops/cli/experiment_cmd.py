@@ -63,7 +63,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     """``rltops experiment``: run every configuration and write the tables and graphs."""
     from rltops.exec import Engine
-    from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
+    from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
 
     backend, address = backend_options(args)
     only = [n.strip() for n in args.only.split(",") if n.strip()] if args.only is not None else None

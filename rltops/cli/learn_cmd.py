@@ -226,7 +226,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def run_learn(args: argparse.Namespace) -> int:
     """``rltops learn``: learn the goal's TOPs' Q-modules and write the outputs."""
-    from rltops.exec import learn, library_dir, write_outputs
+    from rltops.studies import learn, library_dir, write_outputs
     from rltops.lang import load
     from rltops.learning import QLibrary
 
@@ -294,7 +294,7 @@ def run_learn(args: argparse.Namespace) -> int:
     if args.save and n:
         print(f"  Q-modules saved in {args.save}/run-NNN")
     if args.out and n:
-        from rltops.exec.jobs import interrupts_deferred
+        from rltops.studies.jobs import interrupts_deferred
 
         with interrupts_deferred():  # the files agree with each other: written together
             files = write_outputs(result, args.out)
@@ -311,7 +311,8 @@ def run_run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from rltops.envs import TabularEnv, TextPicture, is_continuous, make_environment
-    from rltops.exec import ExecutorConfig, PlanExecutor, library_dir
+    from rltops.exec import ExecutorConfig, PlanExecutor
+    from rltops.studies import library_dir
     from rltops.lang import load
     from rltops.learning import QLibrary
 

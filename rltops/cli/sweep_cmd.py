@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the sweep and print its summary."""
     from rltops.exec import Engine
-    from rltops.exec.sweep import load_sweep, run_sweep, with_sweep_overrides
+    from rltops.studies.sweep import load_sweep, run_sweep, with_sweep_overrides
 
     backend, address = backend_options(args)
     sweep = with_sweep_overrides(

@@ -1,4 +1,7 @@
-"""Execution: the plan executor, the TOP executor, concurrent learning and multi-run learning."""
+"""Execution: the loops — the plan executor, the TOP executor, concurrent learning, the engines.
+
+Whole studies (runs, experiments, sweeps, records) are one layer up, in :mod:`rltops.studies`.
+"""
 
 from __future__ import annotations
 
@@ -29,14 +32,3 @@ __all__ = [
     "TrialRecord",
     "monolithic_top",
 ]
-
-from rltops.exec.learn import (
-    GreedySummary,
-    LearningResult,
-    RunResult,
-    learn,
-    library_dir,
-    write_outputs,
-)
-
-__all__ += ["GreedySummary", "LearningResult", "RunResult", "learn", "library_dir", "write_outputs"]

@@ -173,7 +173,7 @@ def test_initial_q_starts_fresh_modules_there(five_rooms: object) -> None:
 
 
 def test_learn_evaluates_continuous_runs_on_held_out_starts() -> None:
-    from rltops.exec import learn
+    from rltops.studies import learn
 
     domain = rltops.load(MOUNTAIN_CAR)
     config = ExecutorConfig(learner="sarsa-lambda", beta=0.5, gamma=0.99, epsilon=0.0,

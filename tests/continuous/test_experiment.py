@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from rltops.exec.experiment import parse_experiment, run_experiment
+from rltops.studies.experiment import parse_experiment, run_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 

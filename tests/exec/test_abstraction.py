@@ -13,7 +13,7 @@ import rltops
 from rltops.envs import make_environment
 from rltops.errors import AbstractionWarning, SourceError, UsageError
 from rltops.exec import ExecutorConfig, PlanExecutor
-from rltops.exec.learn import learn
+from rltops.studies.learn import learn
 from rltops.learning import ModuleMismatchError, QLibrary
 from rltops.model import Domain
 

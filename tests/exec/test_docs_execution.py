@@ -26,7 +26,7 @@ def test_doc_examples_run(doc: str, tmp_path: Path) -> None:
 
 
 def test_experiment_file_keys_are_documented() -> None:
-    from rltops.exec import experiment
+    from rltops.studies import experiment
 
     text = (ROOT / "docs" / "experiments.md").read_text(encoding="utf-8")
     for key in experiment._TOP_KEYS | experiment._CONFIG_KEYS | experiment._PHASE_KEYS:

@@ -17,7 +17,8 @@ import pytest
 import rltops
 from rltops.envs import make_environment
 from rltops.errors import UsageError
-from rltops.exec import Engine, ExecutorConfig, PlanExecutor, learn
+from rltops.exec import Engine, ExecutorConfig, PlanExecutor
+from rltops.studies import learn
 from rltops.exec.core import compiled_unavailable
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -149,7 +150,7 @@ def test_cli_choices_are_the_enums() -> None:
 
 @pytest.mark.slow
 def test_experiment_gives_the_same_files_on_either_engine(tmp_path: Path) -> None:
-    from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
+    from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
 
     spec = with_overrides(load_experiment("paper"), runs=2, trials=30)
     for engine in (Engine.PYTHON, Engine.COMPILED):
@@ -184,7 +185,7 @@ def test_greedy_episode_steps_the_world_through_the_same_loop(rooms: rltops.Doma
 
 
 def test_an_experiment_folder_of_other_draws_is_not_resumed(tmp_path: Path) -> None:
-    from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
+    from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
 
     spec = with_overrides(load_experiment("paper"), runs=1, trials=5, only=["1b"])
     run_experiment(spec, tmp_path, jobs=1, plot=False)

@@ -10,7 +10,8 @@ import pytest
 import rltops
 from rltops.envs import Gridworld, make_environment
 from rltops.errors import UsageError
-from rltops.exec import ExecutorConfig, PlanExecutor, learn
+from rltops.exec import ExecutorConfig, PlanExecutor
+from rltops.studies import learn
 from rltops.learning import QLibrary
 
 ROOT = Path(__file__).resolve().parents[2]

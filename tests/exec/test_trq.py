@@ -193,7 +193,7 @@ def test_trq_from_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture
 
 
 def test_the_shipped_trq_experiments_parse() -> None:
-    from rltops.exec.experiment import load_experiment
+    from rltops.studies.experiment import load_experiment
 
     spec = load_experiment("partition_hall")
     trq = {c.name: c.phases[0].config.trq for c in spec.configs}

@@ -13,7 +13,8 @@ import gymnasium
 
 import rltops
 from rltops.envs import make_environment
-from rltops.exec import ExecutorConfig, PlanExecutor, learn
+from rltops.exec import ExecutorConfig, PlanExecutor
+from rltops.studies import learn
 from rltops.gym import TabularGymnasiumEnv
 from rltops.gym.taxi import LANDMARKS, decode, encode, labels
 from rltops.model import Atom

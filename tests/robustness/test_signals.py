@@ -125,7 +125,7 @@ def test_workers_die_with_a_killed_driver(slow: Path, tmp_path: Path) -> None:
 
 STORM = """
 import os, signal, sys, threading, time
-from rltops.exec.jobs import run_jobs
+from rltops.studies.jobs import run_jobs
 
 def job(n, tick):
     time.sleep(0.002)
@@ -166,7 +166,7 @@ def test_sigterm_while_waiting_on_thousands_of_jobs_never_hangs(tmp_path: Path) 
 
 def test_reports_are_written_whole_before_an_interrupt_counts() -> None:
     """SIGTERM while the reports are written: they are finished first, then it counts."""
-    from rltops.exec.jobs import interrupts_deferred
+    from rltops.studies.jobs import interrupts_deferred
 
     before = signal.getsignal(signal.SIGTERM)
     steps: list[str] = []

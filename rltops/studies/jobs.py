@@ -14,7 +14,7 @@ whatever the number of processes.
 
 The backend (:class:`Backend`) decides where the jobs run: ``local`` is this
 machine's process pool; ``ray`` makes each job one Ray task with one CPU
-(:mod:`rltops.exec.ray_backend`, the only module that imports Ray).  Both fit
+(:mod:`rltops.studies.ray_backend`, the only module that imports Ray).  Both fit
 one wait-for-first-completed loop: a Ray task's ``ObjectRef.future()`` is a
 :class:`concurrent.futures.Future`.
 """
@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 import numpy as np
 from tqdm import tqdm
 
-from rltops.exec.dispatch import DEFAULT_BACKEND, Backend, Dispatch, Tick, default_jobs
+from rltops.studies.dispatch import DEFAULT_BACKEND, Backend, Dispatch, Tick, default_jobs
 from rltops.fileio import libc_function
 
 if TYPE_CHECKING:
@@ -323,7 +323,7 @@ def run_jobs(
     count = how.workers
     ray_pool = None
     if how.backend is Backend.RAY:  # before our SIGTERM handler: Ray's start-up sets its own
-        from rltops.exec.ray_backend import RayPool
+        from rltops.studies.ray_backend import RayPool
 
         ray_pool = RayPool(fn, how)
     try:

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from rltops.errors import UsageError
-from rltops.exec.experiment import load_experiment, parse_experiment, run_experiment
+from rltops.studies.experiment import load_experiment, parse_experiment, run_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 HEAD = 'name = "x"\ndomain = "d.tops"\n'
@@ -79,7 +79,8 @@ def test_a_definition_that_is_not_utf8_is_one_line(tmp_path: Path) -> None:
 
 def test_trials_csv_quotes_fields_that_need_it(tmp_path: Path) -> None:
     """Every row of learn's trials.csv is as wide as its header, even with TOPs like go(2,4)."""
-    from rltops.exec import ExecutorConfig, learn, write_outputs
+    from rltops.exec import ExecutorConfig
+    from rltops.studies import learn, write_outputs
     from rltops.lang import load
 
     domain = load(ROOT / "domains" / "five_rooms_param.tops")
@@ -92,7 +93,7 @@ def test_trials_csv_quotes_fields_that_need_it(tmp_path: Path) -> None:
 
 
 def test_a_sweep_name_is_a_name(tmp_path: Path) -> None:
-    from rltops.exec.sweep import parse_sweep
+    from rltops.studies.sweep import parse_sweep
 
     text = 'name = "../../x"\nexperiment = "paper"\n[grid]\nbeta = [0.1]\n'
     with pytest.raises(UsageError, match=r"s.toml:1: name must be a name of letters"):
@@ -207,7 +208,7 @@ def test_experiment_out_over_a_learn_folder_is_refused(tmp_path: Path) -> None:
 
 
 def test_a_resumed_report_counts_honestly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import rltops.exec.experiment as experiment
+    import rltops.studies.experiment as experiment
 
     spec = load_experiment(str(small_experiment(tmp_path, runs=3)))
     out = tmp_path / "out"
@@ -243,7 +244,7 @@ def test_a_resumed_report_counts_honestly(tmp_path: Path, monkeypatch: pytest.Mo
 
 
 def test_sweep_resume_of_a_missing_folder_and_a_failed_start(tmp_path: Path) -> None:
-    from rltops.exec.sweep import parse_sweep, run_sweep
+    from rltops.studies.sweep import parse_sweep, run_sweep
 
     small_experiment(tmp_path)
     text = 'name = "s"\nexperiment = "mine.toml"\nruns = 1\n[grid]\nbeta = [0.5]\n'
@@ -257,7 +258,7 @@ def test_sweep_resume_of_a_missing_folder_and_a_failed_start(tmp_path: Path) -> 
 
 
 def test_nothing_is_written_outside_the_results_folder(tmp_path: Path) -> None:
-    from rltops.exec.experiment import inside
+    from rltops.studies.experiment import inside
 
     out = tmp_path / "out"
     out.mkdir()
@@ -285,7 +286,7 @@ def test_nothing_is_written_outside_the_results_folder(tmp_path: Path) -> None:
     ],
 )
 def test_sweep_settings_are_typed(extra: str, message: str) -> None:
-    from rltops.exec.sweep import parse_sweep
+    from rltops.studies.sweep import parse_sweep
 
     with pytest.raises(UsageError) as err:
         parse_sweep(f'name = "s"\nexperiment = "paper"\n{extra}', "s.toml")

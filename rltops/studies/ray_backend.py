@@ -1,4 +1,4 @@
-"""The Ray backend of :func:`rltops.exec.jobs.run_jobs`: one Ray task per job.
+"""The Ray backend of :func:`rltops.studies.jobs.run_jobs`: one Ray task per job.
 
 The only module of rltops that imports Ray, and only when a pool opens, so
 ``import rltops`` never does.  Each job is a task with ``num_cpus = 1``; its
@@ -26,7 +26,7 @@ from types import ModuleType
 from typing import Any, Generic, TypeVar
 
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.dispatch import Dispatch, Tick
+from rltops.studies.dispatch import Dispatch, Tick
 
 __all__ = ["INSTALL", "MAX_RETRIES", "RayPool", "require_ray"]
 

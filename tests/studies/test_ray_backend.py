@@ -19,15 +19,15 @@ import pytest
 ray = pytest.importorskip("ray")
 
 from rltops.cli import main  # noqa: E402
-from rltops.exec import experiment as experiment_module  # noqa: E402
-from rltops.exec.experiment import (  # noqa: E402
+from rltops.studies import experiment as experiment_module  # noqa: E402
+from rltops.studies.experiment import (  # noqa: E402
     ExperimentSpec,
     RunRecord,
     load_experiment,
     run_experiment,
     with_overrides,
 )
-from rltops.exec.jobs import Dispatch, Tick, run_jobs  # noqa: E402
+from rltops.studies.jobs import Dispatch, Tick, run_jobs  # noqa: E402
 
 pytestmark = pytest.mark.slow  # a Ray instance: seconds per test
 
@@ -184,7 +184,7 @@ def test_resume_across_backends(local_ref: Path, tmp_path: Path, first: str, the
 def test_a_sweep_interrupted_on_ray_resumes_to_the_local_results(tmp_path: Path) -> None:
     from test_sweep import SMALL  # the same small sweep
 
-    from rltops.exec.sweep import parse_sweep, run_sweep
+    from rltops.studies.sweep import parse_sweep, run_sweep
 
     sweep = parse_sweep(SMALL, str(tmp_path / "small.toml"))
     ref = run_sweep(sweep, tmp_path / "local", jobs=2, plot=False)
@@ -202,7 +202,7 @@ def test_a_sweep_whose_driver_gets_sigterm_resumes_from_the_command_line(tmp_pat
 
     from test_sweep import SMALL
 
-    from rltops.exec.sweep import load_sweep, run_sweep
+    from rltops.studies.sweep import load_sweep, run_sweep
 
     sweep_file = tmp_path / "small.toml"
     sweep_file.write_text(SMALL, encoding="utf-8")
@@ -210,7 +210,7 @@ def test_a_sweep_whose_driver_gets_sigterm_resumes_from_the_command_line(tmp_pat
     address = ray.get_runtime_context().gcs_address  # the driver joins this instance
     code = f"""
     import os, signal
-    from rltops.exec.sweep import load_sweep, run_sweep
+    from rltops.studies.sweep import load_sweep, run_sweep
     done = []
     def on_job(rec):
         done.append(rec)
@@ -239,7 +239,7 @@ def test_an_unreachable_address_is_a_one_line_error() -> None:
     import socket
 
     from rltops.errors import UsageError
-    from rltops.exec.ray_backend import _probe
+    from rltops.studies.ray_backend import _probe
 
     with socket.socket() as sock:  # a port nobody listens on once closed
         sock.bind(("127.0.0.1", 0))

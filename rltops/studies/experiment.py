@@ -22,7 +22,7 @@ paper's experiment 2 re-uses experiment 1b's behaviours run by run)::
     start_from = "1b"
     phases = [{ goal = "room3" }]
 
-Every (configuration, run) is one job of :func:`rltops.exec.jobs.run_jobs`; its
+Every (configuration, run) is one job of :func:`rltops.studies.jobs.run_jobs`; its
 randomness comes from ``SeedSequence(seed, spawn_key=(crc32(config name), run))``,
 so results do not depend on ``jobs``, on the backend (local processes or Ray
 tasks) or on which jobs ran before.  A job only computes: its record and
@@ -60,7 +60,7 @@ from rltops.errors import RltopsError, UsageError
 from rltops.exec.continuous import ContinuousExecutor, GreedySuccess, make_executor, preload_world
 from rltops.exec.core import DRAWS, Engine, preload
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, MonolithicReward
-from rltops.exec.jobs import (
+from rltops.studies.jobs import (
     DEFAULT_BACKEND,
     Backend,
     Dispatch,
@@ -71,7 +71,7 @@ from rltops.exec.jobs import (
     progress_bar,
     run_jobs,
 )
-from rltops.exec.learn import HELD_OUT, GreedySummary, greedy_summary
+from rltops.studies.learn import HELD_OUT, GreedySummary, greedy_summary
 from rltops.fileio import atomic_write_text, writable_folder
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue, learner_settings
@@ -1050,7 +1050,7 @@ def run_experiment(
     experiment definition is refused rather than mixed.  ``progress``: one bar
     per configuration on stderr (``None``: when stderr is a terminal).  Ctrl-C
     or SIGTERM stops it: the reports cover the finished runs, ``interrupted`` set.
-    ``backend``/``address``: where the runs go (:class:`rltops.exec.jobs.Dispatch`);
+    ``backend``/``address``: where the runs go (:class:`rltops.studies.jobs.Dispatch`);
     the numbers do not depend on it, nor on ``jobs``.
     """
     dispatch = Dispatch(Backend(backend), jobs, address)

@@ -1,7 +1,7 @@
 """How a study's jobs are dispatched — backend, workers, address — apart from how they run.
 
-A leaf of :mod:`rltops.exec`: both the job runner (:mod:`rltops.exec.jobs`) and
-its Ray backend (:mod:`rltops.exec.ray_backend`) import it, and neither imports
+A leaf of :mod:`rltops.exec`: both the job runner (:mod:`rltops.studies.jobs`) and
+its Ray backend (:mod:`rltops.studies.ray_backend`) import it, and neither imports
 the other at module level.
 """
 

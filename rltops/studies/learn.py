@@ -7,7 +7,7 @@ on ``jobs`` or on the backend (local processes or Ray tasks).  A run only
 computes: its trials and Q-library come back to this process, which saves the
 library (atomically) as soon as the run returns, so an interrupted job keeps
 every finished run.  Processes, Ray, progress and Ctrl-C are
-:mod:`rltops.exec.jobs`'s.
+:mod:`rltops.studies.jobs`'s.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from rltops.exec.continuous import (
 )
 from rltops.exec.core import preload
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
-from rltops.exec.jobs import (
+from rltops.studies.jobs import (
     DEFAULT_BACKEND,
     Backend,
     Dispatch,
@@ -56,7 +56,7 @@ __all__ = [
     "GreedySummary",
     "LearningResult",
     "RunResult",
-    "default_jobs",  # lives in rltops.exec.jobs; still importable from here
+    "default_jobs",  # lives in rltops.studies.jobs; still importable from here
     "learn",
     "library_dir",
     "stop_pool",  # likewise
@@ -306,7 +306,7 @@ def learn(
     environments with BFS distances) and summarise it against the optimum, or from
     :data:`HELD_OUT` held-out starts (continuous worlds).
     ``progress``: a bar of trials on stderr (``None``: when stderr is a terminal).
-    ``backend``/``address``: local processes or Ray tasks (:class:`rltops.exec.jobs.Dispatch`);
+    ``backend``/``address``: local processes or Ray tasks (:class:`rltops.studies.jobs.Dispatch`);
     the numbers do not depend on it.
     A Ctrl-C (or SIGTERM) stops the job: the finished runs are returned, ``interrupted`` set.
     """

@@ -9,8 +9,8 @@ import pytest
 
 from rltops.cli import main
 from rltops.errors import UsageError
-from rltops.exec.experiment import RunRecord, load_experiment, run_experiment, with_overrides
-from rltops.exec.sweep import load_sweep, parse_sweep, run_sweep
+from rltops.studies.experiment import RunRecord, load_experiment, run_experiment, with_overrides
+from rltops.studies.sweep import load_sweep, parse_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "experiments" / "paper.toml"
@@ -138,7 +138,7 @@ def test_the_docs_example_runs_and_every_key_is_documented(tmp_path: Path) -> No
     import subprocess
     import sys
 
-    from rltops.exec import sweep
+    from rltops.studies import sweep
 
     text = (ROOT / "docs" / "sweeps.md").read_text(encoding="utf-8")
     for key in sweep._TOP_KEYS | sweep._PLOT_KEYS | set(sweep.SETTINGS) | set(sweep.METRICS):
@@ -207,7 +207,7 @@ engine = "python"
 learner = "q"
 gamma = 0.5
 """
-    from rltops.exec.sweep import _point_spec
+    from rltops.studies.sweep import _point_spec
 
     sweep = parse_sweep(text, "all.toml")
     one = _point_spec(sweep, 0, sweep.settings(0), check_only=True)

@@ -24,7 +24,7 @@ A setting (an axis) is ``learner``, ``params.NAME`` (a learner parameter),
 ``beta``, ``gamma``, ``epsilon``, ``step_cap``, ``reselect``, ``mode``,
 ``starts``, ``engine``, ``layout`` (the gridworld's), ``domain``, ``seed``, ``runs`` or
 ``trials``.  Each point is an experiment of its own, run in
-``points/NNN/`` by :class:`~rltops.exec.experiment.ExperimentFolder` — so it
+``points/NNN/`` by :class:`~rltops.studies.experiment.ExperimentFolder` — so it
 has the seeds, files and resume of ``rltops experiment`` — and every point's
 runs go through one job runner together.  The sweep then writes one tidy
 ``results.csv`` (a row per point × configuration × run, every setting a
@@ -51,7 +51,7 @@ import numpy as np
 
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.core import Engine
-from rltops.exec.experiment import (
+from rltops.studies.experiment import (
     MAX_STEP_CAP,
     ExperimentFolder,
     ExperimentResult,
@@ -67,7 +67,7 @@ from rltops.exec.experiment import (
     with_overrides,
     write_reports,
 )
-from rltops.exec.jobs import (
+from rltops.studies.jobs import (
     DEFAULT_BACKEND,
     Backend,
     Dispatch,

@@ -10,7 +10,7 @@ import pytest
 
 from rltops.cli import main
 from rltops.errors import UsageError
-from rltops.exec.experiment import (
+from rltops.studies.experiment import (
     ExperimentResult,
     load_experiment,
     ordering_check,

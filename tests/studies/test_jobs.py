@@ -1,4 +1,4 @@
-"""The one job runner (rltops.exec.jobs): processes, seeds, errors, Ctrl-C and SIGTERM, run records."""
+"""The one job runner (rltops.studies.jobs): processes, seeds, errors, Ctrl-C and SIGTERM, run records."""
 
 from __future__ import annotations
 
@@ -17,16 +17,17 @@ import pytest
 
 import rltops
 from rltops.envs import make_environment
-from rltops.exec import ExecutorConfig, PlanExecutor, learn
-from rltops.exec import jobs as jobs_module
-from rltops.exec.experiment import (
+from rltops.exec import ExecutorConfig, PlanExecutor
+from rltops.studies import learn
+from rltops.studies import jobs as jobs_module
+from rltops.studies.experiment import (
     PhaseRecord,
     RunRecord,
     load_experiment,
     run_experiment,
     with_overrides,
 )
-from rltops.exec.jobs import Tick, keyed_seed, run_jobs, run_seed
+from rltops.studies.jobs import Tick, keyed_seed, run_jobs, run_seed
 
 ROOT = Path(__file__).resolve().parents[2]
 FIVE = ROOT / "domains" / "five_rooms.tops"
@@ -275,7 +276,7 @@ def test_sigterm_to_the_main_process_keeps_finished_runs(tmp_path: Path) -> None
     code = f"""
     import json, os, signal
     import rltops
-    from rltops.exec import learn
+    from rltops.studies import learn
     domain = rltops.load({str(FIVE)!r})
     def on_run(res):
         os.kill(os.getpid(), signal.SIGTERM)
@@ -299,7 +300,7 @@ def test_experiment_sigterm_then_resume_gives_the_uninterrupted_results(tmp_path
     assert not ref.interrupted
     code = f"""
     import os, signal
-    from rltops.exec.experiment import load_experiment, run_experiment, with_overrides
+    from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
     spec = with_overrides(load_experiment("paper"), runs=2, trials=12, only=["1a", "1b", "2"])
     done = []
     def on_job(rec):
@@ -394,7 +395,7 @@ def test_painter_draws_in_its_child_what_plot_graph_draws(tmp_path: Path) -> Non
 def test_backend_choices_are_the_enum(capsys: pytest.CaptureFixture[str]) -> None:
     from rltops.cli import build_parser
     from rltops.cli.args import BACKENDS
-    from rltops.exec.jobs import DEFAULT_BACKEND, Backend
+    from rltops.studies.jobs import DEFAULT_BACKEND, Backend
 
     assert tuple(b.value for b in Backend) == BACKENDS
     with pytest.raises(SystemExit):
@@ -405,7 +406,7 @@ def test_backend_choices_are_the_enum(capsys: pytest.CaptureFixture[str]) -> Non
 
 def test_dispatch_checks_its_options() -> None:
     from rltops.errors import UsageError
-    from rltops.exec.jobs import Backend, Dispatch
+    from rltops.studies.jobs import Backend, Dispatch
 
     assert Dispatch("ray", 2).backend is Backend.RAY and Dispatch(jobs=3).workers == 3
     with pytest.raises(UsageError, match="unknown backend 'spark'"):
@@ -416,7 +417,7 @@ def test_dispatch_checks_its_options() -> None:
 
 def test_importing_rltops_never_imports_ray() -> None:
     code = (
-        "import sys, rltops, rltops.cli, rltops.exec.experiment, rltops.exec.jobs\n"
+        "import sys, rltops, rltops.cli, rltops.studies.experiment, rltops.studies.jobs\n"
         "from rltops.cli import build_parser\n"
         "build_parser()\n"
         "assert 'ray' not in sys.modules\n"
@@ -503,7 +504,7 @@ def test_an_interrupt_in_process_counts_what_was_being_written() -> None:
 def test_a_domain_travels_as_its_text(domain: rltops.Domain) -> None:
     import pickle
 
-    from rltops.exec.jobs import _DOMAINS, DomainText
+    from rltops.studies.jobs import _DOMAINS, DomainText
 
     sent = DomainText.of(domain)
     assert sent.path == str(FIVE) and "top go24" in sent.text
@@ -516,7 +517,7 @@ def test_a_domain_travels_as_its_text(domain: rltops.Domain) -> None:
 def test_a_child_forked_inside_the_handlers_acts_as_a_worker(tmp_path: Path) -> None:
     """A process forked while the runner's handlers are installed (as a pool worker is, before
     its initializer runs) ends on SIGTERM and ignores Ctrl-C, whichever handler it inherited."""
-    from rltops.exec.jobs import _interrupts_flagged, interrupts_deferred, sigterm_as_interrupt
+    from rltops.studies.jobs import _interrupts_flagged, interrupts_deferred, sigterm_as_interrupt
 
     cases = [
         (_interrupts_flagged, True),
