@@ -36,10 +36,10 @@ sys.path.insert(0, str(ROOT))
 import rltops  # noqa: E402
 from rltops.envs import make_environment  # noqa: E402
 from rltops.exec import ExecutorConfig, PlanExecutor  # noqa: E402
-from rltops.studies import LearningResult, learn  # noqa: E402
 from rltops.gym import TabularGymnasiumEnv  # noqa: E402
 from rltops.learning import QLibrary  # noqa: E402
 from rltops.model import Domain  # noqa: E402
+from rltops.studies import LearningResult, learn  # noqa: E402
 
 CUT_TIES = (("coin", False), ("cut_ties", True))
 ARGMAX10 = (("coin", False), ("max_segment", 10))

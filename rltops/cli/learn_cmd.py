@@ -226,9 +226,9 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def run_learn(args: argparse.Namespace) -> int:
     """``rltops learn``: learn the goal's TOPs' Q-modules and write the outputs."""
-    from rltops.studies import learn, library_dir, write_outputs
     from rltops.lang import load
     from rltops.learning import QLibrary
+    from rltops.studies import learn, library_dir, write_outputs
 
     backend, address = backend_options(args)
     check_size(args.runs, args.trials)
@@ -312,9 +312,9 @@ def run_run(args: argparse.Namespace) -> int:
 
     from rltops.envs import TabularEnv, TextPicture, is_continuous, make_environment
     from rltops.exec import ExecutorConfig, PlanExecutor
-    from rltops.studies import library_dir
     from rltops.lang import load
     from rltops.learning import QLibrary
+    from rltops.studies import library_dir
 
     domain = load(args.file)
     goal = goal_name(domain, args.goal)

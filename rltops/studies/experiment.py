@@ -60,6 +60,12 @@ from rltops.errors import RltopsError, UsageError
 from rltops.exec.continuous import ContinuousExecutor, GreedySuccess, make_executor, preload_world
 from rltops.exec.core import DRAWS, Engine, preload
 from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, MonolithicReward
+from rltops.fileio import atomic_write_text, writable_folder
+from rltops.learning import QLibrary
+from rltops.learning.learners import ParamValue, learner_settings
+from rltops.model import Domain
+from rltops.render.plots import Painter, plot_graph, plot_steps
+from rltops.resources import shipped_experiment, shipped_experiments
 from rltops.studies.jobs import (
     DEFAULT_BACKEND,
     Backend,
@@ -72,12 +78,6 @@ from rltops.studies.jobs import (
     run_jobs,
 )
 from rltops.studies.learn import HELD_OUT, GreedySummary, greedy_summary
-from rltops.fileio import atomic_write_text, writable_folder
-from rltops.learning import QLibrary
-from rltops.learning.learners import ParamValue, learner_settings
-from rltops.model import Domain
-from rltops.render.plots import Painter, plot_graph, plot_steps
-from rltops.resources import shipped_experiment, shipped_experiments
 
 __all__ = [
     "MAX_DEFINITION_BYTES",

@@ -44,8 +44,8 @@ from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 import numpy as np
 from tqdm import tqdm
 
-from rltops.studies.dispatch import DEFAULT_BACKEND, Backend, Dispatch, Tick, default_jobs
 from rltops.fileio import libc_function
+from rltops.studies.dispatch import DEFAULT_BACKEND, Backend, Dispatch, Tick, default_jobs
 
 if TYPE_CHECKING:
     from rltops.model import Domain

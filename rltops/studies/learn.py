@@ -35,6 +35,10 @@ from rltops.exec.continuous import (
 )
 from rltops.exec.core import preload
 from rltops.exec.executor import ExecutorConfig, PlanExecutor, TrialRecord
+from rltops.fileio import atomic_write_text
+from rltops.learning import QLibrary
+from rltops.model import Domain, Goal
+from rltops.render.plots import plot_curve
 from rltops.studies.jobs import (
     DEFAULT_BACKEND,
     Backend,
@@ -47,10 +51,6 @@ from rltops.studies.jobs import (
     run_seed,
     stop_pool,
 )
-from rltops.fileio import atomic_write_text
-from rltops.learning import QLibrary
-from rltops.model import Domain, Goal
-from rltops.render.plots import plot_curve
 
 __all__ = [
     "GreedySummary",

@@ -51,6 +51,8 @@ import numpy as np
 
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.core import Engine
+from rltops.fileio import atomic_write_text, writable_folder
+from rltops.learning.learners import ParamValue
 from rltops.studies.experiment import (
     MAX_STEP_CAP,
     ExperimentFolder,
@@ -74,8 +76,6 @@ from rltops.studies.jobs import (
     interrupts_deferred,
     progress_bar,
 )
-from rltops.fileio import atomic_write_text, writable_folder
-from rltops.learning.learners import ParamValue
 
 __all__ = [
     "METRICS",

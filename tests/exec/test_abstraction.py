@@ -13,9 +13,9 @@ import rltops
 from rltops.envs import make_environment
 from rltops.errors import AbstractionWarning, SourceError, UsageError
 from rltops.exec import ExecutorConfig, PlanExecutor
-from rltops.studies.learn import learn
 from rltops.learning import ModuleMismatchError, QLibrary
 from rltops.model import Domain
+from rltops.studies.learn import learn
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -18,8 +18,8 @@ import rltops
 from rltops.envs import make_environment
 from rltops.errors import UsageError
 from rltops.exec import Engine, ExecutorConfig, PlanExecutor
-from rltops.studies import learn
 from rltops.exec.core import compiled_unavailable
+from rltops.studies import learn
 
 ROOT = Path(__file__).resolve().parents[2]
 

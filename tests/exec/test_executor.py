@@ -11,8 +11,8 @@ import rltops
 from rltops.envs import Gridworld, make_environment
 from rltops.errors import UsageError
 from rltops.exec import ExecutorConfig, PlanExecutor
-from rltops.studies import learn
 from rltops.learning import QLibrary
+from rltops.studies import learn
 
 ROOT = Path(__file__).resolve().parents[2]
 FIVE = ROOT / "domains" / "five_rooms.tops"

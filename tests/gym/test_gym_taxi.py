@@ -14,10 +14,10 @@ import gymnasium
 import rltops
 from rltops.envs import make_environment
 from rltops.exec import ExecutorConfig, PlanExecutor
-from rltops.studies import learn
 from rltops.gym import TabularGymnasiumEnv
 from rltops.gym.taxi import LANDMARKS, decode, encode, labels
 from rltops.model import Atom
+from rltops.studies import learn
 
 TAXI = str(Path(__file__).resolve().parents[2] / "domains" / "taxi.tops")
 

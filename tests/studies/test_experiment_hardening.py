@@ -80,8 +80,8 @@ def test_a_definition_that_is_not_utf8_is_one_line(tmp_path: Path) -> None:
 def test_trials_csv_quotes_fields_that_need_it(tmp_path: Path) -> None:
     """Every row of learn's trials.csv is as wide as its header, even with TOPs like go(2,4)."""
     from rltops.exec import ExecutorConfig
-    from rltops.studies import learn, write_outputs
     from rltops.lang import load
+    from rltops.studies import learn, write_outputs
 
     domain = load(ROOT / "domains" / "five_rooms_param.tops")
     result = learn(domain, "room4", ExecutorConfig(), trials=3, runs=1, evaluate=False)

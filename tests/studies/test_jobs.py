@@ -18,8 +18,8 @@ import pytest
 import rltops
 from rltops.envs import make_environment
 from rltops.exec import ExecutorConfig, PlanExecutor
-from rltops.studies import learn
 from rltops.studies import jobs as jobs_module
+from rltops.studies import learn
 from rltops.studies.experiment import (
     PhaseRecord,
     RunRecord,
