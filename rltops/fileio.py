@@ -35,8 +35,9 @@ def _umask() -> int:
     return umask
 
 
-def _mode(target: Path, new: int = 0o666) -> int:
-    """The mode ``target`` has, or what a new one gets (``new & ~umask``)."""
+def file_mode(target: Path, new: int = 0o666) -> int:
+    """The mode ``target`` has, or what a new one gets (``new & ~umask``); public: a writer
+    outside this module (the video's ffmpeg output) gives its file the same mode."""
     try:
         return stat.S_IMODE(os.stat(target).st_mode)
     except FileNotFoundError:
@@ -64,7 +65,7 @@ def _write_temporary(target: Path, data: bytes, *, sync: bool) -> str:
     """``data`` in a new temporary file beside ``target`` (flushed to disk with ``sync``)."""
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
-        os.fchmod(fd, _mode(target))
+        os.fchmod(fd, file_mode(target))
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
@@ -113,7 +114,7 @@ def atomic_write_folder(folder: Path, files: Mapping[str, bytes]) -> None:
     staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
     try:
         _write_flushed([(staging / name, data) for name, data in files.items()])
-        os.chmod(staging, _mode(folder, 0o777))
+        os.chmod(staging, file_mode(folder, 0o777))
         _swap_in(staging, folder)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

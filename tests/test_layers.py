@@ -5,7 +5,9 @@ contracts hold whatever is installed.  Layers, lowest first: errors, model (and 
 utilities fileio, resources) → strips → lang, planning, learning, envs → exec, render → studies,
 gym → cli.  A module imports only lower layers, or its own; no sibling edge is allowed (exec
 imports neither render nor ray: whole studies, their plots and Ray are in studies).  Known breaks still to be undone would be listed in KNOWN, and the
-test fails when one is fixed but not removed, as when a new one appears.
+test fails when one is fixed but not removed, as when a new one appears.  No module takes
+another module's ``_private`` names either (KNOWN_PRIVATE lists the reaches still to be undone,
+held the same way).
 """
 
 from __future__ import annotations
@@ -49,14 +51,25 @@ KNOWN: set[tuple[str, str]] = set()
 """Breaks still to be undone (none: keep it so)."""
 
 
-def _modules() -> dict[str, set[str]]:
-    """Every module of the package and the absolute names it imports."""
-    out: dict[str, set[str]] = {}
+def _trees() -> dict[str, ast.Module]:
+    """Every module of the package, by dotted name, parsed."""
+    out: dict[str, ast.Module] = {}
     for path in PACKAGE.rglob("*.py"):
         parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
         name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = ast.parse(path.read_text(encoding="utf-8"))
+    return out
+
+
+TREES = _trees()
+
+
+def _modules() -> dict[str, set[str]]:
+    """Every module of the package and the absolute names it imports."""
+    out: dict[str, set[str]] = {}
+    for name, tree in TREES.items():
         found: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 found.update(a.name for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
@@ -155,3 +168,90 @@ def test_strips_is_standard_library_only() -> None:
             if m.split(".")[0] not in sys.stdlib_module_names and m.split(".")[0] != "rltops"
         }
         assert not foreign, f"{name} imports {sorted(foreign)}"
+
+
+KNOWN_PRIVATE: set[tuple[str, str, str]] = {
+    ("rltops.studies.sweep", "rltops.studies.experiment", "_bad"),
+    ("rltops.studies.sweep", "rltops.studies.experiment", "_check_keys"),
+}
+"""(importer, module, name) reaches into another module's private names still to be undone:
+delete an entry when its import goes (the test fails while a fixed one is still listed)."""
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def _absolute(importer: str, node: ast.ImportFrom) -> str:
+    """The absolute module a ``from … import`` names, relative ones resolved."""
+    if node.level == 0:
+        return node.module or ""
+    is_package = any(other.startswith(importer + ".") for other in TREES)
+    base = importer.split(".")[: None if is_package else -1]
+    base = base[: len(base) - (node.level - 1)]
+    return ".".join([*base, *([node.module] if node.module else [])])
+
+
+def _private_reaches(importer: str, tree: ast.Module) -> set[tuple[str, str, str]]:
+    """The other package modules' private names ``importer`` takes: by ``from M import _x``,
+    or by naming a module (``import M``, ``import M as m``, ``from P import M``) then ``m._x``."""
+    found: set[tuple[str, str, str]] = set()
+    bound: dict[str, str] = {}  # a local name → the package module it is
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            module = _absolute(importer, node)
+            if not module.startswith("rltops"):
+                continue
+            for alias in node.names:
+                if f"{module}.{alias.name}" in TREES:
+                    bound[alias.asname or alias.name] = f"{module}.{alias.name}"
+                elif _private(alias.name) and module != importer:
+                    found.add((importer, module, alias.name))
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("rltops"):
+                    local = alias.asname or alias.name.split(".")[0]
+                    bound[local] = alias.name if alias.asname else local
+    for node in ast.walk(tree):
+        if not (isinstance(node, ast.Attribute) and _private(node.attr)):
+            continue
+        chain: list[str] = []
+        value: ast.expr = node.value
+        while isinstance(value, ast.Attribute):
+            chain.insert(0, value.attr)
+            value = value.value
+        if isinstance(value, ast.Name) and value.id in bound:
+            module = ".".join([bound[value.id], *chain])
+            if module in TREES and module != importer:
+                found.add((importer, module, node.attr))
+    return found
+
+
+def test_no_module_takes_another_modules_private_names() -> None:
+    """What other modules use is public, and says why it exists; ``_x`` stays in its module."""
+    found = set().union(*(_private_reaches(name, tree) for name, tree in TREES.items()))
+    assert sorted(found - KNOWN_PRIVATE) == [], "new private reaches"
+    assert sorted(KNOWN_PRIVATE - found) == [], "fixed: delete these from KNOWN_PRIVATE"
+
+
+def test_the_private_name_check_sees_both_forms() -> None:
+    """The walk above catches ``from M import _x`` and ``import M`` … ``M._x`` (and not a
+    module's own names, nor dunders)."""
+    code = (
+        "import rltops.fileio\n"
+        "import rltops.render.dot as dot\n"
+        "from rltops import model\n"
+        "from rltops.lang.parser import _hidden, load\n"
+        "x = rltops.fileio._umask() + dot._quote('') + model._x + model.__name__\n"
+    )
+    got = _private_reaches("rltops.gym.labelling", ast.parse(code))
+    assert got == {
+        ("rltops.gym.labelling", "rltops.lang.parser", "_hidden"),
+        ("rltops.gym.labelling", "rltops.fileio", "_umask"),
+        ("rltops.gym.labelling", "rltops.render.dot", "_quote"),
+        ("rltops.gym.labelling", "rltops.model", "_x"),
+    }
+    assert (
+        _private_reaches("rltops.fileio", ast.parse("import rltops.fileio\nrltops.fileio._umask"))
+        == set()
+    )

@@ -25,6 +25,7 @@ _COMMANDS = (
     "learn_cmd",
     "experiment_cmd",
     "sweep_cmd",
+    "settings_cmd",
     "hexapod_cmd",
     "convert_cmd",
     "export_cmd",

@@ -10,15 +10,21 @@ from rltops.cli.args import (
     backend_options,
     check_size,
     finish_study,
-    learner_param,
-    natural,
-    positive,
-    step_cap,
     study_folder,
     study_size,
 )
-from rltops.cli.learn_cmd import _LEARNERS, add_engine_option
+from rltops.cli.learn_cmd import add_setting_flag, given_settings
 from rltops.errors import UsageError
+
+
+def add_override_flags(p: argparse.ArgumentParser, whose: str) -> None:
+    """A flag per setting of the table (:mod:`rltops.exec.settings`), each overriding
+    ``whose`` value in every phase (the study settings: runs, trials, seed)."""
+    from rltops.exec.settings import SETTINGS
+
+    g = p.add_argument_group(f"overrides of {whose} settings (docs/settings.md)")
+    for s in SETTINGS:
+        add_setting_flag(g, s)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -36,33 +42,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="NAME|FILE.toml",
         help="a shipped definition (paper, hexapod, hexapod_two_beacons) or an experiment file",
     )
-    p.add_argument("--runs", type=positive, help="override the definition's runs")
-    p.add_argument("--trials", type=positive, help="override every phase's trials")
-    p.add_argument("--seed", type=natural, help="override the definition's seed")
+    add_override_flags(p, "the definition's")
     add_backend_options(p)
-    p.add_argument("--learner", choices=_LEARNERS, help="override the learner of every phase")
-    p.add_argument(
-        "--step-cap", type=step_cap, metavar="N", help="override the primitive steps per trial"
-    )
-    p.add_argument(
-        "--param",
-        action="append",
-        type=learner_param,
-        default=None,
-        metavar="KEY=VALUE",
-        help="learner parameter",
-    )
     p.add_argument(
         "--only", metavar="NAMES", help="comma-separated configurations to run (e.g. 1a,1b,2)"
     )
     add_folder_options(p, "experiment")
-    add_engine_option(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """``rltops experiment``: run every configuration and write the tables and graphs."""
-    from rltops.exec import Engine
+    from rltops.exec.settings import SETTINGS
     from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
 
     backend, address = backend_options(args)
@@ -70,17 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if only is not None and not only:
         raise UsageError(f"--only {args.only!r} names no configuration")
     spec = load_experiment(args.definition)
-    spec = with_overrides(
-        spec,
-        runs=args.runs,
-        trials=args.trials,
-        seed=args.seed,
-        learner=args.learner,
-        params=tuple(args.param) if args.param is not None else None,
-        only=only,
-        step_cap=args.step_cap,
-        engine=Engine(args.engine) if args.engine else None,
-    )
+    spec = with_overrides(spec, only=only, **given_settings(args, SETTINGS))
     runs, longest = study_size([spec])
     check_size(
         runs,

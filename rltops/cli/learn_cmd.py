@@ -15,129 +15,61 @@ from rltops.cli.args import (
     learner_param,
     natural,
     positive,
-    step_cap,
 )
 from rltops.errors import UsageError
 
-_LEARNERS = ("c-trace", "q", "q-lambda", "sarsa-lambda")
-"""``--learner``'s choices (the values of :class:`rltops.exec.LearnerName`; a test checks)."""
-_ENGINES = ("auto", "python", "compiled")
-"""``--engine``'s choices (the values of :class:`rltops.exec.Engine`; a test checks)."""
-
 
 def add_engine_option(g: argparse._ActionsContainer) -> None:
-    """``--engine auto|python|compiled``, shared by ``rltops learn`` and ``rltops experiment``."""
-    g.add_argument(
-        "--engine",
-        choices=_ENGINES,
-        default=None,
-        help="the trial loop's engine: compiled (numba) where the world has a transition table "
-        "and numba is installed (auto, the default), or python; both give identical results",
-    )
+    """``--engine``, from the settings table: shared by ``learn``, ``experiment`` and ``sweep``."""
+    from rltops.exec.settings import setting
+
+    add_setting_flag(g, setting("engine"))
+
+
+def add_setting_flag(g: argparse._ActionsContainer, s: Any) -> None:
+    """The flag of one setting of the table (:mod:`rltops.exec.settings`): its kind, choices and
+    help from there; no default here (``None``: not given), so the table's stays the one."""
+
+    shown = f" (default {s.default})" if s.kind not in ("bool", "params") else ""
+    if s.kind == "bool":
+        g.add_argument(s.flag, action="store_true", default=None, help=s.help)
+    elif s.kind == "params":
+        g.add_argument(
+            s.flag, action="append", type=learner_param, default=None, metavar="KEY=VALUE",
+            dest=s.name, help=s.help + " (repeatable)",
+        )  # fmt: skip
+    elif s.kind == "choice":
+        g.add_argument(s.flag, choices=s.choices, default=None, help=s.help + shown)
+    else:
+        kind = int if s.kind == "int" else float
+        metavar = s.name.upper().replace("_", "-")
+        g.add_argument(s.flag, type=kind, default=None, metavar=metavar, help=s.help + shown)
 
 
 def _add_learning_options(p: argparse.ArgumentParser) -> None:
-    from rltops.exec import ExecutorConfig
+    from rltops.exec.settings import LEARNING
 
-    default = ExecutorConfig()
-    g = p.add_argument_group("learning")
-    g.add_argument(
-        "--learner",
-        choices=_LEARNERS,
-        default=str(default.learner),
-        help=f"default: {default.learner} (the paper's)",
-    )
-    g.add_argument(
-        "--param",
-        action="append",
-        type=learner_param,
-        default=[],
-        metavar="KEY=VALUE",
-        help="a learner parameter, e.g. every_visit=true or lam=0.5 (repeatable)",
-    )
-    g.add_argument(
-        "--beta", type=float, default=default.beta, help=f"learning rate β (default {default.beta})"
-    )
-    g.add_argument(
-        "--gamma", type=float, default=default.gamma, help=f"discount γ (default {default.gamma})"
-    )
-    g.add_argument(
-        "--epsilon",
-        type=float,
-        default=default.epsilon,
-        help=f"ε-greedy exploration (default {default.epsilon})",
-    )
-    g.add_argument(
-        "--monolithic", action="store_true", help="one Q-module over the whole state space"
-    )
-    g.add_argument(
-        "--monolithic-reward",
-        choices=("goal", "step-cost"),
-        default=str(default.monolithic_reward),
-        help="the monolithic baseline's reward: +1 at the goal (the paper's) or -1 per step "
-        "(Sutton & Barto's Mountain Car; continuous worlds)",
-    )
-    g.add_argument(
-        "--initial-q",
-        type=float,
-        default=default.initial_q,
-        metavar="Q",
-        help="where fresh modules' Q-values start (default 0; 1 is optimism for the +1/-1 schema)",
-    )
-    g.add_argument(
-        "--concurrent",
-        action="store_true",
-        help="update every TOP whose pre-image held (section 6)",
-    )
-    g.add_argument(
-        "--trq",
-        action="store_true",
-        help="TRQ: learn which tied node to follow and exits good for what follows (corner cutting)",
-    )
-    g.add_argument(
-        "--reselect",
-        choices=("every_step", "on_termination"),
-        default=str(default.reselect),
-        help="re-read the tree every step (default) or only when the running TOP ends",
-    )
-    g.add_argument(
-        "--mode", choices=("lazy", "universal"), default=str(default.mode), help="TR-tree growth"
-    )
-    g.add_argument(
-        "--step-cap",
-        type=step_cap,
-        default=None,
-        help=f"primitive steps per trial at most (default {default.step_cap:,})",
-    )
-    g.add_argument(
-        "--starts",
-        choices=("outside_goal", "anywhere"),
-        default=str(default.starts),
-        help="trial starts: uniform outside the goal (default) or anywhere, as the paper",
-    )
-    add_engine_option(g)
+    g = p.add_argument_group("learning (docs/settings.md: the settings table)")
+    for s in LEARNING:
+        add_setting_flag(g, s)
+
+
+def given_settings(args: argparse.Namespace, table: Any) -> dict[str, Any]:
+    """The settings of ``table`` given on the command line, each checked by the table's one
+    validator (the error names the flag: ``--beta must be a number in (0, 1], got 1.5``)."""
+    out: dict[str, Any] = {}
+    for s in table:
+        value = getattr(args, s.name, None)
+        if value is not None:
+            out[s.name] = s.check(tuple(value) if s.kind == "params" else value, s.flag)
+    return out
 
 
 def _config(args: argparse.Namespace) -> Any:
-    from rltops.exec import DEFAULT_STEP_CAP, Engine, ExecutorConfig
+    from rltops.exec import ExecutorConfig
+    from rltops.exec.settings import LEARNING
 
-    return ExecutorConfig(
-        learner=args.learner,
-        beta=args.beta,
-        gamma=args.gamma,
-        epsilon=args.epsilon,
-        learner_params=tuple(args.param),
-        concurrent=args.concurrent,
-        monolithic=args.monolithic,
-        monolithic_reward=args.monolithic_reward,
-        initial_q=args.initial_q,
-        trq=args.trq,
-        reselect=args.reselect,
-        mode=args.mode,
-        step_cap=args.step_cap or DEFAULT_STEP_CAP,
-        starts=args.starts,
-        engine=Engine(args.engine or "auto"),
-    )
+    return ExecutorConfig(**given_settings(args, LEARNING))
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -151,11 +83,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--goal", help="goal name (optional when the domain has one goal)")
     _add_learning_options(p)
     g = p.add_argument_group("runs and files")
-    g.add_argument("--trials", type=positive, default=400, help="trials per run (default 400)")
-    g.add_argument("--runs", type=positive, default=20, help="independent runs (default 20)")
-    g.add_argument(
-        "--seed", type=natural, default=0, help="seed of every random choice (default 0)"
-    )
+    from rltops.exec.settings import STUDY
+
+    for s in STUDY:
+        add_setting_flag(g, s)
     add_backend_options(g)
     g.add_argument("--load", metavar="DIR", help="re-use Q-modules saved by --save")
     g.add_argument("--save", metavar="DIR", help="save each run's Q-modules in DIR/run-NNN")
@@ -226,12 +157,14 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def run_learn(args: argparse.Namespace) -> int:
     """``rltops learn``: learn the goal's TOPs' Q-modules and write the outputs."""
+    from rltops.exec.settings import STUDY
     from rltops.lang import load
     from rltops.learning import QLibrary
     from rltops.studies import learn, library_dir, write_outputs
 
     backend, address = backend_options(args)
-    check_size(args.runs, args.trials)
+    study = {s.name: s.default for s in STUDY} | given_settings(args, STUDY)
+    check_size(study["runs"], study["trials"])
     domain = load(args.file)
     goal = goal_name(domain, args.goal)
     config = _config(args)
@@ -251,9 +184,9 @@ def run_learn(args: argparse.Namespace) -> int:
         domain,
         goal,
         config,
-        trials=args.trials,
-        runs=args.runs,
-        seed=args.seed,
+        trials=study["trials"],
+        runs=study["runs"],
+        seed=study["seed"],
         jobs=args.jobs,
         load=args.load,
         save=args.save,
@@ -266,7 +199,7 @@ def run_learn(args: argparse.Namespace) -> int:
     n = summary["runs"]
     if n:
         print(
-            f"{domain.name} goal {goal}: {n} run(s) × {args.trials} trials with {config.learner}"
+            f"{domain.name} goal {goal}: {n} run(s) × {study['trials']} trials with {config.learner}"
             f"{' (monolithic)' if config.monolithic else ''}{' (concurrent)' if config.concurrent else ''}"
             f" in {result.seconds:.1f} s"
         )

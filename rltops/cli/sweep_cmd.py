@@ -10,12 +10,11 @@ from rltops.cli.args import (
     backend_options,
     check_size,
     finish_study,
-    natural,
-    positive,
     study_folder,
     study_size,
 )
-from rltops.cli.learn_cmd import add_engine_option
+from rltops.cli.experiment_cmd import add_override_flags
+from rltops.cli.learn_cmd import given_settings
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -30,28 +29,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     p.add_argument("definition", metavar="FILE.toml", help="a sweep file (docs/sweeps.md)")
-    p.add_argument("--runs", type=positive, help="override the runs of every point")
-    p.add_argument("--trials", type=positive, help="override every phase's trials")
-    p.add_argument("--seed", type=natural, help="override the seed of every point")
+    add_override_flags(p, "every point's (a point's own settings win)")
     add_backend_options(p)
     add_folder_options(p, "sweep")
-    add_engine_option(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep and print its summary."""
-    from rltops.exec import Engine
+    from rltops.exec.settings import SETTINGS
     from rltops.studies.sweep import load_sweep, run_sweep, with_sweep_overrides
 
     backend, address = backend_options(args)
-    sweep = with_sweep_overrides(
-        load_sweep(args.definition),
-        runs=args.runs,
-        trials=args.trials,
-        seed=args.seed,
-        engine=Engine(args.engine) if args.engine else None,
-    )
+    given = given_settings(args, SETTINGS)  # checked before the file is read
+    sweep = with_sweep_overrides(load_sweep(args.definition), **given)
     runs, longest = study_size(sweep.experiments())  # a point's own runs and trials count
     check_size(
         runs, longest, f"{runs:,} runs at {len(sweep.points)} point(s), of up to {longest:,} trials"

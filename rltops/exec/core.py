@@ -21,7 +21,6 @@ runs, which is why the engines agree bit for bit.
 
 from __future__ import annotations
 
-import enum
 import importlib.util
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -33,6 +32,7 @@ import numpy as np
 from rltops.envs import Env, condition_holds, indexes_high_level, is_episodic, is_tabular
 from rltops.errors import RltopsError, UsageError
 from rltops.exec import kernel as K
+from rltops.exec.settings import Engine
 from rltops.learning.arrays import Buffer, LearnerArrays
 from rltops.learning.schema import StateTables
 from rltops.model import Atom, Top
@@ -58,17 +58,6 @@ Results of another version are never mixed: an experiment folder records it."""
 
 UNIFORM_BLOCK = 4096
 """Uniform numbers drawn from a run's generator at a time (any size gives the same stream)."""
-
-
-class Engine(enum.StrEnum):
-    """Which engine runs the trial loop: both run the same algorithm, bit for bit."""
-
-    AUTO = "auto"
-    """Compiled where the world offers a transition table and numba is installed; else Python."""
-    PYTHON = "python"
-    """The loop interpreted by CPython: any environment."""
-    COMPILED = "compiled"
-    """The loop compiled by numba: tabular environments only."""
 
 
 def compiled_unavailable() -> str | None:

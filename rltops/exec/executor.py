@@ -14,7 +14,6 @@ trial loop of :mod:`rltops.exec.kernel` on the engine its configuration names
 from __future__ import annotations
 
 import enum
-import math
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -44,6 +43,17 @@ from rltops.exec.core import (
     TRQArrays,
     UniformStream,
 )
+from rltops.exec.settings import (
+    DEFAULT_STEP_CAP,
+    LEARNING,
+    LearnerName,
+    MonolithicReward,
+    ParamValue,
+    Reselect,
+    Starts,
+    TreeMode,
+    default,
+)
 from rltops.learning import (
     ModuleMismatchError,
     ModuleSignature,
@@ -53,10 +63,9 @@ from rltops.learning import (
     require_off_policy,
 )
 from rltops.learning.arrays import SEGMENT_LIMIT, Buffer, LearnerArrays
-from rltops.learning.learners import ParamValue, learner_settings
+from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.policy import Policy, PolicyModule
-from rltops.learning.qmodule import DEFAULT_BETA, DEFAULT_EPSILON, DEFAULT_GAMMA
 from rltops.learning.schema import StateTables
 from rltops.model import Atom, Domain, Goal, Top
 from rltops.planning import TRTree, build_tree
@@ -82,55 +91,6 @@ __all__ = [
 TRQ_OPTIMISM = 1.0
 """TRQ's initial plan values: the most a +1-at-the-goal discounted return can be, so every
 candidate behaviour is tried before one is preferred (optimism, no extra random draws)."""
-
-DEFAULT_STEP_CAP = 20_000
-"""Primitive steps after which a trial is cut off and reported as capped."""
-
-
-class LearnerName(enum.StrEnum):
-    """The learners ``--learner`` offers (:data:`rltops.learning.LEARNERS`)."""
-
-    C_TRACE = "c-trace"
-    Q = "q"
-    Q_LAMBDA = "q-lambda"
-    SARSA_LAMBDA = "sarsa-lambda"
-
-
-class Reselect(enum.StrEnum):
-    """When the plan executor re-reads the tree."""
-
-    EVERY_STEP = "every_step"
-    """Every primitive step, as the paper's TR execution does."""
-    ON_TERMINATION = "on_termination"
-    """Only when the running TOP succeeds or fails."""
-
-
-class TreeMode(enum.StrEnum):
-    """How the TR-tree grows."""
-
-    LAZY = "lazy"
-    """Only as far as the states met need (the paper's planner)."""
-    UNIVERSAL = "universal"
-    """Every node up front."""
-
-
-class MonolithicReward(enum.StrEnum):
-    """What the monolithic baseline is rewarded with."""
-
-    GOAL = "goal"
-    """+1 on reaching the goal, 0 elsewhere: the paper's baseline (section 5)."""
-    STEP_COST = "step-cost"
-    """−1 on every step until the goal: Sutton & Barto's Mountain Car (continuous worlds)."""
-
-
-class Starts(enum.StrEnum):
-    """Where trials start."""
-
-    OUTSIDE_GOAL = "outside_goal"
-    """Uniformly over the states where the goal does not hold (every trial has work to do)."""
-    ANYWHERE = "anywhere"
-    """Uniformly over every state, the paper's "random location in the world": a start where the
-    goal already holds is a trial of 0 steps."""
 
 
 def abstraction(
@@ -232,55 +192,64 @@ def check_abstraction(
         )
 
 
-def _choice(kind: type[enum.StrEnum], value: object, what: str) -> Any:
-    try:
-        return kind(str(value))
-    except ValueError:
-        choices = ", ".join(m.value for m in kind)
-        raise UsageError(f"unknown {what} {value!r} (choices: {choices})") from None
+def _field(name: str) -> Any:
+    """A config field's default, from the one settings table (:mod:`rltops.exec.settings`)."""
+    return default(name)
 
 
 @dataclass(frozen=True)
 class ExecutorConfig:
     """How one run learns; the defaults are the paper's (C-Trace, β = 0.1, γ = 0.9, ε = 0.1).
 
-    These defaults are the only ones: the command line and experiment files read them here.
+    Every field is a learning setting of the one table, :data:`rltops.exec.settings.LEARNING`
+    (defaults, ranges and help there; a test checks that the two agree); values are checked
+    by the table's one validator, then the rules between settings here.
     """
 
-    learner: LearnerName = LearnerName.C_TRACE
-    beta: float = DEFAULT_BETA
-    gamma: float = DEFAULT_GAMMA
-    epsilon: float = DEFAULT_EPSILON
-    learner_params: tuple[tuple[str, ParamValue], ...] = ()
-    concurrent: bool = False
-    monolithic: bool = False
-    monolithic_reward: MonolithicReward = MonolithicReward.GOAL
+    learner: LearnerName = _field("learner")
+    beta: float = _field("beta")
+    gamma: float = _field("gamma")
+    epsilon: float = _field("epsilon")
+    learner_params: tuple[tuple[str, ParamValue], ...] = _field("learner_params")
+    concurrent: bool = _field("concurrent")
+    monolithic: bool = _field("monolithic")
+    monolithic_reward: MonolithicReward = _field("monolithic_reward")
     """The monolithic baseline's reward (the paper's +1 at the goal, or −1 per step)."""
-    initial_q: float = 0.0
+    initial_q: float = _field("initial_q")
     """Where a fresh module's Q-values start (0, the paper's; 1, the most a +1-at-success
     return can be, is optimism: every action is tried before one is preferred)."""
-    reselect: Reselect = Reselect.EVERY_STEP
-    mode: TreeMode = TreeMode.LAZY
-    step_cap: int = DEFAULT_STEP_CAP
-    starts: Starts = Starts.OUTSIDE_GOAL
-    trq: bool = False
+    reselect: Reselect = _field("reselect")
+    mode: TreeMode = _field("mode")
+    step_cap: int = _field("step_cap")
+    starts: Starts = _field("starts")
+    trq: bool = _field("trq")
     """TRQ (docs/learning.md): plan values choose among tied nodes, goal-specific values
     let each behaviour prefer exits good for what follows it."""
-    engine: Engine = Engine.AUTO
+    engine: Engine = _field("engine")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "learner", _choice(LearnerName, self.learner, "learner"))
-        object.__setattr__(self, "reselect", _choice(Reselect, self.reselect, "reselect"))
-        object.__setattr__(self, "mode", _choice(TreeMode, self.mode, "tree mode"))
-        object.__setattr__(self, "starts", _choice(Starts, self.starts, "start rule"))
-        object.__setattr__(
-            self,
-            "monolithic_reward",
-            _choice(MonolithicReward, self.monolithic_reward, "monolithic reward"),
-        )
+        kinds: dict[str, type[enum.StrEnum]] = {
+            "learner": LearnerName,
+            "starts": Starts,
+            "reselect": Reselect,
+            "mode": TreeMode,
+            "monolithic_reward": MonolithicReward,
+            "engine": Engine,
+        }
+        for s in LEARNING:
+            value = getattr(self, s.name)
+            if s.kind == "choice" and isinstance(value, enum.Enum):
+                value = str(value.value)
+            checked = s.check(value)
+            if s.name in kinds:
+                checked = kinds[s.name](checked)
+            object.__setattr__(self, s.name, checked)
+        self._check_rules()
+
+    def _check_rules(self) -> None:
+        """The rules between settings (each setting's own range is the table's)."""
         if self.monolithic_reward is MonolithicReward.STEP_COST and not self.monolithic:
             raise UsageError("the step-cost reward is the monolithic baseline's: add --monolithic")
-        object.__setattr__(self, "engine", _choice(Engine, self.engine, "engine"))
         cls = learner_class(self.learner)
         if self.concurrent:
             require_off_policy(cls)
@@ -290,12 +259,6 @@ class ExecutorConfig:
                 )
         if self.trq and self.monolithic:
             raise UsageError("TRQ learns over a plan of TOPs; a monolithic learner has none")
-        if not math.isfinite(self.initial_q):
-            raise UsageError(f"the initial Q-value must be a finite number, not {self.initial_q}")
-        if self.step_cap < 1:
-            raise UsageError(f"step cap must be at least 1, not {self.step_cap}")
-        if not 0.0 <= self.epsilon <= 1.0:
-            raise UsageError(f"epsilon must be in [0, 1], not {self.epsilon}")
         learner_settings(self.learner, **self.learner_kwargs())  # parameters checked now
 
     def learner_kwargs(self) -> dict[str, ParamValue]:

@@ -26,8 +26,10 @@ __all__ = ["FORMATS", "Picture", "render_bytes", "save", "to_dot"]
 
 FORMATS = ("dot", "svg", "png", "pdf")
 
-_ACTIVE_FILL = "#ffe08a"
-_PATH_COLOR = "#c0392b"
+ACTIVE_FILL = "#ffe08a"
+"""The active node's fill (public: the video's tree panel paints it the same)."""
+PATH_COLOR = "#c0392b"
+"""The colour of the path to the active node (public: the video's tree panel too)."""
 
 
 def _quote(text: str) -> str:
@@ -66,9 +68,9 @@ def to_dot(tree: TRTree, *, highlight: int | None = None, title: str | None = No
             attrs.append(("peripheries", "2"))
         if n == highlight:
             attrs.append(("style", '"rounded,filled,bold"'))
-            attrs.append(("fillcolor", _quote(_ACTIVE_FILL)))
+            attrs.append(("fillcolor", _quote(ACTIVE_FILL)))
         if n in path:
-            attrs.append(("color", _quote(_PATH_COLOR)))
+            attrs.append(("color", _quote(PATH_COLOR)))
             if n != highlight:
                 attrs.append(("style", '"rounded,bold"'))
         lines.append(f"  n{n} {_attrs(attrs)};")
@@ -79,7 +81,7 @@ def to_dot(tree: TRTree, *, highlight: int | None = None, title: str | None = No
             continue
         attrs = [("label", _quote(top.name))]
         if n in path:
-            attrs += [("color", _quote(_PATH_COLOR)), ("fontcolor", _quote(_PATH_COLOR))]
+            attrs += [("color", _quote(PATH_COLOR)), ("fontcolor", _quote(PATH_COLOR))]
             attrs.append(("penwidth", "2"))
         lines.append(f"  n{n} -> n{parent} {_attrs(attrs)};")
     lines.append("}")

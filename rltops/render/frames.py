@@ -40,7 +40,7 @@ from rltops.envs.mountain_car import MountainCar, energy_fraction
 from rltops.errors import RltopsError, UsageError
 from rltops.model import Atom, Literal
 from rltops.planning.trtree import TRTree
-from rltops.render.dot import _ACTIVE_FILL, _PATH_COLOR, render_bytes, to_dot
+from rltops.render.dot import ACTIVE_FILL, PATH_COLOR, render_bytes, to_dot
 from rltops.render.text import render_text
 from rltops.render.video import side_by_side, write_video
 
@@ -96,7 +96,7 @@ def _hex(color: str) -> tuple[int, int, int]:
     return int(value[0:2], 16), int(value[2:4], 16), int(value[4:6], 16)
 
 
-ACTIVE_RGB = _hex(_ACTIVE_FILL)
+ACTIVE_RGB = _hex(ACTIVE_FILL)
 """The fill of the active node (as in ``rltops plan --render``), in the tree panel too."""
 
 
@@ -336,7 +336,7 @@ def _text_tree(tree: TRTree, node: int | None) -> PILImage.Image:
         top = pad + i * step
         if kind == "active":
             draw.rectangle([0, top, width - 1, top + step - 1], fill=ACTIVE_RGB)
-        color = _hex(_PATH_COLOR) if kind else (0, 0, 0)
+        color = _hex(PATH_COLOR) if kind else (0, 0, 0)
         draw.text((pad, top + 3), text, fill=color, font=font)
     return image
 

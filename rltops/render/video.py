@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import RltopsError, UsageError
-from rltops.fileio import _mode, atomic_write_bytes, writable_file
+from rltops.fileio import atomic_write_bytes, file_mode, writable_file
 
 __all__ = ["Recorder", "side_by_side", "video_target", "write_video"]
 
@@ -123,7 +123,7 @@ def _write_mp4(target: Path, frames: Sequence[np.ndarray], *, fps: int, extra: i
                 raise RltopsError(
                     f"ffmpeg failed to write {target.name}: {lines[-1] if lines else f'exit {code}'}"
                 )
-        os.chmod(tmp, _mode(target))  # the target's mode, or a new file's 0o666 & ~umask
+        os.chmod(tmp, file_mode(target))  # the target's mode, or a new file's 0o666 & ~umask
         fd = os.open(tmp, os.O_RDONLY)
         try:
             os.fsync(fd)  # on disk before it takes the target's name

@@ -51,15 +51,24 @@ import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.continuous import ContinuousExecutor, GreedySuccess, make_executor, preload_world
-from rltops.exec.core import DRAWS, Engine, preload
-from rltops.exec.executor import DEFAULT_STEP_CAP, ExecutorConfig, LearnerName, MonolithicReward
+from rltops.exec.core import DRAWS, preload
+from rltops.exec.executor import ExecutorConfig
+from rltops.exec.settings import (
+    LEARNING,
+    MAX_STEP_CAP,
+    STUDY,
+    Fingerprint,
+    Setting,
+    SettingError,
+    setting,
+)
 from rltops.fileio import atomic_write_text, writable_folder
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue, learner_settings
@@ -102,42 +111,14 @@ __all__ = [
     "run_folders",
 ]
 
-_PHASE_KEYS = {
-    "goal",
-    "trials",
-    "monolithic",
-    "concurrent",
-    "trq",
-    "learner",
-    "params",
-    "record",
-    "epsilon",
-    "beta",
-    "gamma",
-    "monolithic_reward",
-    "initial_q",
-}
-_CONFIG_KEYS = {"name", "label", "phases", "start_from", "learner", "params"}
-_TOP_KEYS = {
-    "name",
-    "title",
-    "domain",
-    "runs",
-    "trials",
-    "seed",
-    "learner",
-    "params",
-    "beta",
-    "gamma",
-    "epsilon",
-    "step_cap",
-    "starts",
-    "reselect",
-    "mode",
-    "configs",
-    "paper",
-    "curve",
-}
+_LEARNING_KEYS = {x.key for x in LEARNING if x.name != "engine"}
+"""Every learning setting of the table, by its file name: at the top (for every phase), in a
+configuration (for its phases) or in a phase; the nearest wins.  The engine is not part of a
+definition (results do not depend on it): ``--engine`` chooses it."""
+_PHASE_KEYS = {"goal", "trials", "record"} | _LEARNING_KEYS
+_CONFIG_KEYS = {"name", "label", "phases", "start_from"} | _LEARNING_KEYS
+_TOP_KEYS = {"name", "title", "domain", "configs", "paper", "curve"}
+_TOP_KEYS |= {x.name for x in STUDY} | _LEARNING_KEYS
 
 
 @dataclass(frozen=True)
@@ -257,16 +238,6 @@ def _bool(path: str, where: str, value: Any) -> bool:
     return value
 
 
-def _changed(config: ExecutorConfig) -> dict[str, Any]:
-    """The settings added after experiment folders existed, where they are not the default."""
-    out: dict[str, Any] = {}
-    if config.monolithic_reward is not MonolithicReward.GOAL:
-        out["monolithic_reward"] = str(config.monolithic_reward)
-    if config.initial_q != 0.0:
-        out["initial_q"] = config.initial_q
-    return out
-
-
 def _float(path: str, where: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise _bad(path, f"{where} must be a number, not {value!r}")
@@ -306,36 +277,30 @@ def _paper(path: str, value: Any) -> dict[str, Any]:
     return value
 
 
-MAX_STEP_CAP = 2**31 - 1
-"""The largest step cap: the trial loop counts steps in 32 bits."""
+def _checked(path: str, text: str, where: str, s: Setting, value: Any) -> Any:
+    """``value`` through the table's one validator; a mistake is ``file:line: error: …``."""
+    label = f"{where}.{s.key}" if where else s.key
+    try:
+        return s.check(value, label)
+    except SettingError as exc:
+        line = key_line(text, label)
+        at = path if line is None else f"{path}:{line}"
+        raise UsageError(f"{at}: error: {exc}") from None
 
 
-def _int(path: str, where: str, value: Any, minimum: int = 1, maximum: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise _bad(path, f"{where} must be a whole number ≥ {minimum}, not {value!r}")
-    if maximum is not None and value > maximum:
-        raise _bad(path, f"{where} must be at most {maximum:,}, not {value:,}")
-    return value
-
-
-def _params(path: str, where: str, value: Any) -> tuple[tuple[str, ParamValue], ...]:
-    if value is None:
-        return ()
-    if not isinstance(value, dict):
-        raise _bad(path, f"{where}.params must be a table of learner parameters")
-    out: list[tuple[str, ParamValue]] = []
-    for k, v in value.items():
-        if isinstance(v, float) and not math.isfinite(v):
-            raise _bad(path, f"{where}.params.{k} must be a finite number, not {v!r}")
-        if isinstance(v, bool | int | float):
-            out.append((str(k), v))
-        else:
-            raise _bad(path, f"{where}.params.{k} must be a number or boolean, not {v!r}")
-    return tuple(out)
-
-
-_DEFAULT = ExecutorConfig()
-"""The defaults an experiment file leaves out: the one set, ExecutorConfig's."""
+def _level(
+    path: str, text: str, where: str, table: Mapping[str, Any], inherited: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The learning settings at one level of a file (the top, a configuration, a phase): its
+    own over those it inherits.  A level that changes the learner without giving ``params``
+    starts from none (another learner's parameters need not apply)."""
+    out = dict(inherited)
+    for s in LEARNING:
+        if s.key in table:
+            out[s.name] = _checked(path, text, where, s, table[s.key])
+    if "params" not in table and out["learner"] != inherited["learner"]:
+        out["learner_params"] = ()
+    return out
 
 
 def parse_experiment(
@@ -360,22 +325,9 @@ def parse_experiment(
         _str(path, "title", data["title"])
     base = Path(base_dir) if base_dir is not None else Path(path).parent
     domain_path = str((base / _str(path, "domain", data["domain"])).resolve())
-    runs = _int(path, "runs", data.get("runs", 20))
-    trials = _int(path, "trials", data.get("trials", 400))
-    seed = _int(path, "seed", data.get("seed", 0), minimum=0)
-    base_params = _params(path, "the experiment", data.get("params"))
-    defaults = {
-        "learner": _str(path, "learner", data.get("learner", str(_DEFAULT.learner))),
-        "beta": _float(path, "beta", data.get("beta", _DEFAULT.beta)),
-        "gamma": _float(path, "gamma", data.get("gamma", _DEFAULT.gamma)),
-        "epsilon": _float(path, "epsilon", data.get("epsilon", _DEFAULT.epsilon)),
-        "step_cap": _int(
-            path, "step_cap", data.get("step_cap", DEFAULT_STEP_CAP), maximum=MAX_STEP_CAP
-        ),
-        "starts": _str(path, "starts", data.get("starts", str(_DEFAULT.starts))),
-        "reselect": _str(path, "reselect", data.get("reselect", str(_DEFAULT.reselect))),
-        "mode": _str(path, "mode", data.get("mode", str(_DEFAULT.mode))),
-    }
+    study = {x.name: _checked(path, lines, "", x, data.get(x.name, x.default)) for x in STUDY}
+    runs, trials, seed = study["runs"], study["trials"], study["seed"]
+    top = _level(path, lines, "", data, {x.name: x.default for x in LEARNING})
     if not isinstance(data["configs"], list) or not data["configs"]:
         raise _bad(path, "`configs` must be a non-empty array of tables ([[configs]])")
     configs: list[ConfigSpec] = []
@@ -391,8 +343,7 @@ def parse_experiment(
         if name in names:
             raise _bad(path, f"{where} needs a unique `name` (got {name!r} twice)")
         names.add(name)
-        c_learner = _str(path, f"{where}.learner", raw.get("learner", defaults["learner"]))
-        c_params = base_params if "params" not in raw else _params(path, where, raw["params"])
+        inherited = _level(path, lines, where, raw, top)
         phases: list[PhaseSpec] = []
         raw_phases = raw.get("phases")
         if not isinstance(raw_phases, list) or not raw_phases:
@@ -402,43 +353,15 @@ def parse_experiment(
             if not isinstance(ph, dict) or "goal" not in ph:
                 raise _bad(path, f"{pw} must be a table with a `goal`")
             _check_keys(path, pw, ph, _PHASE_KEYS)
-            learner = _str(path, f"{pw}.learner", ph.get("learner", c_learner))
             goal = _str(path, f"{pw}.goal", ph["goal"])
-            flags = {
-                k: _bool(path, f"{pw}.{k}", ph.get(k, False))
-                for k in ("concurrent", "trq", "monolithic")
-            }
             record = _bool(path, f"{pw}.record", ph.get("record", j == len(raw_phases) - 1))
-            epsilon = _float(path, f"{pw}.epsilon", ph.get("epsilon", defaults["epsilon"]))
-            beta = _float(path, f"{pw}.beta", ph.get("beta", defaults["beta"]))
-            gamma = _float(path, f"{pw}.gamma", ph.get("gamma", defaults["gamma"]))
-            initial_q = _float(path, f"{pw}.initial_q", ph.get("initial_q", 0.0))
-            reward = _str(path, f"{pw}.monolithic_reward", ph.get("monolithic_reward", "goal"))
-            params = c_params if "params" not in ph else _params(path, pw, ph["params"])
-            if learner != c_learner and "params" not in ph:
-                params = ()
+            settings = _level(path, lines, pw, ph, inherited)
             try:
-                cfg = ExecutorConfig(
-                    learner=cast(LearnerName, learner),  # checked and converted by ExecutorConfig
-                    beta=beta,
-                    gamma=gamma,
-                    epsilon=epsilon,
-                    monolithic_reward=cast(MonolithicReward, reward),  # checked by the config
-                    initial_q=initial_q,
-                    learner_params=params,
-                    concurrent=flags["concurrent"],
-                    trq=flags["trq"],
-                    monolithic=flags["monolithic"],
-                    reselect=defaults["reselect"],  # type: ignore[arg-type]
-                    mode=defaults["mode"],  # type: ignore[arg-type]
-                    step_cap=int(defaults["step_cap"]),  # type: ignore[call-overload]
-                    starts=defaults["starts"],  # type: ignore[arg-type]
-                )
+                cfg = ExecutorConfig(**settings)
             except RltopsError as exc:
                 raise _bad(path, f"{pw}: {exc}") from None
-            phases.append(
-                PhaseSpec(goal, _int(path, f"{pw}.trials", ph.get("trials", trials)), cfg, record)
-            )
+            n = _checked(path, lines, pw, setting("trials"), ph.get("trials", trials))
+            phases.append(PhaseSpec(goal, n, cfg, record))
         if not any(p.record for p in phases):
             raise _bad(path, f"{where}: no phase has record = true, so it has no curve")
         start_from = raw.get("start_from")
@@ -537,63 +460,61 @@ def load_experiment(name_or_path: str) -> ExperimentSpec:
 
 
 def with_overrides(
-    spec: ExperimentSpec,
-    *,
-    runs: int | None = None,
-    trials: int | None = None,
-    seed: int | None = None,
-    learner: str | None = None,
-    params: tuple[tuple[str, ParamValue], ...] | None = None,
-    only: Sequence[str] | None = None,
-    step_cap: int | None = None,
-    engine: Engine | None = None,
+    spec: ExperimentSpec, *, only: Sequence[str] | None = None, **settings: Any
 ) -> ExperimentSpec:
-    """The same experiment with command-line overrides (``trials`` sets every phase's).
+    """The same experiment with overrides: ``settings`` are settings of the table by name
+    (``params`` for the learner's; ``None`` leaves one alone); a learning setting is set in
+    every phase, ``trials`` sets every phase's, and a new ``learner`` without ``params`` drops
+    the old learner's parameters.
 
     ``only`` keeps the named configurations (and, silently, none other: a kept
     configuration that starts from a dropped one is an error).
     """
-    chosen = spec.configs
-    if only:
-        names = {c.name for c in spec.configs}
-        unknown = [n for n in only if n not in names]
-        if unknown:
-            raise UsageError(
-                f"experiment {spec.name} has no configuration {', '.join(unknown)} "
-                f"(configurations: {', '.join(sorted(names))})"
-            )
-        chosen = tuple(c for c in spec.configs if c.name in only)
-        for c in chosen:
-            if c.start_from is not None and c.start_from not in only:
-                raise UsageError(f"configuration {c.name} starts from {c.start_from}: keep both")
+    given = {setting(k).name: v for k, v in settings.items() if v is not None}
+    for k, v in given.items():
+        given[k] = setting(k).check(v)
+    study = {k: given.pop(k) for k in [x.name for x in STUDY] if k in given}
+    if "learner" in given:
+        given.setdefault("learner_params", ())
+    chosen = _kept(spec, only)
     configs = []
     for c in chosen:
         phases = []
         for p in c.phases:
-            cfg = p.config
             try:
-                if learner is not None:
-                    name = cast(LearnerName, learner)  # checked and converted by ExecutorConfig
-                    cfg = replace(cfg, learner=name, learner_params=params or ())
-                elif params is not None:
-                    cfg = replace(cfg, learner_params=params)
-                if step_cap is not None:
-                    cfg = replace(cfg, step_cap=step_cap)
-                if engine is not None:  # not part of the definition: results do not depend on it
-                    cfg = replace(cfg, engine=engine)
+                cfg = replace(p.config, **given)
             except RltopsError as exc:
                 raise UsageError(
                     f"configuration {c.name} ({c.label}): {exc}; leave it out with --only"
                 ) from None
-            phases.append(replace(p, trials=trials if trials is not None else p.trials, config=cfg))
+            phases.append(replace(p, trials=study.get("trials", p.trials), config=cfg))
         configs.append(replace(c, phases=tuple(phases)))
     return replace(
         spec,
-        runs=runs or spec.runs,
-        trials=trials or spec.trials,
-        seed=spec.seed if seed is None else seed,
+        runs=study.get("runs", spec.runs),
+        trials=study.get("trials", spec.trials),
+        seed=study.get("seed", spec.seed),
         configs=tuple(configs),
     )
+
+
+def _kept(spec: ExperimentSpec, only: Sequence[str] | None) -> tuple[ConfigSpec, ...]:
+    """The configurations ``only`` keeps (all without it), refusing unknown names and a kept
+    configuration that starts from a dropped one."""
+    if not only:
+        return spec.configs
+    names = {c.name for c in spec.configs}
+    unknown = [n for n in only if n not in names]
+    if unknown:
+        raise UsageError(
+            f"experiment {spec.name} has no configuration {', '.join(unknown)} "
+            f"(configurations: {', '.join(sorted(names))})"
+        )
+    chosen = tuple(c for c in spec.configs if c.name in only)
+    for c in chosen:
+        if c.start_from is not None and c.start_from not in only:
+            raise UsageError(f"configuration {c.name} starts from {c.start_from}: keep both")
+    return chosen
 
 
 # ---------------------------------------------------------------------------
@@ -1103,6 +1024,27 @@ def _learner_params(config: ExecutorConfig) -> dict[str, ParamValue]:
     }
 
 
+def _phase_definition(p: PhaseSpec) -> dict[str, Any]:
+    """What a phase's results depend on, from the settings table: every setting marked
+    ``always`` (learner parameters with their defaults: a changed default is a different
+    experiment), those marked ``changed`` only where they are not the default (older folders
+    still match), none marked ``never`` (the engine)."""
+    entry: dict[str, Any] = {"goal": p.goal, "trials": p.trials, "record": p.record}
+    for x in LEARNING:
+        value = getattr(p.config, x.name)
+        if x.fingerprint is Fingerprint.NEVER:
+            continue
+        if x.fingerprint is Fingerprint.CHANGED and x.check(
+            str(value) if x.kind == "choice" else value
+        ) == x.check(x.default):
+            continue
+        if x.kind == "params":
+            entry["params"] = _learner_params(p.config)
+        else:
+            entry[x.name] = str(value) if x.kind == "choice" else value
+    return entry
+
+
 def _definition_text(spec: ExperimentSpec) -> str:
     """What identifies an experiment's results: its definition with the overrides applied,
     and the version of the random draws that produced them (TOML, written with tomli-w)."""
@@ -1113,29 +1055,7 @@ def _definition_text(spec: ExperimentSpec) -> str:
         entry: dict[str, Any] = {"name": c.name, "label": c.label}
         if c.start_from:
             entry["start_from"] = c.start_from
-        entry["phases"] = [
-            {
-                "goal": p.goal,
-                "trials": p.trials,
-                "record": p.record,
-                "learner": str(p.config.learner),
-                # every parameter, defaults too: a changed default is a different experiment
-                "params": _learner_params(p.config),
-                "monolithic": p.config.monolithic,
-                "concurrent": p.config.concurrent,
-                "trq": p.config.trq,
-                "epsilon": p.config.epsilon,
-                "beta": p.config.beta,
-                "gamma": p.config.gamma,
-                "step_cap": p.config.step_cap,
-                "starts": str(p.config.starts),
-                "reselect": str(p.config.reselect),
-                "mode": str(p.config.mode),
-                # new settings only where they differ from the default: older folders still match
-                **_changed(p.config),
-            }
-            for p in c.phases
-        ]
+        entry["phases"] = [_phase_definition(p) for p in c.phases]
         configs.append(entry)
     document = {
         "title": spec.title,

@@ -51,10 +51,12 @@ import numpy as np
 
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.core import Engine
+from rltops.exec.settings import LEARNING, SettingError, check_params
+from rltops.exec.settings import SETTINGS as TABLE
+from rltops.exec.settings import setting as table_setting
 from rltops.fileio import atomic_write_text, writable_folder
 from rltops.learning.learners import ParamValue
 from rltops.studies.experiment import (
-    MAX_STEP_CAP,
     ExperimentFolder,
     ExperimentResult,
     ExperimentSpec,
@@ -94,23 +96,13 @@ Value = str | int | float | bool
 """A setting's value at one point."""
 
 SETTINGS = (
-    "learner",
-    "beta",
-    "gamma",
-    "epsilon",
-    "step_cap",
-    "reselect",
-    "mode",
-    "starts",
-    "trq",
-    "engine",
+    *(x.key for x in TABLE if x.kind != "params"),
     "layout",
     "domain",
-    "seed",
-    "runs",
-    "trials",
 )
-"""The settings a sweep can vary (and ``params.NAME`` for every learner parameter)."""
+"""The settings a sweep can vary: every setting of the table (:mod:`rltops.exec.settings`),
+``params.NAME`` for every learner parameter, and the world's ``layout`` (a gridworld's) and
+``domain``."""
 
 METRICS = (
     "steps",
@@ -131,7 +123,11 @@ PASS_RATIO = 1.2
 """``greedy_pass``'s bar on the greedy over BFS path length."""
 
 _OVERRIDES = ("runs", "trials", "seed", "learner", "params")
-_PER_POINT = ("beta", "gamma", "epsilon", "step_cap", "reselect", "mode", "starts", "trq")
+_PER_POINT = tuple(
+    x.name for x in LEARNING if x.name not in ("learner", "learner_params", "engine")
+)
+"""The learning settings a point sets in every phase as they are (the learner and the engine
+go through :func:`with_overrides`, learner parameters are merged)."""
 _TOP_KEYS = {"name", "title", "experiment", "only", "grid", "points", "plot"}
 _TOP_KEYS |= set(_OVERRIDES) | set(SETTINGS)
 _PLOT_KEYS = {"x", "metric", "log_x"}
@@ -169,53 +165,21 @@ class SweepSpec:
         ]
 
 
-_KINDS = {
-    "beta": "a number",
-    "gamma": "a number",
-    "epsilon": "a number",
-    "step_cap": "a whole number ≥ 1",
-    "runs": "a whole number ≥ 1",
-    "trials": "a whole number ≥ 1",
-    "seed": "a whole number ≥ 0",
-    "trq": "true or false (no quotes)",
-    "learner": "a string",
-    "reselect": "a string",
-    "mode": "a string",
-    "starts": "a string",
-    "engine": "a string",
-    "layout": "a string",
-    "domain": "a string",
-}
-"""What each setting's value must be (a learner parameter: a number or true/false)."""
-
-
-def _fits(kind: str, value: Any) -> bool:
-    number = isinstance(value, int | float) and not isinstance(value, bool)
-    if kind == "a number":
-        return number and math.isfinite(value)
-    if kind.startswith("a whole number"):
-        low = 0 if kind.endswith("0") else 1
-        return isinstance(value, int) and not isinstance(value, bool) and value >= low
-    if kind.startswith("true or false"):
-        return isinstance(value, bool)
-    if kind == "a string":
-        return isinstance(value, str)
-    return isinstance(value, bool) or (number and math.isfinite(value))
-
-
 def _value(path: str, where: str, value: Any) -> Value:
-    """A setting's value, checked against its kind (``where`` ends with the setting's name)."""
+    """A setting's value through the table's one validator (``where`` ends with its name;
+    a learner parameter is a number or true/false, ``layout`` and ``domain`` strings)."""
     parts = where.split(".")
-    kind = "a number or true/false" if "params" in parts[:-1] else _KINDS.get(parts[-1], "")
-    if kind and not _fits(kind, value):
-        raise _bad(path, f"{where} must be {kind}, not {value!r}")
-    if parts[-1] == "step_cap" and isinstance(value, int) and value > MAX_STEP_CAP:
-        raise _bad(path, f"{where} must be at most {MAX_STEP_CAP:,}, not {value:,}")
-    if isinstance(value, bool | int | float | str):
-        if isinstance(value, float) and not math.isfinite(value):
-            raise _bad(path, f"{where} must be a finite number, not {value!r}")
-        return value
-    raise _bad(path, f"{where} must be a number, a boolean or a string, not {value!r}")
+    name = parts[-1]
+    try:
+        if "params" in parts[:-1]:
+            return cast(Value, check_params({name: value}, ".".join(parts[:-1]))[0][1])
+        if name in ("layout", "domain"):
+            if not isinstance(value, str):
+                raise SettingError(f"{where} must be a string, got {value!r}")
+            return value
+        return cast(Value, table_setting(name).check(value, where))
+    except SettingError as exc:
+        raise _bad(path, str(exc)) from None
 
 
 def _setting(path: str, where: str, name: str) -> str:
@@ -355,17 +319,10 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
     return parse_sweep(read_definition(p), str(p))
 
 
-def with_sweep_overrides(
-    sweep: SweepSpec,
-    *,
-    runs: int | None = None,
-    trials: int | None = None,
-    seed: int | None = None,
-    engine: Engine | None = None,
-) -> SweepSpec:
-    """The same sweep with command-line overrides for every point (a point's own settings win)."""
-    base = with_overrides(sweep.base, runs=runs, trials=trials, seed=seed, engine=engine)
-    return replace(sweep, base=base)
+def with_sweep_overrides(sweep: SweepSpec, **settings: Any) -> SweepSpec:
+    """The same sweep with command-line overrides (settings of the table by name, ``None``
+    leaves one alone) for every point: a point's own settings win."""
+    return replace(sweep, base=with_overrides(sweep.base, **settings))
 
 
 # ---------------------------------------------------------------------------

@@ -25,9 +25,9 @@ def one_line(capsys: pytest.CaptureFixture[str]) -> str:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        ([*LEARN, "--seed", "-1"], "--seed: expected a non-negative integer, got '-1'"),
-        (["experiment", "paper", "--seed", "-1"], "expected a non-negative integer"),
-        (["sweep", "x.toml", "--seed", "-1"], "expected a non-negative integer"),
+        ([*LEARN, "--seed", "-1"], "--seed must be a whole number ≥ 0, got -1"),
+        (["experiment", "paper", "--seed", "-1"], "--seed must be a whole number ≥ 0"),
+        (["sweep", "x.toml", "--seed", "-1"], "--seed must be a whole number ≥ 0"),
         (["run", ROOMS, "--load", "x", "--seed", "-1"], "expected a non-negative integer"),
         ([*LEARN, "--runs", "1000000000"], "--runs 1,000,000,000 × 2 trials would hold about"),
         (
@@ -38,8 +38,14 @@ def one_line(capsys: pytest.CaptureFixture[str]) -> str:
         ([*LEARN, "--no-such-option"], "unrecognized arguments: --no-such-option"),
         ([*LEARN, "--param", "max_segment=1e400"], "max_segment: expected a finite number"),
         ([*LEARN, "--param", "lam=nan"], "lam: expected a finite number, not 'nan'"),
-        ([*LEARN, "--step-cap", "99999999999999999999"], "--step-cap: expected at most"),
-        (["experiment", "paper", "--step-cap", "3000000000"], "expected at most 2,147,483,647"),
+        (
+            [*LEARN, "--step-cap", "99999999999999999999"],
+            "--step-cap must be a whole number in [1, 2,147,483,647], got 99999999999999999999",
+        ),
+        (
+            ["experiment", "paper", "--step-cap", "3000000000"],
+            "in [1, 2,147,483,647], got 3000000000",
+        ),
         (["run", ROOMS, "--load", "x", "--run", "-1"], "--run: expected a non-negative integer"),
         (["experiment", "paper", "--only", ","], "--only ',' names no configuration"),
         (["hexapod", "measure", "--cycles", "0"], "--cycles: expected a positive integer"),

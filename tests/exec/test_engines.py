@@ -8,6 +8,7 @@ greedy evaluation must be equal.
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
@@ -127,7 +128,9 @@ def test_compiled_refuses_a_world_without_a_table(tmp_path: Path) -> None:
 
 
 def test_unknown_engine_is_a_usage_error() -> None:
-    with pytest.raises(UsageError, match="unknown engine 'fast'"):
+    with pytest.raises(
+        UsageError, match="engine must be one of auto, python, compiled, got 'fast'"
+    ):
         ExecutorConfig(engine="fast")  # type: ignore[arg-type]
 
 
@@ -141,11 +144,20 @@ def test_trials_do_not_depend_on_how_they_are_batched(rooms: rltops.Domain) -> N
 
 
 def test_cli_choices_are_the_enums() -> None:
-    from rltops.cli.learn_cmd import _ENGINES, _LEARNERS
+    """``--learner`` and ``--engine`` offer the table's choices, which are the enums' values."""
+    from rltops.cli import build_parser
     from rltops.exec import LearnerName
+    from rltops.exec.settings import setting
 
-    assert tuple(m.value for m in LearnerName) == _LEARNERS
-    assert tuple(m.value for m in Engine) == _ENGINES
+    assert tuple(m.value for m in LearnerName) == setting("learner").choices
+    assert tuple(m.value for m in Engine) == setting("engine").choices
+    parser = build_parser()
+    learn = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[
+        "learn"
+    ]
+    offered = {a.dest: a.choices for a in learn._actions if a.choices}
+    assert tuple(offered["learner"]) == setting("learner").choices
+    assert tuple(offered["engine"]) == setting("engine").choices
 
 
 @pytest.mark.slow

@@ -19,7 +19,7 @@ FILES = sorted(HERE.glob("fixtures/*.pddl")) + sorted(HERE.glob("diagnostics/*/*
 
 
 def _dump(node: object) -> object:
-    if isinstance(node, sexpr._List):
+    if isinstance(node, sexpr.List):
         loc = node.loc
         return (
             "list",
@@ -29,7 +29,7 @@ def _dump(node: object) -> object:
             loc.end_column,
             [_dump(x) for x in node.items],
         )
-    assert isinstance(node, sexpr._Sym)
+    assert isinstance(node, sexpr.Sym)
     loc = node.loc
     return (node.text, node.kind, loc.line, loc.column, loc.end_line, loc.end_column)
 

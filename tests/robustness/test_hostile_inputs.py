@@ -95,7 +95,7 @@ EVIL = (
 
 # (id, setup → the file it made or "", args with {file} and {out}, what stderr must say)
 CASES: list[tuple[str, Callable[[Path], str] | None, list[str], str]] = [
-    ("seed", None, [*LEARN, "--seed", "-1"], "expected a non-negative integer"),
+    ("seed", None, [*LEARN, "--seed", "-1"], "--seed must be a whole number ≥ 0, got -1"),
     ("runs", None, [*LEARN, "--runs", "1000000000"], "GB of results"),
     ("param", None, [*LEARN, "--param", "lamda=1"], "no parameter lamda (its parameters: "),
     ("out-file", write("afile", "x"), [*LEARN, "--out", "{file}"], "it is a file, not a folder"),

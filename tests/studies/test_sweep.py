@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
 import pytest
@@ -123,13 +124,13 @@ def test_the_shipped_sweep() -> None:
         ("[grid]\nlamda = [1]\n", "unknown setting 'lamda'"),
         ('[grid]\n"params.lam" = []\n', "non-empty array"),
         ('[grid]\nbeta = [0.1]\n[plot]\nx = "gamma"\n', "plot.x 'gamma'"),
-        ("[grid]\nepsilon = [2.0]\n", "point 000 (epsilon=2.0): epsilon must be in"),
+        ("[grid]\nepsilon = [2.0]\n", "s.toml: grid.epsilon must be a number in [0, 1], got 2.0"),
         ("[grid]\nruns = [0]\n", "runs must be a whole number"),
     ],
 )
 def test_bad_sweeps_are_one_line_errors(extra: str, message: str) -> None:
     text = f'name = "s"\nexperiment = "{PAPER}"\n' + extra
-    with pytest.raises(UsageError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(UsageError, match=re.escape(message)):
         parse_sweep(text, "s.toml")
 
 
@@ -240,3 +241,28 @@ gamma = 0.5
         "learner",
         "gamma",
     )
+
+
+def test_a_sweep_varies_initial_q_and_the_monolithic_reward(tmp_path: Path) -> None:
+    """Every learning setting of the table is a sweep axis: here the two the old sweep lacked."""
+    text = f"""
+name = "optimism"
+experiment = "{ROOT / "experiments" / "mountain_car.toml"}"
+only = ["flat"]
+runs = 1
+trials = 3
+step_cap = 2000
+
+[grid]
+initial_q = [0.0, 1.0]
+monolithic_reward = ["goal", "step-cost"]
+"""
+    sweep = parse_sweep(text, str(tmp_path / "optimism.toml"))
+    assert sweep.axes == ("initial_q", "monolithic_reward")
+    run_sweep(sweep, tmp_path / "out", jobs=1, plot=False)
+    with (tmp_path / "out" / "results.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    got = {(r["initial_q"], r["monolithic_reward"]) for r in rows}
+    assert got == {("0.0", "goal"), ("0.0", "step-cost"), ("1.0", "goal"), ("1.0", "step-cost")}
+    steps = {(r["initial_q"], r["monolithic_reward"]): int(r["steps"]) for r in rows}
+    assert len(set(steps.values())) > 1  # the settings reached the learner

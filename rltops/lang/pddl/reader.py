@@ -1,4 +1,4 @@
-"""Reading a PDDL domain and problem into their parts (:class:`_Reader`): requirements, types
+"""Reading a PDDL domain and problem into their parts (:class:`Reader`): requirements, types
 and ``(either …)`` unions, constants and objects, predicates, cost functions, actions,
 ``:init`` and the goal, with a diagnostic at the token for every error."""
 
@@ -11,7 +11,7 @@ from typing import Any
 
 from rltops.errors import Diagnostic, SourceError
 from rltops.lang.diagnose import Unit, plural, suggest
-from rltops.lang.pddl.sexpr import _List, _Loc, _Node, _parse, _Sym
+from rltops.lang.pddl.sexpr import List, Loc, Node, Sym, parse
 from rltops.model import Atom
 
 __all__ = ["IGNORED_REQUIREMENTS", "SUPPORTED_REQUIREMENTS", "UNSUPPORTED_REQUIREMENTS"]
@@ -49,34 +49,39 @@ def _unsupported(feature: str) -> str:
 
 
 @dataclass
-class _PAtom:
+class PAtom:
+    """An atom as read, lifted (public: :mod:`.translate` turns it into a model literal)."""
+
     pred: str
     args: list[tuple[str, bool]]  # (term, is a variable)
-    loc: _Loc
+    loc: Loc
 
 
 @dataclass
-class _PAction:
+class PAction:
+    """An action schema as read (public: :mod:`.translate` turns it into a TOP schema)."""
+
     name: str
-    loc: _Loc
+    loc: Loc
     params: list[tuple[str, str]]  # (variable without '?', PDDL type)
-    pre: list[tuple[_PAtom, bool]] = field(default_factory=list)
+    pre: list[tuple[PAtom, bool]] = field(default_factory=list)
     eqs: list[tuple[bool, tuple[str, bool], tuple[str, bool]]] = field(default_factory=list)
-    adds: list[_PAtom] = field(default_factory=list)
-    dels: list[_PAtom] = field(default_factory=list)
+    adds: list[PAtom] = field(default_factory=list)
+    dels: list[PAtom] = field(default_factory=list)
     cost: int = 0  # the sum of its (increase (total-cost) N)
-    cost_terms: list[tuple[str, list[tuple[str, bool]], _Loc]] = field(default_factory=list)
+    cost_terms: list[tuple[str, list[tuple[str, bool]], Loc]] = field(default_factory=list)
 
 
-class _Reader:
-    """Reads one domain file and one problem file into their parts, collecting diagnostics."""
+class Reader:
+    """Reads one domain file and one problem file into their parts, collecting diagnostics
+    (public: :mod:`.task` drives it and :mod:`.translate` reads its parts)."""
 
     def __init__(self) -> None:
         self.diags: list[Diagnostic] = []
         self.unit: Unit | None = None
         self.domain_unit: Unit | None = None
         self.domain_name = ""
-        self.domain_loc: _Loc | None = None
+        self.domain_loc: Loc | None = None
         self.costs = False  # :action-costs or a (total-cost) function
         self.metric = False  # (:metric minimize (total-cost)) in the problem
         # static cost functions: (road-length ?a ?b - place) - number, used only in
@@ -91,79 +96,80 @@ class _Reader:
         self.pred_order: list[str] = []
         self.objects: dict[str, str] = {}  # constant/object -> type, in declaration order
         self.constant_names: set[str] = set()
-        self.actions: list[_PAction] = []
+        self.actions: list[PAction] = []
         self.problem_name = ""
         self.init: list[Atom] = []
-        self.init_negative: list[tuple[Atom, _Loc]] = []
-        self.goal: list[tuple[_PAtom, bool]] = []
-        self.goal_eqs: list[tuple[bool, tuple[str, bool], tuple[str, bool], _Loc]] = []
+        self.init_negative: list[tuple[Atom, Loc]] = []
+        self.goal: list[tuple[PAtom, bool]] = []
+        self.goal_eqs: list[tuple[bool, tuple[str, bool], tuple[str, bool], Loc]] = []
 
     # -- reporting -----------------------------------------------------------------------
-    def error(self, loc: _Loc, message: str) -> None:
+    def error(self, loc: Loc, message: str) -> None:
+        """Record a diagnostic at ``loc`` (public: :mod:`.translate` reports its errors here too)."""
         assert self.unit is not None
         self.diags.append(self.unit.diag(loc, message))
 
-    def fail(self, loc: _Loc, message: str) -> _Fail:
+    def _fail(self, loc: Loc, message: str) -> _Fail:
         self.error(loc, message)
         return _Fail()
 
     # -- shared shapes -------------------------------------------------------------------
-    def define(self, nodes: list[_Node], kind: str) -> tuple[_Sym, list[_Node], _Loc]:
+    def _define(self, nodes: list[Node], kind: str) -> tuple[Sym, list[Node], Loc]:
         """``(define (KIND NAME) sections…)``: the name and the sections."""
         if not nodes:
-            loc = _Loc(1, 1, 1, 2)
-            raise self.fail(loc, f"empty file: expected `(define ({kind} NAME) …)`")
+            loc = Loc(1, 1, 1, 2)
+            raise self._fail(loc, f"empty file: expected `(define ({kind} NAME) …)`")
         first = nodes[0]
-        if not isinstance(first, _List) or first.head != "define":
-            raise self.fail(first.loc, f"expected `(define ({kind} NAME) …)`")
+        if not isinstance(first, List) or first.head != "define":
+            raise self._fail(first.loc, f"expected `(define ({kind} NAME) …)`")
         for extra in nodes[1:]:
             self.error(extra.loc, "unexpected text after the `(define …)` that makes up the file")
         items = first.items
-        if len(items) < 2 or not isinstance(items[1], _List):
-            raise self.fail(first.loc, f"expected `({kind} NAME)` after `define`")
+        if len(items) < 2 or not isinstance(items[1], List):
+            raise self._fail(first.loc, f"expected `({kind} NAME)` after `define`")
         head = items[1]
         if head.head != kind:
             other = "problem" if kind == "domain" else "domain"
             if head.head == other:
-                raise self.fail(
+                raise self._fail(
                     head.loc, f"this is a {other} file, but a {kind} file is expected here"
                 )
-            raise self.fail(head.loc, f"expected `({kind} NAME)` after `define`")
+            raise self._fail(head.loc, f"expected `({kind} NAME)` after `define`")
         if (
             len(head.items) != 2
-            or not isinstance(head.items[1], _Sym)
+            or not isinstance(head.items[1], Sym)
             or head.items[1].kind != "name"
         ):
-            raise self.fail(head.loc, f"expected `({kind} NAME)`: one name")
+            raise self._fail(head.loc, f"expected `({kind} NAME)`: one name")
         return head.items[1], list(items[2:]), first.loc
 
-    def section(self, node: _Node) -> tuple[str, _List]:
-        if not isinstance(node, _List) or not node.items:
-            raise self.fail(node.loc, "expected a section such as `(:requirements …)`")
+    def _section(self, node: Node) -> tuple[str, List]:
+        if not isinstance(node, List) or not node.items:
+            raise self._fail(node.loc, "expected a section such as `(:requirements …)`")
         head = node.items[0]
-        if not isinstance(head, _Sym) or head.kind != "keyword":
-            raise self.fail(node.loc, "expected a section such as `(:requirements …)`")
+        if not isinstance(head, Sym) or head.kind != "keyword":
+            raise self._fail(node.loc, "expected a section such as `(:requirements …)`")
         return head.text, node
 
-    def typed_list(self, items: Sequence[_Node], want: str) -> list[tuple[_Sym, str, bool, _Loc]]:
+    def _typed_list(self, items: Sequence[Node], want: str) -> list[tuple[Sym, str, bool, Loc]]:
         """``a b - t c`` → [(a, t, True, loc of t), (b, t, True, …), (c, object, False, loc of c)]."""
-        out: list[tuple[_Sym, str, bool, _Loc]] = []
-        pending: list[_Sym] = []
+        out: list[tuple[Sym, str, bool, Loc]] = []
+        pending: list[Sym] = []
         i = 0
         while i < len(items):
             node = items[i]
-            if isinstance(node, _Sym) and node.kind == "operator" and node.text == "-":
+            if isinstance(node, Sym) and node.kind == "operator" and node.text == "-":
                 if not pending:
-                    raise self.fail(node.loc, f"`-` must follow the {want}s it gives a type to")
+                    raise self._fail(node.loc, f"`-` must follow the {want}s it gives a type to")
                 if i + 1 >= len(items):
-                    raise self.fail(node.loc, "expected a type after `-`")
+                    raise self._fail(node.loc, "expected a type after `-`")
                 t = items[i + 1]
-                if isinstance(t, _List):
+                if isinstance(t, List):
                     if t.head != "either":
-                        raise self.fail(t.loc, "expected a type name or `(either …)` after `-`")
-                    type_name = self.either(t)
+                        raise self._fail(t.loc, "expected a type name or `(either …)` after `-`")
+                    type_name = self._either(t)
                 elif t.kind != "name":
-                    raise self.fail(t.loc, "expected a type name after `-`")
+                    raise self._fail(t.loc, "expected a type name after `-`")
                 else:
                     type_name = t.text
                 out.extend((p, type_name, True, t.loc) for p in pending)
@@ -171,33 +177,33 @@ class _Reader:
                 i += 2
                 continue
             kind = "variable" if want == "variable" else "name"
-            if not isinstance(node, _Sym) or node.kind != kind:
+            if not isinstance(node, Sym) or node.kind != kind:
                 what = "a ?variable" if want == "variable" else f"a {want} name"
-                raise self.fail(node.loc, f"expected {what}, found {_describe(node)}")
+                raise self._fail(node.loc, f"expected {what}, found {_describe(node)}")
             pending.append(node)
             i += 1
         out.extend((p, "object", False, p.loc) for p in pending)
         return out
 
-    def either(self, node: _List) -> str:
+    def _either(self, node: List) -> str:
         """``(either a b …)``: the union of the types, coded ``a|b`` (a single type: ``a``)."""
         members: list[str] = []
         for item in node.items[1:]:
-            if not isinstance(item, _Sym) or item.kind != "name":
-                raise self.fail(
+            if not isinstance(item, Sym) or item.kind != "name":
+                raise self._fail(
                     item.loc, f"expected a type name in `(either …)`, found {_describe(item)}"
                 )
             if item.text not in members:
                 members.append(item.text)
         if not members:
-            raise self.fail(node.loc, "`(either …)` needs at least one type")
+            raise self._fail(node.loc, "`(either …)` needs at least one type")
         if "object" in members:
             return "object"
         return "|".join(members)
 
-    def requirements(self, sec: _List) -> None:
+    def _requirements(self, sec: List) -> None:
         for node in sec.items[1:]:
-            if not isinstance(node, _Sym) or node.kind != "keyword":
+            if not isinstance(node, Sym) or node.kind != "keyword":
                 self.error(
                     node.loc, f"expected a requirement such as `:strips`, found {_describe(node)}"
                 )
@@ -213,14 +219,14 @@ class _Reader:
             else:
                 self.error(node.loc, f"unknown PDDL requirement '{flag}'")
 
-    def check_type(self, loc: _Loc, name: str) -> None:
+    def _check_type(self, loc: Loc, name: str) -> None:
         for member in name.split("|"):
             if member == "object":
                 self.object_used = True
             elif member not in self.parents:
-                raise self.fail(loc, f"unknown type '{member}'{suggest(member, self.parents)}")
+                raise self._fail(loc, f"unknown type '{member}'{suggest(member, self.parents)}")
 
-    def ancestors(self, t: str) -> set[str]:
+    def _ancestors(self, t: str) -> set[str]:
         """``t`` and every type above it (a parent ``(either a b)`` puts ``t`` below both)."""
         seen: set[str] = set()
         todo = [t]
@@ -234,36 +240,37 @@ class _Reader:
                 todo.extend(parent.split("|"))
         return seen
 
-    def is_subtype(self, sub: str, sup: str) -> bool:
+    def _is_subtype(self, sub: str, sup: str) -> bool:
         """Whether every value of type ``sub`` is of type ``sup`` (either may be a union)."""
         if sup == "object" or sub == sup:
             return True
         wanted = sup.split("|")
-        return all(not self.ancestors(s).isdisjoint(wanted) for s in sub.split("|"))
+        return all(not self._ancestors(s).isdisjoint(wanted) for s in sub.split("|"))
 
     def has_object(self, obj: str, t: str) -> bool:
         """Whether the object or constant ``obj`` is of type ``t`` (declared ``(either a b)``:
         it is of type ``a`` and of type ``b``)."""
-        return any(self.is_subtype(m, t) for m in self.objects[obj].split("|"))
+        return any(self._is_subtype(m, t) for m in self.objects[obj].split("|"))
 
     # -- the domain ----------------------------------------------------------------------
     def read_domain(self, unit: Unit) -> None:
+        """Read the domain file into this reader's parts; errors go to :attr:`diags`."""
         self.unit = self.domain_unit = unit
         try:
-            name, sections, _ = self.define(_parse_or_record(self, unit), "domain")
+            name, sections, _ = self._define(_parse_or_record(self, unit), "domain")
         except _Fail:
             return
         self.domain_name = name.text
         self.domain_loc = name.loc
         # sections are read in their logical order so a :predicates before :types still works
         order = (":requirements", ":types", ":constants", ":predicates")
-        self.read_sections(sections, order, self.domain_section, unique=order)
+        self._read_sections(sections, order, self._domain_section, unique=order)
 
-    def read_sections(
+    def _read_sections(
         self,
-        sections: Sequence[_Node],
+        sections: Sequence[Node],
         order: Sequence[str],
-        handle: Callable[[str, _List], None],
+        handle: Callable[[str, List], None],
         *,
         unique: Container[str] | None,
     ) -> set[str]:
@@ -271,10 +278,10 @@ class _Reader:
         the rest as written.  A second section of a ``unique`` key (``None``: of any key) is an
         error.  Returns the keys read."""
         rank = {key: i for i, key in enumerate(order)}
-        parsed: list[tuple[int, int, str, _List]] = []
+        parsed: list[tuple[int, int, str, List]] = []
         for i, node in enumerate(sections):
             try:
-                key, sec = self.section(node)
+                key, sec = self._section(node)
             except _Fail:
                 continue
             parsed.append((rank.get(key, len(order)), i, key, sec))
@@ -282,41 +289,41 @@ class _Reader:
         for _, _, key, sec in sorted(parsed, key=lambda p: (p[0], p[1])):
             try:
                 if key in seen and (unique is None or key in unique):
-                    raise self.fail(sec.loc, f"second `({key} …)` section")
+                    raise self._fail(sec.loc, f"second `({key} …)` section")
                 seen.add(key)
                 handle(key, sec)
             except _Fail:
                 continue
         return seen
 
-    def domain_section(self, key: str, sec: _List) -> None:
+    def _domain_section(self, key: str, sec: List) -> None:
         if key == ":requirements":
-            self.requirements(sec)
+            self._requirements(sec)
         elif key == ":types":
-            self.types(sec)
+            self._types(sec)
         elif key == ":constants":
-            self.declare_objects(sec.items[1:], constants=True)
+            self._declare_objects(sec.items[1:], constants=True)
         elif key == ":predicates":
             for node in sec.items[1:]:
                 try:
-                    self.predicate(node)
+                    self._predicate(node)
                 except _Fail:
                     continue
         elif key == ":functions":
-            self.functions(sec)
+            self._functions(sec)
         elif key == ":action":
-            self.action(sec)
+            self._action(sec)
         elif key == ":durative-action":
-            raise self.fail(sec.items[0].loc, _unsupported(":durative-actions"))
+            raise self._fail(sec.items[0].loc, _unsupported(":durative-actions"))
         elif key == ":derived":
-            raise self.fail(sec.items[0].loc, _unsupported(":derived-predicates"))
+            raise self._fail(sec.items[0].loc, _unsupported(":derived-predicates"))
         elif key == ":constraints":
-            raise self.fail(sec.items[0].loc, _unsupported(":constraints"))
+            raise self._fail(sec.items[0].loc, _unsupported(":constraints"))
         else:
-            raise self.fail(sec.items[0].loc, f"unknown domain section '{key}'")
+            raise self._fail(sec.items[0].loc, f"unknown domain section '{key}'")
 
-    def types(self, sec: _List) -> None:
-        entries = self.typed_list(sec.items[1:], "type")
+    def _types(self, sec: List) -> None:
+        entries = self._typed_list(sec.items[1:], "type")
         mentioned: list[str] = []
         for sym, parent, _, _ in entries:
             for t in (sym.text, *parent.split("|")):
@@ -326,23 +333,23 @@ class _Reader:
                 continue  # `t - t` (lists like `city truck vehicle - vehicle`) adds nothing
             new_parent = None if parent == "object" else parent
             if self.parents.get(sym.text) not in (None, new_parent):
-                raise self.fail(sym.loc, f"type '{sym.text}' is given two parent types")
+                raise self._fail(sym.loc, f"type '{sym.text}' is given two parent types")
             self.parents[sym.text] = None if parent == "object" else parent
         for t in mentioned:
             self.parents.setdefault(t, None)
         for sym, _, _, _ in entries:  # a cycle makes a type its own ancestor
             above = self.parents.get(sym.text)
-            if above is not None and any(sym.text in self.ancestors(p) for p in above.split("|")):
-                raise self.fail(sym.loc, f"type '{sym.text}' is its own ancestor")
+            if above is not None and any(sym.text in self._ancestors(p) for p in above.split("|")):
+                raise self._fail(sym.loc, f"type '{sym.text}' is its own ancestor")
         self.type_order = mentioned
 
-    def declare_objects(self, items: Sequence[_Node], constants: bool) -> None:
+    def _declare_objects(self, items: Sequence[Node], constants: bool) -> None:
         what = "constant" if constants else "object"
-        for sym, type_name, typed, tloc in self.typed_list(items, what):
+        for sym, type_name, typed, tloc in self._typed_list(items, what):
             if not typed:
                 self.object_used = True
             try:
-                self.check_type(tloc, type_name)
+                self._check_type(tloc, type_name)
             except _Fail:
                 continue
             if sym.text in self.objects:
@@ -352,105 +359,105 @@ class _Reader:
             if constants:
                 self.constant_names.add(sym.text)
 
-    def predicate(self, node: _Node) -> None:
-        if not isinstance(node, _List) or not node.items or not isinstance(node.items[0], _Sym):
-            raise self.fail(node.loc, "expected a predicate such as `(on ?x ?y)`")
+    def _predicate(self, node: Node) -> None:
+        if not isinstance(node, List) or not node.items or not isinstance(node.items[0], Sym):
+            raise self._fail(node.loc, "expected a predicate such as `(on ?x ?y)`")
         head = node.items[0]
         if head.kind != "name":
-            raise self.fail(head.loc, f"expected a predicate name, found {_describe(head)}")
+            raise self._fail(head.loc, f"expected a predicate name, found {_describe(head)}")
         if head.text in self.predicates:
-            raise self.fail(head.loc, f"predicate '{head.text}' is declared twice")
+            raise self._fail(head.loc, f"predicate '{head.text}' is declared twice")
         self.broken.add(head.text)  # until its parameters are read
-        self.predicates[head.text] = self.parameters(node.items[1:])
+        self.predicates[head.text] = self._parameters(node.items[1:])
         self.pred_order.append(head.text)
         self.broken.discard(head.text)
 
-    def parameters(self, items: Sequence[_Node]) -> list[tuple[str, str]]:
+    def _parameters(self, items: Sequence[Node]) -> list[tuple[str, str]]:
         """A predicate's or a function's typed variables: (name without ``?``, type) each."""
         params: list[tuple[str, str]] = []
-        for sym, type_name, typed, tloc in self.typed_list(items, "variable"):
+        for sym, type_name, typed, tloc in self._typed_list(items, "variable"):
             if not typed:
                 self.object_used = True
-            self.check_type(tloc, type_name)
+            self._check_type(tloc, type_name)
             params.append((sym.text[1:], type_name))
         return params
 
-    def functions(self, sec: _List) -> None:
+    def _functions(self, sec: List) -> None:
         """``(:functions (total-cost) (f ?x - t …) - number)``: the other functions may only
         give action costs (checked where they are used), so only with action costs."""
         costs = self.costs or any(_is_cost_term(n) for n in sec.items[1:])
         for node in sec.items[1:]:
-            if isinstance(node, _List) and node.head == "total-cost" and len(node.items) == 1:
+            if isinstance(node, List) and node.head == "total-cost" and len(node.items) == 1:
                 self.costs = True
                 continue
-            if isinstance(node, _Sym) and node.kind == "operator" and node.text == "-":
+            if isinstance(node, Sym) and node.kind == "operator" and node.text == "-":
                 continue
-            if isinstance(node, _Sym) and node.text == "number":
+            if isinstance(node, Sym) and node.text == "number":
                 continue
             if (
                 costs
-                and isinstance(node, _List)
+                and isinstance(node, List)
                 and node.items
-                and isinstance(node.items[0], _Sym)
+                and isinstance(node.items[0], Sym)
                 and node.items[0].kind == "name"
                 and node.head not in self.cost_functions
             ):
-                params = self.parameters(node.items[1:])
+                params = self._parameters(node.items[1:])
                 assert node.head is not None
                 self.cost_functions[node.head] = params
                 continue
-            raise self.fail(node.loc, _unsupported(":numeric-fluents"))
+            raise self._fail(node.loc, _unsupported(":numeric-fluents"))
 
-    def action(self, sec: _List) -> None:
+    def _action(self, sec: List) -> None:
         items = sec.items
-        if len(items) < 2 or not isinstance(items[1], _Sym) or items[1].kind != "name":
-            raise self.fail(sec.loc, "expected `(:action NAME :parameters (…) …)`")
+        if len(items) < 2 or not isinstance(items[1], Sym) or items[1].kind != "name":
+            raise self._fail(sec.loc, "expected `(:action NAME :parameters (…) …)`")
         name = items[1]
         if any(a.name == name.text for a in self.actions):
-            raise self.fail(name.loc, f"action '{name.text}' is declared twice")
-        fields: dict[str, _Node] = {}
+            raise self._fail(name.loc, f"action '{name.text}' is declared twice")
+        fields: dict[str, Node] = {}
         i = 2
         while i < len(items):
             key = items[i]
-            if not isinstance(key, _Sym) or key.kind != "keyword":
-                raise self.fail(
+            if not isinstance(key, Sym) or key.kind != "keyword":
+                raise self._fail(
                     key.loc,
                     f"expected `:parameters`, `:precondition` or `:effect`, found {_describe(key)}",
                 )
             if key.text not in (":parameters", ":precondition", ":effect"):
-                raise self.fail(key.loc, f"unknown action field '{key.text}'")
+                raise self._fail(key.loc, f"unknown action field '{key.text}'")
             if key.text in fields:
-                raise self.fail(key.loc, f"`{key.text}` is given twice")
+                raise self._fail(key.loc, f"`{key.text}` is given twice")
             if i + 1 >= len(items):
-                raise self.fail(key.loc, f"expected a value after `{key.text}`")
+                raise self._fail(key.loc, f"expected a value after `{key.text}`")
             fields[key.text] = items[i + 1]
             i += 2
         params: list[tuple[str, str]] = []
         if ":parameters" in fields:
             plist = fields[":parameters"]
-            if not isinstance(plist, _List):
-                raise self.fail(plist.loc, "expected `(?x - type …)` after `:parameters`")
+            if not isinstance(plist, List):
+                raise self._fail(plist.loc, "expected `(?x - type …)` after `:parameters`")
             names: set[str] = set()
-            for sym, type_name, typed, tloc in self.typed_list(plist.items, "variable"):
+            for sym, type_name, typed, tloc in self._typed_list(plist.items, "variable"):
                 if not typed:
                     self.object_used = True
-                self.check_type(tloc, type_name)
+                self._check_type(tloc, type_name)
                 if sym.text in names:
-                    raise self.fail(sym.loc, f"parameter '{sym.text}' appears twice")
+                    raise self._fail(sym.loc, f"parameter '{sym.text}' appears twice")
                 names.add(sym.text)
                 params.append((sym.text[1:], type_name))
-        act = _PAction(name.text, name.loc, params)
+        act = PAction(name.text, name.loc, params)
         scope = dict(params)
         if ":precondition" in fields:
-            self.condition(fields[":precondition"], scope, act.pre, act.eqs, None)
+            self._condition(fields[":precondition"], scope, act.pre, act.eqs, None)
         if ":effect" in fields:
-            self.effect(fields[":effect"], scope, act)
+            self._effect(fields[":effect"], scope, act)
         self.actions.append(act)
 
     # -- conditions and effects ------------------------------------------------------------
-    def term(self, node: _Node, scope: dict[str, str] | None) -> tuple[str, bool]:
-        if isinstance(node, _List):
-            raise self.fail(node.loc, _unsupported(":numeric-fluents") + " (a function term)")
+    def _term(self, node: Node, scope: dict[str, str] | None) -> tuple[str, bool]:
+        if isinstance(node, List):
+            raise self._fail(node.loc, _unsupported(":numeric-fluents") + " (a function term)")
         if node.kind == "variable":
             if scope is None or node.text[1:] not in scope:
                 where = (
@@ -458,233 +465,238 @@ class _Reader:
                     if scope is not None
                     else ("cannot appear in a problem (no quantifiers)")
                 )
-                raise self.fail(node.loc, f"variable '{node.text}' {where}")
+                raise self._fail(node.loc, f"variable '{node.text}' {where}")
             return node.text[1:], True
         if node.kind == "number":
-            raise self.fail(node.loc, _unsupported(":numeric-fluents") + " (a number)")
+            raise self._fail(node.loc, _unsupported(":numeric-fluents") + " (a number)")
         if node.kind != "name":
-            raise self.fail(node.loc, f"expected an object or a ?variable, found {_describe(node)}")
+            raise self._fail(
+                node.loc, f"expected an object or a ?variable, found {_describe(node)}"
+            )
         if node.text not in self.objects or (
             scope is not None and node.text not in self.constant_names
         ):
             what = "constant" if scope is not None else "object"
             known = self.constant_names if scope is not None else self.objects
-            raise self.fail(node.loc, f"unknown {what} '{node.text}'{suggest(node.text, known)}")
+            raise self._fail(node.loc, f"unknown {what} '{node.text}'{suggest(node.text, known)}")
         return node.text, False
 
-    def arguments(
-        self, node: _List, what: str, arity: int, scope: dict[str, str] | None
+    def _arguments(
+        self, node: List, what: str, arity: int, scope: dict[str, str] | None
     ) -> list[tuple[str, bool]]:
         """The terms after ``node``'s head, as many as ``what`` (a predicate or a function) takes."""
-        args = [self.term(n, scope) for n in node.items[1:]]
+        args = [self._term(n, scope) for n in node.items[1:]]
         if len(args) != arity:
-            raise self.fail(
+            raise self._fail(
                 node.loc, f"{what} takes {plural(arity, 'argument')}, given {len(args)}"
             )
         return args
 
-    def atom(self, node: _List, scope: dict[str, str] | None) -> _PAtom:
+    def _atom(self, node: List, scope: dict[str, str] | None) -> PAtom:
         head = node.items[0]
-        assert isinstance(head, _Sym)
+        assert isinstance(head, Sym)
         if head.kind != "name":
-            raise self.fail(head.loc, f"expected a predicate name, found {_describe(head)}")
+            raise self._fail(head.loc, f"expected a predicate name, found {_describe(head)}")
         if head.text in self.broken:
             raise _Fail()  # its declaration is reported already
         if head.text not in self.predicates:
-            raise self.fail(
+            raise self._fail(
                 head.loc, f"unknown predicate '{head.text}'{suggest(head.text, self.predicates)}"
             )
         params = self.predicates[head.text]
-        args = self.arguments(node, f"predicate '{head.text}'", len(params), scope)
+        args = self._arguments(node, f"predicate '{head.text}'", len(params), scope)
         for k, ((term, is_var), (_, want), arg) in enumerate(
             zip(args, params, node.items[1:], strict=True), 1
         ):
             have = (scope or {}).get(term, "object") if is_var else self.objects[term]
-            fits = self.is_subtype(have, want) if is_var else self.has_object(term, want)
+            fits = self._is_subtype(have, want) if is_var else self.has_object(term, want)
             if not fits:
                 what = f"?{term}" if is_var else f"'{term}'"
-                raise self.fail(
+                raise self._fail(
                     arg.loc,
                     f"argument {k} of '{head.text}' must be of type {_type_text(want)}, "
                     f"but {what} has type {_type_text(have)}",
                 )
-        return _PAtom(head.text, args, node.loc)
+        return PAtom(head.text, args, node.loc)
 
-    def condition(
+    def _condition(
         self,
-        node: _Node,
+        node: Node,
         scope: dict[str, str] | None,
-        lits: list[tuple[_PAtom, bool]],
+        lits: list[tuple[PAtom, bool]],
         eqs: list[Any],
         goal: bool | None,
     ) -> None:
-        if isinstance(node, _Sym):
-            raise self.fail(
+        if isinstance(node, Sym):
+            raise self._fail(
                 node.loc, f"expected a condition in parentheses, found {_describe(node)}"
             )
         if not node.items:
             return  # `()`: the empty conjunction
         head = node.head
         if head is None:
-            raise self.fail(node.items[0].loc, "expected a predicate, `and` or `not`")
+            raise self._fail(node.items[0].loc, "expected a predicate, `and` or `not`")
         if head == "and":
             for item in node.items[1:]:
-                self.condition(item, scope, lits, eqs, goal)
+                self._condition(item, scope, lits, eqs, goal)
             return
         if head == "not":
             if len(node.items) != 2:
-                raise self.fail(node.loc, "`not` takes one condition")
+                raise self._fail(node.loc, "`not` takes one condition")
             inner = node.items[1]
-            if isinstance(inner, _List) and inner.items and inner.head == "=":
-                self.equality(inner, scope, eqs, False, goal)
+            if isinstance(inner, List) and inner.items and inner.head == "=":
+                self._equality(inner, scope, eqs, False, goal)
                 return
             if (
-                isinstance(inner, _List)
+                isinstance(inner, List)
                 and inner.head is not None
                 and inner.head not in _CONNECTIVES
-                and isinstance(inner.items[0], _Sym)
+                and isinstance(inner.items[0], Sym)
                 and inner.items[0].kind == "name"
             ):
-                lits.append((self.atom(inner, scope), False))
+                lits.append((self._atom(inner, scope), False))
                 return
-            if isinstance(inner, _List) and inner.head in _CONNECTIVES:
-                raise self.fail(
+            if isinstance(inner, List) and inner.head in _CONNECTIVES:
+                raise self._fail(
                     inner.loc,
                     _unsupported(":disjunctive-preconditions") + " (`not` of a compound condition)",
                 )
-            raise self.fail(inner.loc, "expected an atom after `not`")
+            raise self._fail(inner.loc, "expected an atom after `not`")
         if head == "=":
-            self.equality(node, scope, eqs, True, goal)
+            self._equality(node, scope, eqs, True, goal)
             return
         feature = _CONDITION_FEATURES.get(head)
         if feature is not None:
-            raise self.fail(node.items[0].loc, _unsupported(feature))
-        lits.append((self.atom(node, scope), True))
+            raise self._fail(node.items[0].loc, _unsupported(feature))
+        lits.append((self._atom(node, scope), True))
 
-    def equality(
+    def _equality(
         self,
-        node: _List,
+        node: List,
         scope: dict[str, str] | None,
         eqs: list[Any],
         positive: bool,
         goal: bool | None,
     ) -> None:
         if len(node.items) != 3:
-            raise self.fail(node.loc, "`=` compares two terms")
-        left, right = self.term(node.items[1], scope), self.term(node.items[2], scope)
+            raise self._fail(node.loc, "`=` compares two terms")
+        left, right = self._term(node.items[1], scope), self._term(node.items[2], scope)
         if goal is None:
             eqs.append((positive, left, right))
         else:
             eqs.append((positive, left, right, node.loc))
 
-    def effect(self, node: _Node, scope: dict[str, str], act: _PAction) -> None:
-        if isinstance(node, _Sym):
-            raise self.fail(node.loc, f"expected an effect in parentheses, found {_describe(node)}")
+    def _effect(self, node: Node, scope: dict[str, str], act: PAction) -> None:
+        if isinstance(node, Sym):
+            raise self._fail(
+                node.loc, f"expected an effect in parentheses, found {_describe(node)}"
+            )
         if not node.items:
             return
         head = node.head
         if head is None:
-            raise self.fail(node.items[0].loc, "expected a predicate, `and` or `not`")
+            raise self._fail(node.items[0].loc, "expected a predicate, `and` or `not`")
         if head == "and":
             for item in node.items[1:]:
-                self.effect(item, scope, act)
+                self._effect(item, scope, act)
             return
         if head == "not":
             inner = node.items[1] if len(node.items) == 2 else None
-            if not isinstance(inner, _List) or inner.head in (None, *_CONNECTIVES, "="):
-                raise self.fail(node.loc, "expected `(not (PREDICATE …))` in an effect")
-            act.dels.append(self.atom(inner, scope))
+            if not isinstance(inner, List) or inner.head in (None, *_CONNECTIVES, "="):
+                raise self._fail(node.loc, "expected `(not (PREDICATE …))` in an effect")
+            act.dels.append(self._atom(inner, scope))
             return
         if head in ("when", "forall"):
-            raise self.fail(node.items[0].loc, _unsupported(":conditional-effects"))
+            raise self._fail(node.items[0].loc, _unsupported(":conditional-effects"))
         if head == "increase" and self.costs and _is_total_cost(node):
             amount = node.items[2]
-            if isinstance(amount, _List):
+            if isinstance(amount, List):
                 if amount.head in self.cost_functions:
                     params = self.cost_functions[amount.head]
-                    args = self.arguments(amount, f"function '{amount.head}'", len(params), scope)
+                    args = self._arguments(amount, f"function '{amount.head}'", len(params), scope)
                     act.cost_terms.append((amount.head, args, amount.loc))
                     return
                 first = amount.items[0] if amount.items else None
-                if isinstance(first, _Sym) and first.kind == "name":
-                    raise self.fail(
+                if isinstance(first, Sym) and first.kind == "name":
+                    raise self._fail(
                         first.loc,
                         f"unknown function '{first.text}'{suggest(first.text, self.cost_functions)}",
                     )
-                raise self.fail(amount.loc, _unsupported(":numeric-fluents") + " (arithmetic)")
+                raise self._fail(amount.loc, _unsupported(":numeric-fluents") + " (arithmetic)")
             if amount.kind != "number" or not re.fullmatch(r"[0-9]+", amount.text):
-                raise self.fail(
+                raise self._fail(
                     amount.loc,
                     f"an action cost must be a non-negative integer, found {_describe(amount)}",
                 )
             act.cost += int(amount.text)
             return
         if head in ("increase", "decrease", "assign", "scale-up", "scale-down"):
-            raise self.fail(node.items[0].loc, _unsupported(":numeric-fluents"))
+            raise self._fail(node.items[0].loc, _unsupported(":numeric-fluents"))
         if head in _CONNECTIVES or head == "=":
-            raise self.fail(node.items[0].loc, f"`{head}` cannot be an effect")
-        act.adds.append(self.atom(node, scope))
+            raise self._fail(node.items[0].loc, f"`{head}` cannot be an effect")
+        act.adds.append(self._atom(node, scope))
 
     # -- the problem ---------------------------------------------------------------------
     def read_problem(self, unit: Unit) -> None:
+        """Read the problem file (after the domain); errors go to :attr:`diags`."""
         self.unit = unit
         try:
-            name, sections, _ = self.define(_parse_or_record(self, unit), "problem")
+            name, sections, _ = self._define(_parse_or_record(self, unit), "problem")
         except _Fail:
             return
         self.problem_name = name.text
         order = (":domain", ":requirements", ":objects", ":init", ":goal")
-        seen = self.read_sections(sections, order, self.problem_section, unique=None)
+        seen = self._read_sections(sections, order, self._problem_section, unique=None)
         if ":goal" not in seen and not self.diags:
             self.error(
-                _Loc(name.loc.line, name.loc.column, name.loc.end_line, name.loc.end_column),
+                Loc(name.loc.line, name.loc.column, name.loc.end_line, name.loc.end_column),
                 "the problem has no `(:goal …)`",
             )
 
-    def problem_section(self, key: str, sec: _List) -> None:
+    def _problem_section(self, key: str, sec: List) -> None:
         items = sec.items
         if key == ":domain":
-            if len(items) != 2 or not isinstance(items[1], _Sym):
-                raise self.fail(sec.loc, "expected `(:domain NAME)`")
+            if len(items) != 2 or not isinstance(items[1], Sym):
+                raise self._fail(sec.loc, "expected `(:domain NAME)`")
             if self.domain_name and items[1].text != self.domain_name:
-                raise self.fail(
+                raise self._fail(
                     items[1].loc,
                     f"the problem is for domain '{items[1].text}', "
                     f"but the domain file declares '{self.domain_name}'",
                 )
         elif key == ":requirements":
-            self.requirements(sec)
+            self._requirements(sec)
         elif key == ":objects":
-            self.declare_objects(items[1:], constants=False)
+            self._declare_objects(items[1:], constants=False)
         elif key == ":init":
             for node in items[1:]:
                 try:
-                    self.init_atom(node)
+                    self._init_atom(node)
                 except _Fail:
                     continue
         elif key == ":goal":
             if len(items) != 2:
-                raise self.fail(sec.loc, "expected one condition in `(:goal …)`")
-            self.condition(items[1], None, self.goal, self.goal_eqs, True)
+                raise self._fail(sec.loc, "expected one condition in `(:goal …)`")
+            self._condition(items[1], None, self.goal, self.goal_eqs, True)
         elif key == ":metric":
             if (
                 self.costs
                 and len(items) == 3
-                and isinstance(items[1], _Sym)
+                and isinstance(items[1], Sym)
                 and items[1].text == "minimize"
                 and _is_cost_term(items[2])
             ):
                 self.metric = True
                 return
-            raise self.fail(items[0].loc, _unsupported(":numeric-fluents") + " (a metric)")
+            raise self._fail(items[0].loc, _unsupported(":numeric-fluents") + " (a metric)")
         elif key == ":constraints":
-            raise self.fail(items[0].loc, _unsupported(":constraints"))
+            raise self._fail(items[0].loc, _unsupported(":constraints"))
         else:
-            raise self.fail(items[0].loc, f"unknown problem section '{key}'")
+            raise self._fail(items[0].loc, f"unknown problem section '{key}'")
 
-    def init_atom(self, node: _Node) -> None:
-        if not isinstance(node, _List) or node.head is None:
-            raise self.fail(
+    def _init_atom(self, node: Node) -> None:
+        if not isinstance(node, List) or node.head is None:
+            raise self._fail(
                 node.loc, f"expected an atom such as `(on a b)`, found {_describe(node)}"
             )
         head = node.head
@@ -692,36 +704,36 @@ class _Reader:
             if self.costs and len(node.items) == 3 and _is_cost_term(node.items[1]):
                 return
             fn = node.items[1] if len(node.items) == 3 else None
-            if isinstance(fn, _List) and fn.head in self.cost_functions:
+            if isinstance(fn, List) and fn.head in self.cost_functions:
                 value = node.items[2]
                 if (
-                    not isinstance(value, _Sym)
+                    not isinstance(value, Sym)
                     or value.kind != "number"
                     or not re.fullmatch(r"[0-9]+", value.text)
                 ):
-                    raise self.fail(
+                    raise self._fail(
                         value.loc,
                         f"an action cost must be a non-negative integer, found {_describe(value)}",
                     )
                 assert fn.head is not None
                 arity = len(self.cost_functions[fn.head])
-                terms = self.arguments(fn, f"function '{fn.head}'", arity, None)
+                terms = self._arguments(fn, f"function '{fn.head}'", arity, None)
                 args = tuple(term for term, _ in terms)
                 self.function_values[(fn.head, args)] = int(value.text)
                 return
-            raise self.fail(node.items[0].loc, _unsupported(":numeric-fluents"))
+            raise self._fail(node.items[0].loc, _unsupported(":numeric-fluents"))
         if head == "at" and "at" not in self.predicates:
-            raise self.fail(node.items[0].loc, _unsupported(":timed-initial-literals"))
+            raise self._fail(node.items[0].loc, _unsupported(":timed-initial-literals"))
         if head == "not":
             inner = node.items[1] if len(node.items) == 2 else None
-            if not isinstance(inner, _List) or inner.head is None:
-                raise self.fail(node.loc, "expected `(not (PREDICATE …))`")
-            patom = self.atom(inner, None)
+            if not isinstance(inner, List) or inner.head is None:
+                raise self._fail(node.loc, "expected `(not (PREDICATE …))`")
+            patom = self._atom(inner, None)
             self.init_negative.append((Atom(patom.pred, tuple(a for a, _ in patom.args)), node.loc))
             return
         if head in _CONNECTIVES:
-            raise self.fail(node.items[0].loc, "the initial state lists atoms, not conditions")
-        patom = self.atom(node, None)
+            raise self._fail(node.items[0].loc, "the initial state lists atoms, not conditions")
+        patom = self._atom(node, None)
         self.init.append(Atom(patom.pred, tuple(a for a, _ in patom.args)))
 
 
@@ -745,24 +757,24 @@ def _type_text(t: str) -> str:
     return f"(either {' '.join(t.split('|'))})" if "|" in t else t
 
 
-def _is_cost_term(node: _Node) -> bool:
-    return isinstance(node, _List) and node.head == "total-cost" and len(node.items) == 1
+def _is_cost_term(node: Node) -> bool:
+    return isinstance(node, List) and node.head == "total-cost" and len(node.items) == 1
 
 
-def _is_total_cost(node: _List) -> bool:
+def _is_total_cost(node: List) -> bool:
     return len(node.items) == 3 and _is_cost_term(node.items[1])
 
 
-def _parse_or_record(reader: _Reader, unit: Unit) -> list[_Node]:
+def _parse_or_record(reader: Reader, unit: Unit) -> list[Node]:
     try:
-        return _parse(unit)
+        return parse(unit)
     except SourceError as exc:
         reader.diags.extend(exc.diagnostics)
         raise _Fail() from None
 
 
-def _describe(node: _Node) -> str:
-    if isinstance(node, _List):
+def _describe(node: Node) -> str:
+    if isinstance(node, List):
         return f"`({node.head} …)`" if node.head else "a list"
     return {
         "name": f"name '{node.text}'",

@@ -1,4 +1,4 @@
-"""PDDL text → s-expressions: tokens (:class:`_Sym`) in lists (:class:`_List`), each with its
+"""PDDL text → s-expressions: tokens (:class:`Sym`) in lists (:class:`List`), each with its
 place in the file.
 
 :func:`_read` scans with one regex and a stack of open lists; :func:`_parse_with_lark`
@@ -22,7 +22,7 @@ from rltops.errors import Diagnostic, SourceError
 from rltops.lang.diagnose import Unit
 
 
-class _Loc:
+class Loc:
     """Where a token or list is: lines and columns from 1, ``end_column`` exclusive (a plain
     class: one is made per token, faster than a named tuple)."""
 
@@ -33,26 +33,30 @@ class _Loc:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class _Sym:
+class Sym:
     """A token: ``kind`` is name, variable, keyword, number or operator; ``text`` lowercased."""
 
     text: str
     kind: str
-    loc: _Loc
+    loc: Loc
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class _List:
-    items: tuple[_Node, ...]
-    loc: _Loc  # from `(` to `)`
+class List:
+    """A parenthesised list of nodes (public, as :class:`Sym` and :class:`Loc`: the reader walks them)."""
+
+    items: tuple[Node, ...]
+    loc: Loc  # from `(` to `)`
 
     @property
     def head(self) -> str | None:
+        """The text of the first item when it is a token (the list's keyword), else None."""
         first = self.items[0] if self.items else None
-        return first.text if isinstance(first, _Sym) else None
+        return first.text if isinstance(first, Sym) else None
 
 
-_Node = _Sym | _List
+Node = Sym | List
+"""A token or a list: what :func:`parse` gives and the reader walks."""
 
 _KINDS = {
     "NAME": "name",
@@ -63,29 +67,29 @@ _KINDS = {
 }
 
 
-def _tok_loc(tok: Token) -> _Loc:
-    return _Loc(
+def _tok_loc(tok: Token) -> Loc:
+    return Loc(
         int(tok.line or 1), int(tok.column or 1), int(tok.end_line or 1), int(tok.end_column or 1)
     )
 
 
 class _ToNodes(Transformer[Token, Any]):
-    def start(self, children: list[Any]) -> list[_Node]:
+    def start(self, children: list[Any]) -> list[Node]:
         return [_node(c) for c in children]
 
-    def list(self, children: list[Any]) -> _List:
+    def list(self, children: list[Any]) -> List:
         open_, close = children[0], children[-1]
         items = tuple(_node(c) for c in children[1:-1])
         loc = _tok_loc(open_)
         end = _tok_loc(close)
-        return _List(items, _Loc(loc.line, loc.column, end.end_line, end.end_column))
+        return List(items, Loc(loc.line, loc.column, end.end_line, end.end_column))
 
 
-def _node(c: Any) -> _Node:
-    if isinstance(c, _List):
+def _node(c: Any) -> Node:
+    if isinstance(c, List):
         return c
     assert isinstance(c, Token)
-    return _Sym(str(c.value).lower(), _KINDS[c.type], _tok_loc(c))
+    return Sym(str(c.value).lower(), _KINDS[c.type], _tok_loc(c))
 
 
 @cache
@@ -94,16 +98,17 @@ def _parser() -> Lark:
     return Lark(grammar, parser="lalr", lexer="basic", transformer=_ToNodes())
 
 
-def _parse(unit: Unit) -> list[_Node]:
-    """The file's s-expressions, by :func:`_read` (Lark's parser of ``pddl.lark`` gives the
-    same trees, a test checks; building it costs more than reading a task)."""
+def parse(unit: Unit) -> list[Node]:
+    """The file's s-expressions (public: the reader's entry point), by :func:`_read` (Lark's
+    parser of ``pddl.lark`` gives the same trees, a test checks; building it costs more than
+    reading a task)."""
     return _read(unit)
 
 
-def _parse_with_lark(unit: Unit) -> list[_Node]:
+def _parse_with_lark(unit: Unit) -> list[Node]:
     """The file's s-expressions by Lark's LALR parser of ``pddl.lark`` (the reference)."""
     try:
-        nodes: list[_Node] = _parser().parse(unit.text)  # type: ignore[assignment]
+        nodes: list[Node] = _parser().parse(unit.text)  # type: ignore[assignment]
     except UnexpectedInput as err:
         raise SourceError([_syntax_diag(unit, err)]) from None
     return nodes
@@ -120,13 +125,13 @@ _TOKEN = re.compile(
 _TRAILING = re.compile(r"(?:\s+|;[^\n]*+)*+\Z")
 
 
-def _read(unit: Unit) -> list[_Node]:
+def _read(unit: Unit) -> list[Node]:
     """The s-expressions of ``pddl.lark`` read with one regex and a stack of open lists."""
     text = unit.text
     match = _TOKEN.match
     pos, line, line_start, end = 0, 1, 0, len(text)
-    stack: list[tuple[_Loc, list[_Node]]] = []
-    top: list[_Node] = []
+    stack: list[tuple[Loc, list[Node]]] = []
+    top: list[Node] = []
     items = top
     while pos < end:
         m = match(text, pos)
@@ -148,7 +153,7 @@ def _read(unit: Unit) -> list[_Node]:
             line_start = text.rfind("\n", pos, start) + 1
         col = start - line_start + 1
         value = m.group(kind)
-        loc = _Loc(line, col, line, col + len(value))
+        loc = Loc(line, col, line, col + len(value))
         pos = m.end()
         if kind == "open":
             stack.append((loc, items))
@@ -157,11 +162,11 @@ def _read(unit: Unit) -> list[_Node]:
             if not stack:
                 raise SourceError([unit.diag(loc, _STRAY_CLOSE)])
             opened, outer = stack.pop()
-            node = _List(tuple(items), _Loc(opened.line, opened.column, line, loc.end_column))
+            node = List(tuple(items), Loc(opened.line, opened.column, line, loc.end_column))
             items = outer
             items.append(node)
         else:
-            items.append(_Sym(value.lower(), kind, loc))
+            items.append(Sym(value.lower(), kind, loc))
     if stack:
         raise SourceError([_unclosed(unit)])
     return top
@@ -174,7 +179,7 @@ _STRAY_CLOSE = "unexpected `)`: it closes no `(`"
 def _bad_character(unit: Unit, line: int, col: int, char: str) -> Diagnostic:
     """The error at a character no token starts with."""
     return unit.diag(
-        _Loc(line, col, line, col + 1),
+        Loc(line, col, line, col + 1),
         f"unexpected character {char!r} (PDDL is made of names, ?variables, "
         ":keywords, numbers and parentheses)",
     )
@@ -184,7 +189,7 @@ def _unclosed(unit: Unit) -> Diagnostic:
     """The error of a file that ends inside a list, at the ``(`` most likely left open."""
     line, col = _unclosed_paren(unit.text)
     return unit.diag(
-        _Loc(line, col, line, col + 1),
+        Loc(line, col, line, col + 1),
         "unexpected end of file: this `(` is never closed (a `)` is missing)",
     )
 

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field, replace
 from rltops.errors import SourceError, UsageError
 from rltops.lang.diagnose import Unit
 from rltops.lang.pddl.names import pddl_name, tops_name
-from rltops.lang.pddl.reader import _Reader
-from rltops.lang.pddl.translate import _translate
+from rltops.lang.pddl.reader import Reader
+from rltops.lang.pddl.translate import translate
 from rltops.lang.source import read_source
 from rltops.model import Atom, Domain, Predicate, Top
 from rltops.strips.grounding import (
@@ -89,7 +89,7 @@ def loads_pddl(
 ) -> PddlTask:
     """:func:`load_pddl` on texts; the names stand for the paths in diagnostics."""
     start = time.perf_counter()
-    reader = _Reader()
+    reader = Reader()
     reader.read_domain(Unit(domain_name, domain_text))
     if reader.diags:
         raise SourceError(reader.diags)
@@ -97,7 +97,7 @@ def loads_pddl(
     reader.read_problem(problem)
     if reader.diags:
         raise SourceError(reader.diags)
-    domain, initial = _translate(reader, problem, domain_name)
+    domain, initial = translate(reader, problem, domain_name)
     parsed = time.perf_counter()
     try:
         grounding = ground_reachable(
@@ -160,7 +160,7 @@ def functional_dependencies(domain: Domain, initial: frozenset[Atom]) -> Domain:
     return replace(domain, predicates=tuple(preds))
 
 
-def _function_costs(reader: _Reader, tops: tuple[Top, ...]) -> tuple[Top, ...]:
+def _function_costs(reader: Reader, tops: tuple[Top, ...]) -> tuple[Top, ...]:
     """Each ground TOP's cost with its cost functions' values added; a grounding whose
     function has no value in ``:init`` is left out (PDDL: an undefined value makes the
     action inapplicable)."""

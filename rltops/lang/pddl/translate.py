@@ -1,4 +1,4 @@
-"""The parts a :class:`~rltops.lang.pddl.reader._Reader` read → a lifted
+"""The parts a :class:`~rltops.lang.pddl.reader.Reader` read → a lifted
 :class:`~rltops.model.Domain` (types with their subtypes' objects, ``static`` and ``exclusive``
 predicates, TOP schemas, the goal and ``init``) and the initial state."""
 
@@ -11,7 +11,7 @@ from collections.abc import Callable
 from rltops.errors import SourceError
 from rltops.lang.diagnose import Unit
 from rltops.lang.pddl.names import tops_name
-from rltops.lang.pddl.reader import _PAction, _PAtom, _Reader
+from rltops.lang.pddl.reader import PAction, PAtom, Reader
 from rltops.model import (
     Atom,
     Constraint,
@@ -26,8 +26,9 @@ from rltops.model import (
 )
 
 
-def _translate(reader: _Reader, problem: Unit, domain_path: str) -> tuple[Domain, frozenset[Atom]]:
-    """The parts read → a Domain (no ground TOPs yet) and the initial state."""
+def translate(reader: Reader, problem: Unit, domain_path: str) -> tuple[Domain, frozenset[Atom]]:
+    """The parts read → a Domain (no ground TOPs yet) and the initial state (public: the
+    step :mod:`.task` takes after reading)."""
     # objects in declaration order: the domain's constants, then the problem's objects
     order = list(reader.objects)
     types: list[TypeDef] = []
@@ -109,7 +110,7 @@ def _translate(reader: _Reader, problem: Unit, domain_path: str) -> tuple[Domain
     return domain, frozenset(initial)
 
 
-def _exclusive_predicates(reader: _Reader, actions: list[_PAction], order: list[str]) -> set[str]:
+def _exclusive_predicates(reader: Reader, actions: list[PAction], order: list[str]) -> set[str]:
     """Predicates the PDDL keeps to at most one atom the way ``rltops export`` writes them.
 
     A predicate is read as ``exclusive`` when the initial state holds at most
@@ -151,7 +152,7 @@ def _exclusive_predicates(reader: _Reader, actions: list[_PAction], order: list[
     return out
 
 
-def _same(a: _PAtom, b: _PAtom) -> bool:
+def _same(a: PAtom, b: PAtom) -> bool:
     return a.pred == b.pred and a.args == b.args
 
 
@@ -160,7 +161,7 @@ def _type_name(t: str) -> str:
     return "object" if t == "object" else tops_name(t)
 
 
-def _type_namer(reader: _Reader, unions: list[str]) -> Callable[[str], str]:
+def _type_namer(reader: Reader, unions: list[str]) -> Callable[[str], str]:
     """The ``.tops`` type name of a PDDL type or union: ``a|b`` is ``either-a-b`` (with a
     ``-`` more while that is taken by a declared type or another union)."""
     taken = {_type_name(t) for t in reader.parents} | {"object"}
@@ -178,7 +179,7 @@ def _type_namer(reader: _Reader, unions: list[str]) -> Callable[[str], str]:
     return type_name
 
 
-def _depth(reader: _Reader, t: str) -> int:
+def _depth(reader: Reader, t: str) -> int:
     """1 for a type directly below ``object``, one more per level (the longest way up)."""
     best = 1
     todo: list[tuple[str, int, frozenset[str]]] = [(t, 1, frozenset({t}))]
@@ -191,13 +192,13 @@ def _depth(reader: _Reader, t: str) -> int:
     return best
 
 
-def _lit(atom: _PAtom, positive: bool, rename: dict[str, str]) -> Literal:
+def _lit(atom: PAtom, positive: bool, rename: dict[str, str]) -> Literal:
     args = tuple(rename[t] if is_var else tops_name(t) for t, is_var in atom.args)
     return Literal(Atom(tops_name(atom.pred), args), positive)
 
 
 def _schema(
-    act: _PAction, type_name: Callable[[str], str] = _type_name, metric: bool = False
+    act: PAction, type_name: Callable[[str], str] = _type_name, metric: bool = False
 ) -> TopSchema | None:
     """The action as a TOP schema; None when it can do nothing."""
     used = {
@@ -246,7 +247,7 @@ def _schema(
     )
 
 
-def _goal(reader: _Reader, static: set[str], facts: set[Atom]) -> tuple[Literal, ...] | None:
+def _goal(reader: Reader, static: set[str], facts: set[Atom]) -> tuple[Literal, ...] | None:
     lits: list[Literal] = []
     seen: set[Literal] = set()  # beside the list: a 3,000-atom goal stays linear
     ok = True

@@ -1,0 +1,357 @@
+"""The one settings table: every learning and study setting, declared once.
+
+Each :class:`Setting` says its name, kind, default, allowed range, help text and whether it
+enters the resume fingerprint.  Everything else is generated from :data:`SETTINGS`:
+:class:`~rltops.exec.ExecutorConfig`'s defaults and checks, ``rltops learn``'s flags, the keys
+an experiment file takes (at its top, in a configuration or in a phase), the axes a sweep may
+vary and the definition a results folder's fingerprint hashes.  One validator
+(:meth:`Setting.check`) gives every mistake one style: ``beta must be a number in (0, 1], got 1.5``,
+which the readers prefix with the file and line.
+
+Adding a setting is one entry here plus the field in ``ExecutorConfig`` (a test checks that
+the two agree): docs/settings.md, "Adding a setting".
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from rltops.errors import UsageError
+
+__all__ = [
+    "DEFAULT_STEP_CAP",
+    "LEARNING",
+    "MAX_STEP_CAP",
+    "SETTINGS",
+    "STUDY",
+    "Engine",
+    "Fingerprint",
+    "LearnerName",
+    "MonolithicReward",
+    "ParamValue",
+    "Reselect",
+    "Setting",
+    "SettingError",
+    "Starts",
+    "TreeMode",
+    "default",
+    "setting",
+]
+
+ParamValue = float | bool
+"""A learner parameter's value (``--param KEY=VALUE``, ``params.KEY`` in files)."""
+
+DEFAULT_STEP_CAP = 20_000
+"""Primitive steps after which a trial is cut off and reported as capped."""
+
+MAX_STEP_CAP = 2**31 - 1
+"""The largest step cap: the trial loop counts steps in 32 bits."""
+
+PAPER_BETA = 0.1
+"""The paper's learning rate β (section 5.1); :data:`rltops.learning.DEFAULT_BETA` is the same
+number for the learners' own API (a test checks that they agree)."""
+PAPER_GAMMA = 0.9
+"""The paper's discount γ (section 5.1)."""
+PAPER_EPSILON = 0.1
+"""The paper's ε-greedy exploration (section 4)."""
+
+
+class Engine(enum.StrEnum):
+    """Which engine runs the trial loop: both run the same algorithm, bit for bit."""
+
+    AUTO = "auto"
+    """Compiled where the world offers a transition table and numba is installed; else Python."""
+    PYTHON = "python"
+    """The loop interpreted by CPython: any environment."""
+    COMPILED = "compiled"
+    """The loop compiled by numba: tabular environments only."""
+
+
+class LearnerName(enum.StrEnum):
+    """The learners ``--learner`` offers (:data:`rltops.learning.LEARNERS`)."""
+
+    C_TRACE = "c-trace"
+    Q = "q"
+    Q_LAMBDA = "q-lambda"
+    SARSA_LAMBDA = "sarsa-lambda"
+
+
+class Reselect(enum.StrEnum):
+    """When the plan executor re-reads the tree."""
+
+    EVERY_STEP = "every_step"
+    """Every primitive step, as the paper's TR execution does."""
+    ON_TERMINATION = "on_termination"
+    """Only when the running TOP succeeds or fails."""
+
+
+class TreeMode(enum.StrEnum):
+    """How the TR-tree grows."""
+
+    LAZY = "lazy"
+    """Only as far as the states met need (the paper's planner)."""
+    UNIVERSAL = "universal"
+    """Every node up front."""
+
+
+class MonolithicReward(enum.StrEnum):
+    """What the monolithic baseline is rewarded with."""
+
+    GOAL = "goal"
+    """+1 on reaching the goal, 0 elsewhere: the paper's baseline (section 5)."""
+    STEP_COST = "step-cost"
+    """−1 on every step until the goal: Sutton & Barto's Mountain Car (continuous worlds)."""
+
+
+class Starts(enum.StrEnum):
+    """Where trials start."""
+
+    OUTSIDE_GOAL = "outside_goal"
+    """Uniformly over the states where the goal does not hold (every trial has work to do)."""
+    ANYWHERE = "anywhere"
+    """Uniformly over every state, the paper's "random location in the world": a start where the
+    goal already holds is a trial of 0 steps."""
+
+
+class SettingError(UsageError):
+    """A setting's value outside its kind or range: one line, ``NAME must be …, got …``."""
+
+
+class Fingerprint(enum.StrEnum):
+    """Whether a setting enters the definition a results folder's fingerprint hashes."""
+
+    ALWAYS = "always"
+    """Always written: a changed value is a different experiment."""
+    CHANGED = "changed"
+    """Written only where it differs from its default: settings added after results folders
+    existed, so that those folders still match (and resume) when the setting is left alone."""
+    NEVER = "never"
+    """Never: results do not depend on it (the engine gives bit-identical numbers)."""
+
+
+Kind = Literal["float", "int", "bool", "choice", "params"]
+Scope = Literal["learning", "study"]
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One setting: its name (``snake_case`` in files, ``--kebab-case`` as a flag), kind,
+    default, range and help; ``scope``: learning settings are ``ExecutorConfig`` fields and may be
+    set per phase, study settings (runs, trials, seed) shape the whole study."""
+
+    name: str
+    kind: Kind
+    default: Any
+    help: str
+    scope: Scope = "learning"
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] = ()
+    fingerprint: Fingerprint = Fingerprint.ALWAYS
+
+    @property
+    def key(self) -> str:
+        """The key in experiment and sweep files (``params`` for the learner's parameters)."""
+        return "params" if self.name == "learner_params" else self.name
+
+    @property
+    def flag(self) -> str:
+        """The command-line flag (``--initial-q``); learner parameters are ``--param``."""
+        return "--param" if self.kind == "params" else "--" + self.name.replace("_", "-")
+
+    def describe(self) -> str:
+        """What a value must be, as the error messages and the docs' table say it."""
+        if self.kind == "bool":
+            return "true or false (no quotes)"
+        if self.kind == "choice":
+            return "one of " + ", ".join(self.choices)
+        if self.kind == "params":
+            return "a table of learner parameters (numbers or true/false)"
+        noun = "a whole number" if self.kind == "int" else "a number"
+        if self.low is None and self.high is None:
+            return f"{noun} (finite)"
+        if self.high is None:
+            return f"{noun} ≥ {_num(self.low)}"
+        left = "(" if self.low_open else "["
+        right = ")" if self.high_open else "]"
+        return f"{noun} in {left}{_num(self.low)}, {_num(self.high)}{right}"
+
+    def check(self, value: Any, where: str = "") -> Any:
+        """``value`` converted to the setting's type, or :class:`SettingError` naming it."""
+        label = where or self.key
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise SettingError(f"{label} must be true or false (no quotes), got {value!r}")
+            return value
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                raise SettingError(f"{label} must be {self.describe()}, got {value!r}")
+            return value
+        if self.kind == "params":
+            return check_params(value, label)
+        return self._number(value, label)
+
+    def _number(self, value: Any, label: str) -> float | int:
+        whole = isinstance(value, int) and not isinstance(value, bool)
+        number = whole or isinstance(value, float)
+        if self.kind == "int" and isinstance(value, float) and value.is_integer():
+            value, whole = int(value), True
+        if not number or (self.kind == "int" and not whole) or not math.isfinite(value):
+            raise SettingError(f"{label} must be {self.describe()}, got {value!r}")
+        too_low = self.low is not None and (
+            value < self.low or (self.low_open and value == self.low)
+        )
+        too_high = self.high is not None and (
+            value > self.high or (self.high_open and value == self.high)
+        )
+        if too_low or too_high:
+            raise SettingError(f"{label} must be {self.describe()}, got {value!r}")
+        return int(value) if self.kind == "int" else float(value)
+
+
+def _num(value: float | None) -> str:
+    return f"{value:,}" if isinstance(value, int) or (value or 0) > 9999 else f"{value:g}"
+
+
+def check_params(value: Any, where: str = "params") -> tuple[tuple[str, ParamValue], ...]:
+    """Learner parameters (a mapping or pairs) as sorted-as-given pairs, each a finite number
+    or a boolean; which names a learner takes is its own check (``learner_settings``)."""
+    if value is None:
+        return ()
+    if isinstance(value, Mapping):
+        items: Sequence[Any] = list(value.items())
+    elif isinstance(value, list | tuple):
+        items = value
+    else:
+        raise SettingError(f"{where} must be a table of learner parameters, got {value!r}")
+    out: list[tuple[str, ParamValue]] = []
+    for pair in items:
+        if not isinstance(pair, Sequence) or len(pair) != 2:
+            raise SettingError(f"{where} must be a table of learner parameters, got {value!r}")
+        k, v = pair
+        if isinstance(v, bool) or (isinstance(v, int | float) and math.isfinite(v)):
+            out.append((str(k), v))
+        else:
+            raise SettingError(f"{where}.{k} must be a finite number or true/false, got {v!r}")
+    return tuple(out)
+
+
+def _choices(kind: type[enum.StrEnum]) -> tuple[str, ...]:
+    return tuple(m.value for m in kind)
+
+
+_A = Fingerprint.ALWAYS
+LEARNING: tuple[Setting, ...] = (
+    # the order is the fingerprinted definition's (keep it: resumable folders depend on it)
+    Setting("learner", "choice", str(LearnerName.C_TRACE),
+            "the learner of every module (the paper's C-Trace)", choices=_choices(LearnerName)),
+    Setting("learner_params", "params", (),
+            "the learner's own parameters, e.g. lam = 0.5 or every_visit = true"),
+    Setting("monolithic", "bool", False,
+            "one Q-module over the whole state space (the paper's baseline)"),
+    Setting("concurrent", "bool", False,
+            "update every TOP whose pre-image held, not only the running one (section 6)"),
+    Setting("trq", "bool", False,
+            "TRQ: learn which tied node to follow and exits good for what follows"),
+    Setting("epsilon", "float", PAPER_EPSILON,
+            "ε-greedy exploration: the chance of a random action", low=0.0, high=1.0),
+    Setting("beta", "float", PAPER_BETA, "learning rate β", low=0.0, high=1.0, low_open=True),
+    Setting("gamma", "float", PAPER_GAMMA, "discount γ", low=0.0, high=1.0),
+    Setting("step_cap", "int", DEFAULT_STEP_CAP,
+            "primitive steps per trial at most; a trial cut there is reported as capped",
+            low=1, high=MAX_STEP_CAP),
+    Setting("starts", "choice", str(Starts.OUTSIDE_GOAL),
+            "trial starts: uniform outside the goal, or anywhere (the paper's)",
+            choices=_choices(Starts)),
+    Setting("reselect", "choice", str(Reselect.EVERY_STEP),
+            "re-read the tree every step (the paper's) or only when the running TOP ends",
+            choices=_choices(Reselect)),
+    Setting("mode", "choice", str(TreeMode.LAZY),
+            "TR-tree growth: as far as the states met need, or every node up front",
+            choices=_choices(TreeMode)),
+    Setting("monolithic_reward", "choice", str(MonolithicReward.GOAL),
+            "the monolithic baseline's reward: +1 at the goal (the paper's) or -1 per step",
+            choices=_choices(MonolithicReward), fingerprint=Fingerprint.CHANGED),
+    Setting("initial_q", "float", 0.0,
+            "where fresh modules' Q-values start (0, the paper's; 1 is optimism)",
+            fingerprint=Fingerprint.CHANGED),
+    Setting("engine", "choice", str(Engine.AUTO),
+            "the trial loop's engine: compiled (numba) where it can run, or python; "
+            "identical results", choices=_choices(Engine), fingerprint=Fingerprint.NEVER),
+)  # fmt: skip
+"""The learning settings: one per :class:`~rltops.exec.ExecutorConfig` field, in this order."""
+
+STUDY: tuple[Setting, ...] = (
+    Setting("runs", "int", 20, "independent runs", scope="study", low=1),
+    Setting("trials", "int", 400, "trials per run (per phase, in an experiment)",
+            scope="study", low=1),
+    Setting("seed", "int", 0, "the seed of every random choice", scope="study", low=0),
+)  # fmt: skip
+"""The study settings: how many runs and trials, and the seed."""
+
+SETTINGS: tuple[Setting, ...] = LEARNING + STUDY
+"""The whole table (docs/settings.md is generated from it: ``rltops settings``)."""
+
+_BY_NAME = {s.name: s for s in SETTINGS}
+_ALIASES = {"params": "learner_params"}
+"""Files and sweeps write ``params``; the config field is ``learner_params``."""
+
+
+def setting(name: str) -> Setting:
+    """The setting called ``name`` (``params`` is ``learner_params``), or a one-line error."""
+    found = _BY_NAME.get(_ALIASES.get(name, name))
+    if found is None:
+        known = ", ".join(s.name for s in SETTINGS)
+        raise SettingError(f"unknown setting {name!r} (settings: {known})")
+    return found
+
+
+def default(name: str) -> Any:
+    """The default of the setting called ``name``: the one place defaults are written."""
+    return setting(name).default
+
+
+def table_rows() -> list[dict[str, str]]:
+    """The table as rows (name, flag, kind and range, default, fingerprint, help): for the
+    docs and ``rltops settings``."""
+    rows = []
+    for s in SETTINGS:
+        rows.append(
+            {
+                "name": s.key,
+                "flag": s.flag if s.kind != "params" else "--param KEY=VALUE",
+                "value": s.describe(),
+                "default": _shown(s.default),
+                "scope": s.scope,
+                "fingerprint": str(s.fingerprint),
+                "help": s.help,
+            }
+        )
+    return rows
+
+
+def _shown(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if value == ():
+        return "none"
+    if isinstance(value, int) and value > 9999:
+        return f"{value:,}"
+    return str(value)
+
+
+def table_markdown() -> str:
+    """The table in Markdown, as ``docs/settings.md`` holds it (a test keeps the two the same)."""
+    head = "| setting | flag | value | default | scope | fingerprint | what it is |"
+    lines = [head, "|---|---|---|---|---|---|---|"]
+    for row in table_rows():
+        cells = [f"`{row['name']}`", f"`{row['flag']}`", row["value"], f"`{row['default']}`"]
+        cells += [row["scope"], row["fingerprint"], row["help"].replace("|", "\\|")]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
