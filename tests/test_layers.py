@@ -170,10 +170,7 @@ def test_strips_is_standard_library_only() -> None:
         assert not foreign, f"{name} imports {sorted(foreign)}"
 
 
-KNOWN_PRIVATE: set[tuple[str, str, str]] = {
-    ("rltops.studies.sweep", "rltops.studies.experiment", "_bad"),
-    ("rltops.studies.sweep", "rltops.studies.experiment", "_check_keys"),
-}
+KNOWN_PRIVATE: set[tuple[str, str, str]] = set()
 """(importer, module, name) reaches into another module's private names still to be undone:
 delete an entry when its import goes (the test fails while a fixed one is still listed)."""
 

@@ -10,10 +10,10 @@ import numpy as np
 
 from rltops.envs import make_environment
 from rltops.envs.hexapod.env import HexapodWorld
-from rltops.exec.continuous import make_executor
+from rltops.exec.contract import ExecutorConfig
 from rltops.exec.core import Engine
 from rltops.exec.evaluate import greedy_episode, walk_distance
-from rltops.exec.executor import ExecutorConfig, PlanExecutor
+from rltops.exec.factory import make_executor
 from rltops.learning import QLibrary
 from rltops.model import Domain
 from rltops.render.frames import TreePanel, active_node
@@ -70,7 +70,6 @@ def run_greedy(args: argparse.Namespace, domain: Domain, goal: str, library: QLi
 
         if env.mode == "legs":
             seconds = args.max_steps * env.gait.move_time
-            assert isinstance(executor, PlanExecutor)  # legs mode is tabular only
             dist = walk_distance(executor, seconds=seconds, on_step=show)
             print(f"walked {dist:+.3f} m along the start heading in {seconds:.1f} simulated s")
             code = 0 if dist > 0 else 1

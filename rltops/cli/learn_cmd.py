@@ -169,6 +169,7 @@ def run_learn(args: argparse.Namespace) -> int:
     goal = goal_name(domain, args.goal)
     config = _config(args)
     _check_outputs(args)
+    load_from = args.load
     if args.load is not None:
         base = Path(args.load)
         first = base if (base / "manifest.json").is_file() else library_dir(base, 0)
@@ -180,6 +181,7 @@ def run_learn(args: argparse.Namespace) -> int:
                 "world (saved for another domain?): learning starts from zero tables",
                 file=sys.stderr,
             )
+            load_from = None  # as it says: none of its modules is adopted
     result = learn(
         domain,
         goal,
@@ -188,7 +190,7 @@ def run_learn(args: argparse.Namespace) -> int:
         runs=study["runs"],
         seed=study["seed"],
         jobs=args.jobs,
-        load=args.load,
+        load=load_from,
         save=args.save,
         keep_libraries=False,
         evaluate=not args.no_eval,
@@ -204,25 +206,24 @@ def run_learn(args: argparse.Namespace) -> int:
             f" in {result.seconds:.1f} s"
         )
         print(
-            f"  steps: first 20 trials {summary['first_20_trials_steps_mean']:.0f}"
-            f" ± {summary['first_20_trials_steps_se']:.0f} (s.e.), all {summary['total_steps_mean']:.0f},"
-            f" last 20 trials mean length {summary['last_20_trials_mean_length']:.1f}"
+            f"  steps: first 20 trials {summary['first_20_mean']:.0f}"
+            f" ± {summary['first_20_se']:.0f} (s.e.), all {summary['steps_mean']:.0f},"
+            f" last 20 trials mean length {summary['last_20_mean_length']:.1f}"
         )
         if summary["capped_trials"]:
             print(f"  {summary['capped_trials']} trial(s) hit the step cap of {config.step_cap}")
-        greedy = summary.get("greedy")
-        if greedy:
+        if "greedy_states" in summary:
             print(
-                f"  greedy: reached the goal from {greedy['reached_mean']:.1f} of {greedy['states']} states"
-                f" (mean over runs), path/BFS length ratio {greedy['ratio_mean']:.2f}"
+                f"  greedy: reached the goal from {summary['greedy_reached_mean']:.1f} of "
+                f"{summary['greedy_states']} states (mean over runs), path/BFS length ratio "
+                f"{summary['greedy_ratio']:.2f}"
             )
-        held = summary.get("greedy_held_out")
-        if held:
-            length = held["mean_length_reached"]
+        if "held_out_episodes" in summary:
+            length = summary["held_out_mean_length"]
             shown = f", mean length {length:.1f}" if length is not None else ""
             print(
-                f"  greedy: reached the goal from {held['reached_mean']:.1f} of "
-                f"{held['episodes']} held-out starts (mean over runs){shown}"
+                f"  greedy: reached the goal from {summary['held_out_reached_mean']:.1f} of "
+                f"{summary['held_out_episodes']} held-out starts (mean over runs){shown}"
             )
     if args.save and n:
         print(f"  Q-modules saved in {args.save}/run-NNN")

@@ -1,5 +1,9 @@
 """Execution: the loops — the plan executor, the TOP executor, concurrent learning, the engines.
 
+Every executor keeps one contract (:class:`~rltops.exec.contract.Executor`, its
+``capabilities`` declared); :func:`~rltops.exec.factory.make_executor` chooses the one a
+world needs.
+
 Whole studies (runs, experiments, sweeps, records) are one layer up, in :mod:`rltops.studies`.
 The settings table (:mod:`rltops.exec.settings`) loads without numpy; the executors load on
 first use, so that ``rltops --help`` stays quick.
@@ -21,17 +25,23 @@ from rltops.exec.settings import (
 )
 
 if TYPE_CHECKING:
-    from rltops.exec.executor import (
+    from rltops.exec.contract import (
+        Capabilities,
+        Executor,
         ExecutorConfig,
         GreedyPath,
-        PlanExecutor,
-        TrialRecord,
+        TrialBatch,
         monolithic_top,
     )
+    from rltops.exec.core import TrialRecord
+    from rltops.exec.executor import PlanExecutor
+    from rltops.exec.factory import make_executor
 
 __all__ = [
     "DEFAULT_STEP_CAP",
+    "Capabilities",
     "Engine",
+    "Executor",
     "ExecutorConfig",
     "GreedyPath",
     "LearnerName",
@@ -40,16 +50,22 @@ __all__ = [
     "Reselect",
     "Starts",
     "TreeMode",
+    "TrialBatch",
     "TrialRecord",
+    "make_executor",
     "monolithic_top",
 ]
 
 _LAZY = {
-    "ExecutorConfig": "rltops.exec.executor",
-    "GreedyPath": "rltops.exec.executor",
+    "Capabilities": "rltops.exec.contract",
+    "Executor": "rltops.exec.contract",
+    "ExecutorConfig": "rltops.exec.contract",
+    "GreedyPath": "rltops.exec.contract",
     "PlanExecutor": "rltops.exec.executor",
-    "TrialRecord": "rltops.exec.executor",
-    "monolithic_top": "rltops.exec.executor",
+    "TrialBatch": "rltops.exec.contract",
+    "TrialRecord": "rltops.exec.core",
+    "make_executor": "rltops.exec.factory",
+    "monolithic_top": "rltops.exec.contract",
 }
 
 

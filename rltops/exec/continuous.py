@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -32,20 +32,22 @@ from rltops.envs.features import RealFeature
 from rltops.errors import RltopsError, Span, UsageError, error_at
 from rltops.exec import kernel as K
 from rltops.exec import linear_loop as L
-from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
-from rltops.exec.executor import (
-    ExecutorBase,
+from rltops.exec.contract import (
+    Capabilities,
+    Executor,
     ExecutorConfig,
-    LearnerName,
-    MonolithicReward,
-    PlanExecutor,
-    Reselect,
+    GreedyPath,
+    GreedySuccess,
+    StepHook,
     TrialBatch,
+    check_ties,
 )
-from rltops.learning import ModuleMismatchError, ModuleSignature, QLibrary, QModule
+from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
+from rltops.exec.executor import PlanExecutor
+from rltops.exec.settings import LearnerName, MonolithicReward, Reselect
+from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
 from rltops.learning.learners import learner_settings
-from rltops.learning.library import mismatch
 from rltops.learning.schema import StateTables
 from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
 from rltops.model import Atom, Domain, Environment, Goal, Top, TopSchema
@@ -67,6 +69,10 @@ __all__ = [
 
 TRACE_CAP = 1000
 """Pairs a module's trace or C-Trace segment holds at most (Sutton's MAX_NONZERO_TRACES)."""
+
+_CONTRACT: Any = object()
+"""``greedy_episode`` called without ``cap=``: the contract's form."""
+
 
 _KINDS = {
     LearnerName.C_TRACE: LR.LC_TRACE,
@@ -300,21 +306,6 @@ class GreedyEpisode:
     """Where the episode ended."""
 
 
-@dataclass(frozen=True)
-class GreedySuccess:
-    """Greedy episodes from held-out starts: how many reached the goal, and their mean length."""
-
-    episodes: int
-    reached: int
-    mean_length: float
-    """Mean primitive steps over the episodes that reached the goal (NaN if none did)."""
-
-    @property
-    def rate(self) -> float:
-        """The fraction that reached the goal."""
-        return self.reached / self.episodes if self.episodes else float("nan")
-
-
 class _HighLevel:
     """Goal, active TOP, pre-images and reinforcement per high-level state, grown as met."""
 
@@ -365,13 +356,14 @@ class _HighLevel:
         )
 
 
-class ContinuousExecutor(ExecutorBase):
+class ContinuousExecutor(Executor):
     """Runs trials of one goal in a continuous world, learning each TOP's linear Q-module.
 
-    The same contract as :class:`~rltops.exec.executor.PlanExecutor`: modules the
-    ``library`` has for these TOPs (with the same tile coding) are re-used and
-    learn on; missing ones start at zero and join the library when their TOP
-    first runs.  TRQ, ``use_policy`` and reselection on termination are the
+    The same contract as :class:`~rltops.exec.executor.PlanExecutor`
+    (:class:`~rltops.exec.contract.Executor`): modules the ``library`` has for
+    these TOPs (with the same tile coding, checked when it is adopted) are
+    re-used and learn on; missing ones start at their initial values and join
+    the library when their TOP first runs.  TRQ, ``use_policy`` and reselection on termination are the
     tabular executor's only (refused here).
     """
 
@@ -393,18 +385,28 @@ class ContinuousExecutor(ExecutorBase):
             raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
         if cfg.reselect is not Reselect.EVERY_STEP:
             raise UsageError("on a continuous world the plan executor re-reads the tree every step")
-        super().__init__(domain, goal, env, cfg, library, rng, tree)
-        generator = self._generator
-        n_mod = len(self.tops)
-        self.n_modules = n_mod
-        self.n_actions = n_actions = len(env.actions)
-        features = env.real_features
-        self.features = features
-        defaults = tiling_defaults(domain.environment, features)
-        pairs = [tile_coding_for(t, features, defaults, domain) for t in self.tops]
+        super().__init__(domain, goal, env, cfg, rng, tree)
+        self.n_modules = len(self.tops)
+        self.n_actions = len(env.actions)
+        self.features = env.real_features
+        defaults = tiling_defaults(domain.environment, self.features)
+        pairs = [tile_coding_for(t, self.features, defaults, domain) for t in self.tops]
         self.codings = tuple(c for c, _ in pairs)
         self.engine = resolve_continuous_engine(cfg.engine, env)
-        """The engine that runs this executor's loop (AUTO resolved)."""
+        self._set_up_learner()
+        self._set_up_weights(pairs)
+        self._set_up_streams()
+        self._set_up_high_level()
+        self.modules: list[QModule | None] = [None] * self.n_modules
+        self._signatures = [self._signature(t, self.codings[k]) for k, t in enumerate(self.tops)]
+        self._ties_first = False
+        self.adopt(self.library if library is None else library)
+
+    # -- set-up -----------------------------------------------------------------------------
+
+    def _set_up_learner(self) -> None:
+        """The learner's settings as the linear rules read them (the tables' own refused)."""
+        cfg = self.config
         _spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
         for key in ("cut_ties", "correct_taken"):
             if self._description.get(key):
@@ -414,7 +416,12 @@ class ContinuousExecutor(ExecutorBase):
                 )
         if self._description.get("every_visit") is False:  # a continuous state never repeats:
             self._description["every_visit"] = True  # every visit is the rule it runs
-        self.lp, self.li = learner_arrays(cfg, self._description, n_actions)
+        self.lp, self.li = learner_arrays(cfg, self._description, self.n_actions)
+
+    def _set_up_weights(self, pairs: Sequence[tuple[TileCoding, tuple[int, ...]]]) -> None:
+        """Every module's weights in one vector (at their initial values) and the loop's
+        scratch arrays: feature values, tiles, traces, C-Trace's segments."""
+        n_mod, n_actions = self.n_modules, self.n_actions
         arrays = coding_arrays(pairs, n_actions)
         self._cols, self._lows, self._scales, self._tops = arrays[:4]
         self._dims, self._tilings, self._memory, self._woff = arrays[4:]
@@ -422,10 +429,9 @@ class ContinuousExecutor(ExecutorBase):
         tmax = int(self._tilings.max())
         total = int(self._woff[-1] + self._memory[-1] * n_actions)
         self.w = np.zeros(total, dtype=np.float64)
-        if cfg.initial_q:
-            for k in range(n_mod):  # Q = the sum of a state's tiles; a re-used module overwrites
-                self._view(k)[:] = cfg.initial_q / self._tilings[k]
-        self._x = np.zeros(len(features), dtype=np.float64)
+        for k in range(n_mod):
+            self._initial_weights(k)
+        self._x = np.zeros(len(self.features), dtype=np.float64)
         self._coords = np.zeros(dmax, dtype=np.int64)
         self._acts = np.zeros(n_actions, dtype=np.int64)
         self._tiles = np.zeros((2, n_mod, tmax), dtype=np.int64)
@@ -435,40 +441,77 @@ class ContinuousExecutor(ExecutorBase):
         self._pos = np.full(total, -1, dtype=np.int64)
         self._seg = np.zeros((n_mod, TRACE_CAP + 2, 1, tmax), dtype=np.int64)
         self._ret = np.zeros(TRACE_CAP + 1, dtype=np.float64)
-        # randomness: trials' choices, resets, held-out starts, greedy episodes' choices
-        seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=4, dtype=np.int64)]
+
+    def _initial_weights(self, k: int) -> None:
+        """Module ``k``'s weights at their start: Q = the sum of a state's tiles = initial_q."""
+        initial_q = self.config.initial_q
+        if initial_q:
+            self._view(k)[:] = initial_q / self._tilings[k]
+        else:
+            self._view(k)[:] = 0.0
+
+    def _set_up_streams(self) -> None:
+        """Randomness, four seeds from the run's generator: trials' choices, resets,
+        held-out starts, greedy episodes' choices."""
+        seeds = [int(x) for x in self._generator.integers(0, 2**63 - 1, size=4, dtype=np.int64)]
         self._rng = L.seed_state(seeds[0])
         self._reset_rng = np.random.default_rng(seeds[1])
         self._eval_seed = seeds[2]
         self._eval_rng = L.seed_state(seeds[3])
-        # the high-level tables
+
+    def _set_up_high_level(self) -> None:
+        """The high-level tables, the tree's policy, and a kernel world's states up front."""
+        cfg = self.config
         self._tables = StateTables(
-            self.tops, self.goal.condition, domain.facts, 1, monolithic=cfg.monolithic
+            self.tops, self.goal.condition, self.domain.facts, 1, monolithic=cfg.monolithic
         )
         self._policy = TRPolicy(self.tree, self.tops, self._tables, 1)
-        self._high = _HighLevel(self._tables, self._policy, n_mod)
+        self._high = _HighLevel(self._tables, self._policy, self.n_modules)
         self._kernel: tuple[Any, ...] | None = None
-        if hasattr(env, "kernel_world"):
-            self._kernel = self._enumerate(env.kernel_world())
-        # modules: views into the weights, re-used from the library where they match
-        self.modules: list[QModule | None] = [None] * n_mod
-        self._signatures = [self._signature(t, self.codings[k]) for k, t in enumerate(self.tops)]
-        where = self.library.where
+        if hasattr(self.env, "kernel_world"):
+            self._kernel = self._enumerate(self.env.kernel_world())
+
+    @classmethod
+    def runs(cls, env: Any) -> bool:
+        """A continuous world (:class:`~rltops.envs.base.ContinuousEnv`)."""
+        return is_continuous(env)
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """Linear modules over real vectors: concurrent learning and held-out evaluation."""
+        return Capabilities(
+            continuous_states=True,
+            abstraction=True,
+            trq=False,
+            concurrent=True,
+            reselect_on_termination=False,
+            every_state=False,
+            held_out=True,
+            stepwise=False,
+            policies=False,
+            greedy_ties="random",
+        )
+
+    def _release(self) -> None:
+        """Modules of the earlier library keep copies; the weights back to their start."""
+        for k, module in enumerate(self.modules):
+            if module is not None:
+                module.q = module.to_array()
+            self.modules[k] = None
+            self._initial_weights(k)
+
+    def _take(self, library: QLibrary) -> None:
+        """The library's modules into the weights (checked); concurrent: every module now."""
         for k, sig in enumerate(self._signatures):
-            found = self.library.get(sig.top)
+            found = library.get(sig.top)
             if found is None or found.signature is None:
                 continue
-            problem = mismatch(found.signature, sig, where)
-            if problem is not None:
-                raise ModuleMismatchError(problem)
             found.adopt(self._view(k))
-            found.epsilon = cfg.epsilon  # as the tabular executor: this run's exploration
+            found.epsilon = self.config.epsilon  # as the tabular executor: this run's exploration
             self.modules[k] = found
-        if cfg.concurrent:
-            for k in range(n_mod):
+        if self.config.concurrent:
+            for k in range(self.n_modules):
                 self._make(k)
-
-    # -- set-up -----------------------------------------------------------------------------
 
     def _signature(self, top: Top, coding: TileCoding) -> ModuleSignature:
         sig = ModuleSignature.for_top(
@@ -507,6 +550,7 @@ class ContinuousExecutor(ExecutorBase):
         cf[L.CF_LEARN] = int(learn)
         cf[L.CF_CONCURRENT] = int(self.config.concurrent)
         cf[L.CF_CAP] = cap
+        cf[L.CF_TIES_FIRST] = int(self._ties_first)
         cf[L.CF_STEP_COST] = int(self.config.monolithic_reward is MonolithicReward.STEP_COST)
         return cf
 
@@ -562,11 +606,13 @@ class ContinuousExecutor(ExecutorBase):
             if state is None:
                 self._holder[0] = obs
             status = run(
-                state if state is not None else self._x, step, label, values, *tables, cf,
-                epsilons, self._cols, self._lows, self._scales, self._tops,
-                self._dims, self._tilings, self._memory, self._woff, self._x, self._coords,
-                self._acts, self.w, self.lp, self.li, self._tiles, self._tkey, self._tval,
-                self._tlen, self._pos, self._seg, self._ret, rng, rows[i],
+                state if state is not None else self._x, step, label, values,
+                L.HighLevel(*tables), L.Control(cf, epsilons, rng),
+                L.Coding(self._cols, self._lows, self._scales, self._tops, self._dims,
+                         self._tilings, self._memory, self._woff),
+                L.Linear(self.w, self.lp, self.li, self._tkey, self._tval, self._tlen,
+                         self._pos, self._seg, self._ret),
+                L.Work(self._x, self._coords, self._acts, self._tiles), rows[i],
             )  # fmt: skip
             if status == L.STATUS_UNCOVERED and learn:  # greedy: the episode failed (capped)
                 raise RltopsError(
@@ -590,6 +636,7 @@ class ContinuousExecutor(ExecutorBase):
             n, learn=True, eps=self._epsilons(), cap=self.config.step_cap, rng=self._rng,
             reset=self._reset,
         )  # fmt: skip
+        self._trials_run += n
         return self._batch(rows)
 
     def _batch(self, rows: np.ndarray) -> TrialBatch:
@@ -598,6 +645,7 @@ class ContinuousExecutor(ExecutorBase):
         used = np.full((len(rows), n_mod + 1), -1, dtype=np.int64)
         for i, row in enumerate(counts):
             ks = np.flatnonzero(row)
+            ks = ks[np.argsort(row[ks])]  # the order they first ran in (linear_loop._ran)
             used[i, 0] = len(ks)
             used[i, 1 : 1 + len(ks)] = ks
         return TrialBatch(
@@ -609,8 +657,10 @@ class ContinuousExecutor(ExecutorBase):
             tuple(t.name for t in self.tops),
         )
 
-    def trial(self) -> TrialRecord:
-        """Run one learning trial."""
+    def trial(self, *, start: int | None = None) -> TrialRecord:
+        """Run one learning trial (a continuous world has no state index to start from)."""
+        if start is not None:
+            raise UsageError("a fixed start state needs a tabular environment with set_state")
         return self.trials(1)[0]
 
     # -- greedy evaluation ------------------------------------------------------------------
@@ -646,15 +696,71 @@ class ContinuousExecutor(ExecutorBase):
         mean = float(lengths.mean()) if len(lengths) else float("nan")
         return GreedySuccess(episodes, int(reached.sum()), mean)
 
+    @overload
     def greedy_episode(
         self,
         observation: Any = None,
         *,
-        cap: int | None = None,
+        max_steps: int | None = None,
+        ties: str | None = None,
+        on_step: StepHook | None = None,
+    ) -> GreedyPath:
+        """The contract's form: a :class:`GreedyPath`, ``on_step`` given the TOP's name."""
+
+    @overload
+    def greedy_episode(
+        self,
+        observation: Any,
+        *,
+        cap: int | None,
         on_step: Callable[[int, int, Any], None] | None = None,
     ) -> GreedyEpisode:
+        """The earlier form (``cap=``): a :class:`GreedyEpisode`, ``on_step`` given the index."""
+
+    def greedy_episode(
+        self,
+        observation: Any = None,
+        *,
+        max_steps: int | None = None,
+        ties: str | None = None,
+        on_step: Any = None,
+        cap: Any = _CONTRACT,
+    ) -> GreedyPath | GreedyEpisode:
         """One greedy episode from the world's state (``observation``: where it is; default a
-        reset); ``on_step(step, top, observation)`` before each action."""
+        reset), as the contract says (:meth:`rltops.exec.contract.Executor.greedy_episode`):
+        ties broken at random unless ``ties="first"``; its path's states are ``-1`` each.
+
+        The earlier form, ``cap=`` with ``on_step(step, top index, observation)``, returns
+        a :class:`GreedyEpisode` (kept until ``rltops run``'s continuous command takes the
+        contract's).
+        """
+        if cap is not _CONTRACT:
+            return self._greedy(observation, cap, on_step)
+        names = [t.name for t in self.tops]
+        tops: list[str] = []
+        hook: StepHook | None = on_step
+
+        def named(step: int, k: int, obs: Any) -> None:
+            name = names[k] if k >= 0 else "-"
+            tops.append(name)
+            if hook is not None:
+                hook(step, name, obs)
+
+        check_ties("random" if ties is None else ties)
+        self._ties_first = ties == "first"
+        try:
+            ep = self._greedy(observation, max_steps, named)
+        finally:
+            self._ties_first = False
+        return GreedyPath((-1,) * (ep.steps + 1), tuple(tops), ep.reached, ep.observation)
+
+    def _greedy(
+        self,
+        observation: Any,
+        cap: int | None,
+        on_step: Callable[[int, int, Any], None] | None,
+    ) -> GreedyEpisode:
+        """One greedy episode; ``on_step(step, top index, observation)`` before each action."""
         goal = self.goal.condition
         first = (
             observation if observation is not None else self.env.reset(self._reset_rng, avoid=goal)
@@ -676,10 +782,6 @@ class ContinuousExecutor(ExecutorBase):
         batch = self._batch(rows)
         record = batch.records()[0]
         return GreedyEpisode(record.steps, not record.capped, record.tops_used, self._holder[0])
-
-    def goal_distances(self) -> None:
-        """Continuous worlds know no shortest distances (the greedy summary is skipped)."""
-        return None
 
 
 @dataclass(frozen=True)
@@ -717,11 +819,11 @@ def make_executor(
     *,
     library: QLibrary | None = None,
     rng: np.random.Generator | int | None = None,
-) -> PlanExecutor | ContinuousExecutor:
-    """The executor a world needs: linear modules over a continuous world, tables otherwise."""
-    if is_continuous(env):
-        return ContinuousExecutor(domain, goal, env, config, library=library, rng=rng)
-    return PlanExecutor(domain, goal, env, config, library=library, rng=rng)
+) -> Executor:
+    """The factory's earlier address, kept until its callers import
+    :func:`rltops.exec.factory.make_executor` (issue 24): the same choice, by the same rule."""
+    kind = ContinuousExecutor if ContinuousExecutor.runs(env) else PlanExecutor
+    return kind(domain, goal, env, config, library=library, rng=rng)
 
 
 def preload_world(domain: Domain, engines: Sequence[Engine]) -> None:

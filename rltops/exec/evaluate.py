@@ -1,58 +1,48 @@
 """Greedy (ε = 0) evaluation on any environment, without learning.
 
-:meth:`PlanExecutor.greedy_episode` runs one greedy episode on any
-:class:`~rltops.envs.Env`; this module adds the hexapod ``legs`` mode's walking
+:meth:`~rltops.exec.contract.Executor.greedy_episode` runs one greedy episode on
+any executor and world; this module adds the hexapod ``legs`` mode's walking
 distance.  Nothing here updates or adds a Q-module.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from typing import Any
 
-from rltops.exec.continuous import ContinuousExecutor
-from rltops.exec.executor import GreedyPath, PlanExecutor
+from rltops.errors import UsageError
+from rltops.exec.contract import Executor, GreedyPath, StepHook
 
 __all__ = ["greedy_episode", "walk_distance"]
 
 
 def greedy_episode(
-    executor: PlanExecutor | ContinuousExecutor,
+    executor: Executor,
     observation: Any,
     *,
     max_steps: int = 500,
-    on_step: Callable[[int, str, Any], None] | None = None,
+    on_step: StepHook | None = None,
 ) -> GreedyPath:
-    """One greedy episode from ``observation`` on either executor; ``on_step(step, top name,
-    observation)`` before each action.  A continuous world's path records no state indices
-    (``states`` counts the steps: ``-1`` each)."""
-    if isinstance(executor, ContinuousExecutor):
-        names = [t.name for t in executor.tops]
-        tops: list[str] = []
-
-        def hook(step: int, k: int, obs: Any) -> None:
-            name = names[k] if k >= 0 else "-"
-            tops.append(name)
-            if on_step is not None:
-                on_step(step, name, obs)
-
-        ep = executor.greedy_episode(observation, cap=max_steps, on_step=hook)
-        return GreedyPath((-1,) * (ep.steps + 1), tuple(tops), ep.reached)
+    """One greedy episode from ``observation`` on any executor (500 steps at most by default);
+    ``on_step(step, top name, observation)`` before each action.  A continuous world's path
+    records no state indices (``states`` counts the steps: ``-1`` each)."""
     return executor.greedy_episode(observation, max_steps=max_steps, on_step=on_step)
 
 
 def walk_distance(
-    executor: PlanExecutor,
+    executor: Executor,
     *,
     seconds: float = 10.0,
-    on_step: Callable[[int, str, Any], None] | None = None,
+    on_step: StepHook | None = None,
 ) -> float:
     """``legs`` mode: metres gained along the start heading in ``seconds`` of greedy walking.
 
     Each time the goal (``advanced``) holds the environment is rebased, as if the
-    ``walk`` TOP were started again, and walking goes on.
+    ``walk`` TOP were started again, and walking goes on.  Needs an executor that makes
+    one greedy choice per observation (``capabilities.stepwise``).
     """
+    if not executor.capabilities.stepwise:
+        raise UsageError("walking the legs mode needs one greedy choice per step (a tabular world)")
     env: Any = executor.env
     obs = env.reset_to(())
     start = obs.pose

@@ -13,10 +13,8 @@ trial loop of :mod:`rltops.exec.kernel` on the engine its configuration names
 
 from __future__ import annotations
 
-import enum
 import warnings
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from functools import partial
 from typing import Any
 
@@ -25,6 +23,7 @@ import numpy as np
 from rltops.envs import (
     Env,
     TabularEnv,
+    is_continuous,
     is_tabular,
     knows_distances,
     samples_starts,
@@ -34,6 +33,18 @@ from rltops.envs.base import describes_features
 from rltops.envs.features import Feature, projection
 from rltops.errors import AbstractionWarning, UsageError, error_at
 from rltops.exec import kernel as K
+from rltops.exec.contract import (
+    Capabilities,
+    Executor,
+    ExecutorConfig,
+    GreedyPath,
+    StepHook,
+    TrialBatch,
+    check_ties,
+    library_mismatch,
+    monolithic_top,
+    plan_modules,
+)
 from rltops.exec.core import (
     Engine,
     Loop,
@@ -45,34 +56,24 @@ from rltops.exec.core import (
 )
 from rltops.exec.settings import (
     DEFAULT_STEP_CAP,
-    LEARNING,
     LearnerName,
     MonolithicReward,
-    ParamValue,
     Reselect,
     Starts,
     TreeMode,
-    default,
 )
-from rltops.learning import (
-    ModuleMismatchError,
-    ModuleSignature,
-    QLibrary,
-    QModule,
-    learner_class,
-    require_off_policy,
-)
+from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning.arrays import SEGMENT_LIMIT, Buffer, LearnerArrays
 from rltops.learning.learners import learner_settings
-from rltops.learning.library import mismatch
 from rltops.learning.policy import Policy, PolicyModule
 from rltops.learning.schema import StateTables
 from rltops.model import Atom, Domain, Goal, Top
-from rltops.planning import TRTree, build_tree
+from rltops.planning import TRTree
 
 __all__ = [
     "DEFAULT_STEP_CAP",
     "Engine",
+    "Executor",
     "ExecutorBase",
     "ExecutorConfig",
     "GreedyPath",
@@ -192,203 +193,34 @@ def check_abstraction(
         )
 
 
-def _field(name: str) -> Any:
-    """A config field's default, from the one settings table (:mod:`rltops.exec.settings`)."""
-    return default(name)
+ExecutorBase = Executor
+"""The executors' shared base under its earlier name (the contract, :class:`Executor`)."""
 
 
-@dataclass(frozen=True)
-class ExecutorConfig:
-    """How one run learns; the defaults are the paper's (C-Trace, β = 0.1, γ = 0.9, ε = 0.1).
-
-    Every field is a learning setting of the one table, :data:`rltops.exec.settings.LEARNING`
-    (defaults, ranges and help there; a test checks that the two agree); values are checked
-    by the table's one validator, then the rules between settings here.
-    """
-
-    learner: LearnerName = _field("learner")
-    beta: float = _field("beta")
-    gamma: float = _field("gamma")
-    epsilon: float = _field("epsilon")
-    learner_params: tuple[tuple[str, ParamValue], ...] = _field("learner_params")
-    concurrent: bool = _field("concurrent")
-    monolithic: bool = _field("monolithic")
-    monolithic_reward: MonolithicReward = _field("monolithic_reward")
-    """The monolithic baseline's reward (the paper's +1 at the goal, or −1 per step)."""
-    initial_q: float = _field("initial_q")
-    """Where a fresh module's Q-values start (0, the paper's; 1, the most a +1-at-success
-    return can be, is optimism: every action is tried before one is preferred)."""
-    reselect: Reselect = _field("reselect")
-    mode: TreeMode = _field("mode")
-    step_cap: int = _field("step_cap")
-    starts: Starts = _field("starts")
-    trq: bool = _field("trq")
-    """TRQ (docs/learning.md): plan values choose among tied nodes, goal-specific values
-    let each behaviour prefer exits good for what follows it."""
-    engine: Engine = _field("engine")
-
-    def __post_init__(self) -> None:
-        kinds: dict[str, type[enum.StrEnum]] = {
-            "learner": LearnerName,
-            "starts": Starts,
-            "reselect": Reselect,
-            "mode": TreeMode,
-            "monolithic_reward": MonolithicReward,
-            "engine": Engine,
-        }
-        for s in LEARNING:
-            value = getattr(self, s.name)
-            if s.kind == "choice" and isinstance(value, enum.Enum):
-                value = str(value.value)
-            checked = s.check(value)
-            if s.name in kinds:
-                checked = kinds[s.name](checked)
-            object.__setattr__(self, s.name, checked)
-        self._check_rules()
-
-    def _check_rules(self) -> None:
-        """The rules between settings (each setting's own range is the table's)."""
-        if self.monolithic_reward is MonolithicReward.STEP_COST and not self.monolithic:
-            raise UsageError("the step-cost reward is the monolithic baseline's: add --monolithic")
-        cls = learner_class(self.learner)
-        if self.concurrent:
-            require_off_policy(cls)
-            if self.monolithic:
-                raise UsageError(
-                    "concurrent learning needs TOPs; a monolithic learner has one module"
-                )
-        if self.trq and self.monolithic:
-            raise UsageError("TRQ learns over a plan of TOPs; a monolithic learner has none")
-        learner_settings(self.learner, **self.learner_kwargs())  # parameters checked now
-
-    def learner_kwargs(self) -> dict[str, ParamValue]:
-        """β, γ and the learner's own parameters, as the learner takes them."""
-        return {"beta": self.beta, "gamma": self.gamma, **dict(self.learner_params)}
-
-
-@dataclass(frozen=True, eq=False)
-class TrialBatch:
-    """Trials as arrays, one entry per trial: what :meth:`PlanExecutor.trial_batch` returns."""
-
-    steps: np.ndarray
-    capped: np.ndarray
-    successes: np.ndarray
-    failures: np.ndarray
-    used: np.ndarray
-    """TOP indices run in each trial, in order of first use, padded after ``n_used``."""
-    names: tuple[str, ...]
-
-    def __len__(self) -> int:
-        return len(self.steps)
-
-    def records(self) -> list[TrialRecord]:
-        """The same trials as :class:`TrialRecord` objects."""
-        names = self.names
-        out = []
-        rows = zip(
-            self.steps.tolist(),
-            self.capped.tolist(),
-            self.used.tolist(),
-            self.successes.tolist(),
-            self.failures.tolist(),
-            strict=True,
+def _refuse_linear_only(cfg: ExecutorConfig) -> None:
+    """The settings only the linear executor runs, refused on a table."""
+    if dict(cfg.learner_params).get("replacing", True) is False:
+        raise UsageError(
+            "accumulating traces (replacing = false) are for linear modules on continuous "
+            "worlds; tabular traces are replacing, kept by the time of the last visit"
         )
-        for steps, capped, used, successes, failures in rows:
-            tops = tuple(names[k] for k in used[1 : 1 + used[0]])
-            out.append(TrialRecord(steps, capped, tops, successes, failures))
-        return out
-
-
-@dataclass(frozen=True)
-class GreedyPath:
-    """A greedy (ε = 0) execution from one state: the states visited and the TOP active at each."""
-
-    states: tuple[int, ...]
-    tops: tuple[str, ...]
-    reached: bool
-
-    @property
-    def length(self) -> int:
-        """Primitive steps taken."""
-        return len(self.states) - 1
-
-
-def monolithic_top(goal: Goal) -> Top:
-    """The pseudo-TOP the monolithic baseline learns: everywhere → the goal."""
-    return Top(f"monolithic[{goal.name}]", "monolithic", (), (), goal.condition)
-
-
-def plan_modules(
-    domain: Domain, goal: Goal, config: ExecutorConfig, tree: TRTree | None = None
-) -> tuple[tuple[Top, ...], TRTree | None]:
-    """The TOPs that get modules and the tree that chooses among them (built unless given):
-    the domain's TOPs and the goal's TR-tree, or the monolithic baseline's one pseudo-TOP."""
-    if config.monolithic:
-        return (monolithic_top(goal),), None
-    if tree is None:
-        tree = build_tree(domain, goal, mode=config.mode.value)
-    return domain.tops, tree
-
-
-_TIES = ("random", "first")
-
-
-class ExecutorBase:
-    """What both plan executors share: the goal, its plan of TOPs, the library, the run's
-    generator, and trials read as records (:class:`PlanExecutor` over tables,
-    :class:`rltops.exec.continuous.ContinuousExecutor` over tile codings)."""
-
-    modules: list[QModule | None]
-    _policy: TRPolicy
-
-    def __init__(
-        self,
-        domain: Domain,
-        goal: str | Goal,
-        env: Any,
-        config: ExecutorConfig,
-        library: QLibrary | None,
-        rng: np.random.Generator | int | None,
-        tree: TRTree | None,
-    ) -> None:
-        self.domain = domain
-        self.goal = domain.goal(goal) if isinstance(goal, str) else goal
-        self.env = env
-        self.config = config
-        self.library = library if library is not None else QLibrary()
-        self._generator = (
-            rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    if cfg.monolithic_reward is not MonolithicReward.GOAL:
+        raise UsageError(
+            "the step-cost reward runs on continuous worlds only; a tabular world's "
+            "monolithic baseline is rewarded at the goal, as the paper's"
         )
-        self.tops, self.tree = plan_modules(domain, self.goal, config, tree)
-
-    def trial_batch(self, n: int) -> TrialBatch:
-        """``n`` learning trials as arrays."""
-        raise NotImplementedError
-
-    def trials(self, n: int) -> list[TrialRecord]:
-        """``n`` trials, each from the environment's random start outside the goal (see
-        :meth:`trial_batch`, which gives the same trials as arrays)."""
-        return self.trial_batch(n).records()
-
-    def _epsilons(self) -> list[float]:
-        """Each module's ε: the configuration's, or what its module says (it may be changed)."""
-        eps = self.config.epsilon
-        return [eps if m is None else m.epsilon for m in self.modules]
-
-    @property
-    def growths(self) -> int:
-        """How often a trial met a state the TR-tree did not cover, so the planner grew it."""
-        return self._policy.growths
 
 
-class PlanExecutor(ExecutorBase):
+class PlanExecutor(Executor):
     """Runs trials of one goal in one environment, learning the TOPs' Q-modules.
 
     ``library`` holds the Q-modules: modules of TOPs it already has are re-used
-    (checked against this domain and environment), missing ones start at zero
-    and are added when their TOP first runs, so after a run ``library`` is what
-    to save.  A re-used module's table becomes a view into the executor's
-    buffer (:meth:`QModule.adopt`): learning updates it in place.
+    (all checked against this domain and environment when it is adopted, before
+    any trial: :meth:`~rltops.exec.contract.Executor.adopt`), missing ones start
+    at their initial values and are added when their TOP first runs, so after a
+    run ``library`` is what to save.  A re-used module's table becomes a view
+    into the executor's buffer (:meth:`QModule.adopt`): learning updates it in
+    place.  The tabular executor of the contract (:class:`Executor`).
     """
 
     env: Env[Any]
@@ -405,31 +237,38 @@ class PlanExecutor(ExecutorBase):
         tree: TRTree | None = None,
     ) -> None:
         cfg = config or ExecutorConfig()
-        if dict(cfg.learner_params).get("replacing", True) is False:
-            raise UsageError(
-                "accumulating traces (replacing = false) are for linear modules on continuous "
-                "worlds; tabular traces are replacing, kept by the time of the last visit"
-            )
-        if cfg.monolithic_reward is not MonolithicReward.GOAL:
-            raise UsageError(
-                "the step-cost reward runs on continuous worlds only; a tabular world's "
-                "monolithic baseline is rewarded at the goal, as the paper's"
-            )
-        super().__init__(domain, goal, env, cfg, library, rng, tree)
-        generator = self._generator
+        _refuse_linear_only(cfg)
+        super().__init__(domain, goal, env, cfg, rng, tree)
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
         spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
+        sizes, projection = abstraction(self.tops, env, domain)
+        self._set_up_loop(spec, sizes, projection)
+        self._set_up_streams()
+        self.modules: list[QModule | None] = [None] * len(self.tops)
+        """Each TOP's module once it has run (or, concurrent, from the start)."""
+        self._signatures = [
+            ModuleSignature.for_top(t, domain.environment, env, n_states=sizes[k])
+            for k, t in enumerate(self.tops)
+        ]
+        self._saved: dict[int, QModule] = {}
+        if self._trq is not None:
+            self._policy.attach_plan(self._trq.plan_values, {})
+        if is_tabular(env):
+            self._loop.see_all()
+            if projection is not None:
+                check_abstraction(self.tops, env, self._tables, projection)
+        self.adopt(self.library if library is None else library)
+
+    def _set_up_loop(self, spec: Any, sizes: list[int], projection: np.ndarray | None) -> None:
+        """The state tables, the tree's policy, the modules' arrays (TRQ's too) and the loop."""
+        cfg, env = self.config, self.env
         n, n_actions = env.n_states, len(env.actions)
         self._tables = StateTables(
-            self.tops, self.goal.condition, domain.facts, n, monolithic=cfg.monolithic
+            self.tops, self.goal.condition, self.domain.facts, n, monolithic=cfg.monolithic
         )
         self._policy = TRPolicy(self.tree, self.tops, self._tables, n, candidates=cfg.trq)
-        sizes, projection = abstraction(self.tops, env, domain)
         cap = min(cfg.step_cap, SEGMENT_LIMIT)
         self._arrays = LearnerArrays(spec, len(self.tops), n, n_actions, cap, sizes=sizes)
-        if cfg.initial_q:
-            for k in range(len(self.tops)):
-                self._arrays.table(k)[:] = cfg.initial_q  # a re-used module overwrites its own
         self._trq: TRQArrays | None = None
         if cfg.trq:
             self._trq = TRQArrays(
@@ -446,9 +285,12 @@ class PlanExecutor(ExecutorBase):
             projection=projection,
         )
         self.engine = self._loop.engine
-        """The engine that runs this executor's loop (AUTO resolved)."""
-        # three streams fixed by the run's generator: trials, greedy ties, resets of a stepped world
-        seeds = [int(x) for x in generator.integers(0, 2**63 - 1, size=3, dtype=np.int64)]
+
+    def _set_up_streams(self) -> None:
+        """Three streams fixed by the run's generator: trials, greedy ties, resets of a
+        stepped world; and the loop's options for learning trials."""
+        cfg = self.config
+        seeds = [int(x) for x in self._generator.integers(0, 2**63 - 1, size=3, dtype=np.int64)]
         as_list = self.engine is Engine.PYTHON
         self._stream = UniformStream(np.random.default_rng(seeds[0]), as_list=as_list)
         self._eval_stream = UniformStream(np.random.default_rng(seeds[1]), as_list=as_list)
@@ -459,53 +301,92 @@ class PlanExecutor(ExecutorBase):
             keep_running=cfg.reselect is Reselect.ON_TERMINATION,
             trq=cfg.trq,
         )
-        self.modules: list[QModule | None] = [None] * len(self.tops)
-        """Each TOP's module once it has run (or, concurrent, from the start)."""
-        self._signatures = [
-            ModuleSignature.for_top(t, domain.environment, env, n_states=sizes[k])
-            for k, t in enumerate(self.tops)
-        ]
-        self._mismatch: dict[int, str] = {}
-        self._saved: dict[int, QModule] = {}
-        where = self.library.where
-        for k, sig in enumerate(self._signatures):
-            found = self.library.get(sig.top)
-            if found is None or found.signature is None:
+
+    @classmethod
+    def runs(cls, env: Any) -> bool:
+        """Every world but a continuous one (tabular, or stepped with state indices)."""
+        return not is_continuous(env)
+
+    @property
+    def capabilities(self) -> Capabilities:
+        """Tables: TRQ, reselection on termination, policies; every state where tabular."""
+        tabular = is_tabular(self.env)
+        return Capabilities(
+            continuous_states=False,
+            abstraction=True,
+            trq=True,
+            concurrent=True,
+            reselect_on_termination=True,
+            every_state=tabular,
+            held_out=False,
+            stepwise=True,
+            policies=tabular,
+            greedy_ties="first",
+        )
+
+    # -- the library ------------------------------------------------------------------------
+
+    def _driven(self, k: int) -> bool:
+        """Whether TOP ``k`` is driven by an external policy (its module is not learnt)."""
+        return bool(self._loop.frozen.py[k])
+
+    def _library_problem(self, library: QLibrary) -> str | None:
+        """The modules' check, then TRQ's goal-specific values for this goal."""
+        mine = [s for k, s in enumerate(self._signatures) if not self._driven(k)]
+        problem = library_mismatch(library.get, mine, library.where)
+        values = library.goals.get(self.goal.name)
+        if problem is None and self._trq is not None and values is not None:
+            where = f"{library.where} (goal {self.goal.name})"
+            problem = library_mismatch(values.modules.get, self._signatures, where)
+        return problem
+
+    def _release(self) -> None:
+        """Modules of the earlier library keep copies; tables back to their initial values."""
+        for k in range(len(self.tops)):
+            if self._driven(k):
                 continue
-            problem = mismatch(found.signature, sig, where)
-            if problem is not None:
-                self._mismatch[k] = problem
-            else:
-                found.adopt(self._arrays.table(k))
-                self._saved[k] = found
+            for module in (self.modules[k], self._saved.pop(k, None)):
+                if module is not None:
+                    module.q = module.to_array()
+            self.modules[k] = None
+            self._arrays.table(k)[:] = self.config.initial_q
         if self._trq is not None:
-            self._adopt_goal_values()
-        if is_tabular(env):
-            self._loop.see_all()
-            if projection is not None:
-                check_abstraction(self.tops, env, self._tables, projection)
-        if cfg.concurrent:
+            values = self.library.goals.get(self.goal.name)
+            for k, sig in enumerate(self._signatures):
+                lent = values.modules.get(sig.top) if values is not None else None
+                if lent is not None:
+                    lent.q = lent.to_array()
+                self._trq.goal_values.table(k)[:] = 0.0
+            self._trq.plan_values.np[:] = TRQ_OPTIMISM
+
+    def _take(self, library: QLibrary) -> None:
+        """The library's modules into the tables (checked); concurrent: every module now."""
+        for k, sig in enumerate(self._signatures):
+            found = library.get(sig.top)
+            if found is None or found.signature is None or self._driven(k):
+                continue
+            found.adopt(self._arrays.table(k))
+            self._saved[k] = found
+        if self._trq is not None:
+            self._adopt_goal_values(library)
+        if self.config.concurrent:
             for k in range(len(self.tops)):
                 self._loop.made.py[k] = 1
-            self._take_made(learning=True)
+            self._take_made()
 
     # -- modules ----------------------------------------------------------------------------
 
-    def _adopt_goal_values(self) -> None:
-        """TRQ: start from the goal-specific values the library keeps for this goal."""
+    def _adopt_goal_values(self, library: QLibrary) -> None:
+        """TRQ: start from the goal-specific values ``library`` keeps for this goal (checked),
+        the plan values of the high-level states already met included."""
         assert self._trq is not None
-        values = self.library.goals.get(self.goal.name)
+        values = library.goals.get(self.goal.name)
         saved_plan: dict[tuple[frozenset[str], int], float] = {}
         if values is not None:
-            where = self.library.where
             for k, sig in enumerate(self._signatures):
                 found = values.modules.get(sig.top)
-                if found is None or found.signature is None:
-                    continue
-                problem = mismatch(found.signature, sig, f"{where} (goal {self.goal.name})")
-                if problem is not None:
-                    raise ModuleMismatchError(problem)
-                found.adopt(self._trq.goal_values.table(k))
+                if found is not None and found.signature is not None:
+                    found.adopt(self._trq.goal_values.table(k))
             index = self._top_index
             saved_plan = {
                 (state, index[top]): value
@@ -513,6 +394,15 @@ class PlanExecutor(ExecutorBase):
                 if top in index
             }
         self._policy.attach_plan(self._trq.plan_values, saved_plan)
+        if saved_plan:  # states met before: as the policy fills the ones met from now on
+            n_mod = len(self.tops)
+            plan = self._trq.plan_values.py
+            for hid, atoms in enumerate(self._policy.high_level_states()):
+                text = frozenset(str(a) for a in atoms)
+                for k in range(n_mod):
+                    value = saved_plan.get((text, k))
+                    if value is not None:
+                        plan[hid * n_mod + k] = value
 
     def _keep_goal_values(self) -> None:
         """TRQ: put this goal's values in the library, apart from the modules."""
@@ -529,17 +419,13 @@ class PlanExecutor(ExecutorBase):
         for (atoms, top), value in self.plan_values().items():
             values.plan[(frozenset(str(a) for a in atoms), top)] = value
 
-    def _take_made(self, *, learning: bool) -> None:
-        """Modules whose TOP has now run: checked, and (learning) put in the library."""
-        if learning and self._trq is not None:
+    def _take_made(self) -> None:
+        """Modules whose TOP has now run in a learning trial: put in the library."""
+        if self._trq is not None:
             self._keep_goal_values()
         made = self._loop.made.py
         for k in range(len(self.tops)):
             if not made[k] or self.modules[k] is not None:
-                continue
-            if k in self._mismatch:
-                raise ModuleMismatchError(self._mismatch[k])
-            if not learning:
                 continue
             module = self._saved.get(k)
             if module is None:
@@ -603,7 +489,9 @@ class PlanExecutor(ExecutorBase):
         return self._batch(np.concatenate(parts) if parts else np.zeros((0, width), np.int64))
 
     def _batch(self, rows: np.ndarray) -> TrialBatch:
-        self._take_made(learning=True)
+        """Learning trials' rows as arrays, their new modules taken into the library."""
+        self._trials_run += len(rows)
+        self._take_made()
         steps = rows[:, K.OUT_STEPS].copy()
         capped = (steps >= rows[:, K.OUT_CAP]) & (self._tables.goal.np[rows[:, K.OUT_END]] == 0)
         return TrialBatch(
@@ -632,7 +520,6 @@ class PlanExecutor(ExecutorBase):
         actions = np.asarray([module.act(s) for s in range(n)], dtype=np.int64)
         self._loop.policy_actions.np[k * n : (k + 1) * n] = actions
         self._loop.frozen.py[k] = 1
-        self._mismatch.pop(k, None)
         return module
 
     # -- greedy evaluation ------------------------------------------------------------------
@@ -697,8 +584,7 @@ class PlanExecutor(ExecutorBase):
         return self.tops[k] if k >= 0 else None
 
     def _options(self, ties: str, *, record: bool, stop_on_repeat: bool) -> LoopOptions:
-        if ties not in _TIES:
-            raise UsageError(f"unknown tie rule {ties!r} (choices: random, first)")
+        check_ties(ties)
         return LoopOptions(
             learn=False,
             ties_first=ties == "first",
@@ -742,7 +628,6 @@ class PlanExecutor(ExecutorBase):
         row = self._loop.batch(
             options, self._eval_stream, cap=limit, starts=[start], epsilons=zero
         )[0]
-        self._take_made(learning=False)
         return self._path(row)
 
     def _path(self, row: np.ndarray) -> GreedyPath:
@@ -762,7 +647,6 @@ class PlanExecutor(ExecutorBase):
         rows = self._loop.batch(
             options, self._eval_stream, cap=env.n_states, starts=starts, epsilons=zero
         )
-        self._take_made(learning=False)
         goal = self._tables.goal.np
         return [
             steps if goal[end] else -1 for steps, end in rows[:, [K.OUT_STEPS, K.OUT_END]].tolist()
@@ -770,21 +654,28 @@ class PlanExecutor(ExecutorBase):
 
     def greedy_episode(
         self,
-        observation: Any,
+        observation: Any = None,
         *,
-        max_steps: int = 500,
-        ties: str = "first",
-        on_step: Callable[[int, str, Any], None] | None = None,
+        max_steps: int | None = None,
+        ties: str | None = None,
+        on_step: StepHook | None = None,
     ) -> GreedyPath:
-        """Greedy (ε = 0) execution on any environment from ``observation`` (just reset).
+        """Greedy (ε = 0) execution on any environment from ``observation`` (just reset; None:
+        reset it now, from the trials' reset stream).
 
         The environment is stepped (a tabular one too, so that ``on_step`` sees
         every observation); no module learns or is added to the library.
         ``on_step(step, top, observation)`` is called before each action.  It
-        stops at the goal, after ``max_steps``, or where the world's own
-        episode ends.
+        stops at the goal, after ``max_steps`` (None: the step cap), or where
+        the world's own episode ends.  Ties: the first greedy action unless
+        ``ties="random"``.
         """
-        options = self._options(ties, record=True, stop_on_repeat=False)
+        options = self._options(
+            "first" if ties is None else ties, record=True, stop_on_repeat=False
+        )
+        if observation is None:
+            observation = self.env.reset(self._reset_rng, avoid=self.goal.condition)
+        max_steps = self.config.step_cap if max_steps is None else max_steps
         start = self._loop.observe(observation)
         hook = None
         if on_step is not None:
@@ -803,7 +694,6 @@ class PlanExecutor(ExecutorBase):
             stepped=observation,
             on_step=hook,
         )[0]
-        self._take_made(learning=False)
         return self._path(row)
 
     def goal_distances(self) -> list[int] | None:
@@ -817,16 +707,13 @@ class PlanExecutor(ExecutorBase):
 
     def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:
         """The active TOP's name and its greedy action for ``observation``; None at the goal."""
-        if ties not in _TIES:
-            raise UsageError(f"unknown tie rule {ties!r} (choices: random, first)")
+        check_ties(ties)
         s = self._loop.observe(observation)
         if self._tables.goal.py[s]:
             return None
         k = self._choose(s)
         if k < 0:
             return None
-        if k in self._mismatch and self.modules[k] is None:
-            raise ModuleMismatchError(self._mismatch[k])
         n = self.env.n_states
         policy_action = self._loop.policy_actions.py[k * n + s]
         if policy_action >= 0:
@@ -849,8 +736,6 @@ class PlanExecutor(ExecutorBase):
         module = self.modules[k]
         if module is not None:
             return module
-        if k in self._mismatch:
-            raise ModuleMismatchError(self._mismatch[k])
         saved = self._saved.get(k)
         if saved is not None:
             return saved

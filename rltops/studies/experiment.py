@@ -49,15 +49,14 @@ import sys
 import time
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from rltops.envs import make_environment
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.continuous import ContinuousExecutor, GreedySuccess, make_executor, preload_world
+from rltops.exec.continuous import GreedySuccess, preload_world
 from rltops.exec.core import DRAWS, preload
 from rltops.exec.executor import ExecutorConfig
 from rltops.exec.settings import (
@@ -75,18 +74,25 @@ from rltops.learning.learners import ParamValue, learner_settings
 from rltops.model import Domain
 from rltops.render.plots import Painter, plot_graph, plot_steps
 from rltops.resources import shipped_experiment, shipped_experiments
+from rltops.studies import job as job_body
+from rltops.studies.job import Job, JobResult, PhaseSpec
 from rltops.studies.jobs import (
     DEFAULT_BACKEND,
     Backend,
     Dispatch,
     DomainText,
-    Tick,
     interrupts_deferred,
-    keyed_seed,
     progress_bar,
     run_jobs,
 )
-from rltops.studies.learn import HELD_OUT, GreedySummary, greedy_summary
+from rltops.studies.metrics import (
+    GreedySummary,
+    curve_figures,
+    greedy_figures,
+    held_out_figures,
+    standard_error,
+)
+from rltops.studies.records import PhaseRecord, RunRecord
 
 __all__ = [
     "MAX_DEFINITION_BYTES",
@@ -119,16 +125,6 @@ _PHASE_KEYS = {"goal", "trials", "record"} | _LEARNING_KEYS
 _CONFIG_KEYS = {"name", "label", "phases", "start_from"} | _LEARNING_KEYS
 _TOP_KEYS = {"name", "title", "domain", "configs", "paper", "curve"}
 _TOP_KEYS |= {x.name for x in STUDY} | _LEARNING_KEYS
-
-
-@dataclass(frozen=True)
-class PhaseSpec:
-    """One goal learnt for ``trials`` trials; ``record``: its trials are the configuration's curve."""
-
-    goal: str
-    trials: int
-    config: ExecutorConfig
-    record: bool = True
 
 
 @dataclass(frozen=True)
@@ -166,14 +162,16 @@ class ExperimentSpec:
         raise UsageError(f"experiment {self.name} has no configuration {name!r}")
 
 
-def _bad(path: str, message: str) -> UsageError:
+def file_error(path: str, message: str) -> UsageError:
+    """A mistake in a study file (an experiment's or a sweep's): ``path: message``."""
     return UsageError(f"{path}: {message}")
 
 
-def _check_keys(path: str, where: str, table: Mapping[str, Any], allowed: set[str]) -> None:
+def check_keys(path: str, where: str, table: Mapping[str, Any], allowed: set[str]) -> None:
+    """Refuse a key the table does not take, naming it and the ones it does."""
     unknown = sorted(set(table) - allowed)
     if unknown:
-        raise _bad(
+        raise file_error(
             path,
             f"unknown key(s) in {where}: {', '.join(unknown)} (allowed: {', '.join(sorted(allowed))})",
         )
@@ -190,7 +188,7 @@ def check_name(path: str, where: str, value: Any, text: str = "") -> str:
     (and, found in the file's ``text``, its line: ``file.toml:7: configs[1].name …``)."""
     if not isinstance(value, str) or not NAME_PATTERN.fullmatch(value):
         line = key_line(text, where)
-        raise _bad(
+        raise file_error(
             path if line is None else f"{path}:{line}",
             f"{where} must be a name of letters, digits, _ and - (at most 64, not starting "
             f"with -; it names folders), not {value!r}",
@@ -228,28 +226,28 @@ def key_line(text: str, where: str) -> int | None:
 
 def _str(path: str, where: str, value: Any) -> str:
     if not isinstance(value, str):
-        raise _bad(path, f"{where} must be a string, not {value!r}")
+        raise file_error(path, f"{where} must be a string, not {value!r}")
     return value
 
 
 def _bool(path: str, where: str, value: Any) -> bool:
     if not isinstance(value, bool):
-        raise _bad(path, f"{where} must be true or false (no quotes), not {value!r}")
+        raise file_error(path, f"{where} must be true or false (no quotes), not {value!r}")
     return value
 
 
 def _float(path: str, where: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise _bad(path, f"{where} must be a number, not {value!r}")
+        raise file_error(path, f"{where} must be a number, not {value!r}")
     if not math.isfinite(value):
-        raise _bad(path, f"{where} must be a finite number, not {value!r}")
+        raise file_error(path, f"{where} must be a finite number, not {value!r}")
     return float(value)
 
 
 def _no_dates(path: str, where: str, value: Any) -> None:
     """Refuse TOML dates and times anywhere: no setting of an experiment is one."""
     if isinstance(value, dt.date | dt.time):
-        raise _bad(path, f"{where} must not be a date or time, not {value!r}")
+        raise file_error(path, f"{where} must not be a date or time, not {value!r}")
     if isinstance(value, dict):
         for k, v in value.items():
             _no_dates(path, f"{where}.{k}" if where else str(k), v)
@@ -261,17 +259,17 @@ def _no_dates(path: str, where: str, value: Any) -> None:
 def _paper(path: str, value: Any) -> dict[str, Any]:
     """The ``[paper]`` table, its keys and types checked."""
     if not isinstance(value, dict):
-        raise _bad(path, "`paper` must be a table")
-    _check_keys(path, "paper", value, _PAPER_KEYS)
+        raise file_error(path, "`paper` must be a table")
+    check_keys(path, "paper", value, _PAPER_KEYS)
     for key in ("ordering", "ratio_configs", "notes"):
         items = value.get(key, [])
         if not isinstance(items, list) or not all(isinstance(x, str) for x in items):
-            raise _bad(path, f"paper.{key} must be an array of strings, not {items!r}")
+            raise file_error(path, f"paper.{key} must be an array of strings, not {items!r}")
     if "first_20_ratio" in value:
         _float(path, "paper.first_20_ratio", value["first_20_ratio"])
     first = value.get("first_20", {})
     if not isinstance(first, dict):
-        raise _bad(path, f"paper.first_20 must be a table of numbers, not {first!r}")
+        raise file_error(path, f"paper.first_20 must be a table of numbers, not {first!r}")
     for k, v in first.items():
         _float(path, f"paper.first_20.{k}", v)
     return value
@@ -310,13 +308,13 @@ def parse_experiment(
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise _bad(path, f"not valid TOML: {exc}") from None
+        raise file_error(path, f"not valid TOML: {exc}") from None
     except RecursionError:
-        raise _bad(path, "not valid TOML: nested too deeply") from None
-    _check_keys(path, "the experiment", data, _TOP_KEYS)
+        raise file_error(path, "not valid TOML: nested too deeply") from None
+    check_keys(path, "the experiment", data, _TOP_KEYS)
     for key in ("name", "domain", "configs"):
         if key not in data:
-            raise _bad(path, f"missing `{key}`")
+            raise file_error(path, f"missing `{key}`")
     _no_dates(path, "", data)
     # lines of the file itself (a sweep's inline [experiment] arrives re-written: no lines)
     lines = "" if path.endswith("[experiment]") else text
@@ -329,41 +327,41 @@ def parse_experiment(
     runs, trials, seed = study["runs"], study["trials"], study["seed"]
     top = _level(path, lines, "", data, {x.name: x.default for x in LEARNING})
     if not isinstance(data["configs"], list) or not data["configs"]:
-        raise _bad(path, "`configs` must be a non-empty array of tables ([[configs]])")
+        raise file_error(path, "`configs` must be a non-empty array of tables ([[configs]])")
     configs: list[ConfigSpec] = []
     names: set[str] = set()
     for i, raw in enumerate(data["configs"]):
         where = f"configs[{i}]"
         if not isinstance(raw, dict):
-            raise _bad(path, f"{where} must be a table")
-        _check_keys(path, where, raw, _CONFIG_KEYS)
+            raise file_error(path, f"{where} must be a table")
+        check_keys(path, where, raw, _CONFIG_KEYS)
         if "name" not in raw:
-            raise _bad(path, f"{where} needs a unique `name`")
+            raise file_error(path, f"{where} needs a unique `name`")
         name = check_name(path, f"{where}.name", raw["name"], lines)
         if name in names:
-            raise _bad(path, f"{where} needs a unique `name` (got {name!r} twice)")
+            raise file_error(path, f"{where} needs a unique `name` (got {name!r} twice)")
         names.add(name)
         inherited = _level(path, lines, where, raw, top)
         phases: list[PhaseSpec] = []
         raw_phases = raw.get("phases")
         if not isinstance(raw_phases, list) or not raw_phases:
-            raise _bad(path, f"{where} needs `phases`, an array of {{ goal = ... }} tables")
+            raise file_error(path, f"{where} needs `phases`, an array of {{ goal = ... }} tables")
         for j, ph in enumerate(raw_phases):
             pw = f"{where}.phases[{j}]"
             if not isinstance(ph, dict) or "goal" not in ph:
-                raise _bad(path, f"{pw} must be a table with a `goal`")
-            _check_keys(path, pw, ph, _PHASE_KEYS)
+                raise file_error(path, f"{pw} must be a table with a `goal`")
+            check_keys(path, pw, ph, _PHASE_KEYS)
             goal = _str(path, f"{pw}.goal", ph["goal"])
             record = _bool(path, f"{pw}.record", ph.get("record", j == len(raw_phases) - 1))
             settings = _level(path, lines, pw, ph, inherited)
             try:
                 cfg = ExecutorConfig(**settings)
             except RltopsError as exc:
-                raise _bad(path, f"{pw}: {exc}") from None
+                raise file_error(path, f"{pw}: {exc}") from None
             n = _checked(path, lines, pw, setting("trials"), ph.get("trials", trials))
             phases.append(PhaseSpec(goal, n, cfg, record))
         if not any(p.record for p in phases):
-            raise _bad(path, f"{where}: no phase has record = true, so it has no curve")
+            raise file_error(path, f"{where}: no phase has record = true, so it has no curve")
         start_from = raw.get("start_from")
         if start_from is not None:
             check_name(path, f"{where}.start_from", start_from, lines)
@@ -372,7 +370,7 @@ def parse_experiment(
     known = {c.name for c in configs}
     for c in configs:
         if c.start_from is not None and (c.start_from not in known or c.start_from == c.name):
-            raise _bad(
+            raise file_error(
                 path,
                 f"configuration {c.name}: start_from {c.start_from!r} is not another configuration",
             )
@@ -381,13 +379,13 @@ def parse_experiment(
     ordering = paper.get("ordering")
     if ordering is not None:
         if not isinstance(ordering, list) or len(ordering) < 2:
-            raise _bad(path, "paper.ordering must list at least two configurations, highest first")
+            raise file_error(path, "paper.ordering must list at least two configurations, highest first")
         unknown = [str(n) for n in ordering if str(n) not in known]
         if unknown:
-            raise _bad(path, f"paper.ordering names no configuration: {', '.join(unknown)}")
+            raise file_error(path, f"paper.ordering names no configuration: {', '.join(unknown)}")
     curve = _str(path, "curve", data.get("curve", "cumulative"))
     if curve not in ("cumulative", "steps"):
-        raise _bad(path, f'curve must be "cumulative" or "steps", not {curve!r}')
+        raise file_error(path, f'curve must be "cumulative" or "steps", not {curve!r}')
     return ExperimentSpec(
         str(data["name"]),
         str(data.get("title", data["name"])),
@@ -410,7 +408,7 @@ def _order(configs: Sequence[ConfigSpec], path: str = "") -> list[list[ConfigSpe
     while left:
         wave = [c for c in left if c.start_from is None or c.start_from in done]
         if not wave:
-            raise _bad(path, "start_from forms a cycle: " + ", ".join(c.name for c in left))
+            raise file_error(path, "start_from forms a cycle: " + ", ".join(c.name for c in left))
         waves.append(wave)
         done.update(c.name for c in wave)
         left = [c for c in left if c not in wave]
@@ -521,118 +519,6 @@ def _kept(spec: ExperimentSpec, only: Sequence[str] | None) -> tuple[ConfigSpec,
 # running
 
 
-@dataclass(frozen=True)
-class PhaseRecord:
-    """One finished phase of a run: its goal, every trial's steps and cap flag, its greedy summary."""
-
-    goal: str
-    record: bool
-    steps: tuple[int, ...]
-    capped: tuple[bool, ...]
-    greedy: GreedySummary | None = None
-    held_out: GreedySuccess | None = None
-    """Continuous worlds: greedy episodes from held-out starts at the phase's end."""
-
-    def to_json(self) -> dict[str, Any]:
-        """The phase as it is stored in ``run-NNN.json``."""
-        out: dict[str, Any] = {
-            "goal": self.goal,
-            "record": self.record,
-            "steps": list(self.steps),
-            "capped": [int(c) for c in self.capped],
-            "greedy": None if self.greedy is None else asdict(self.greedy),
-        }
-        if self.held_out is not None:  # absent from run files of tabular worlds, as before
-            h = self.held_out
-            length = None if math.isnan(h.mean_length) else h.mean_length
-            out["held_out"] = {"episodes": h.episodes, "reached": h.reached, "mean_length": length}
-        return out
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> PhaseRecord:
-        """A phase read back from :meth:`to_json`'s form."""
-        greedy = data["greedy"]
-        held = data.get("held_out")
-        held_out = None
-        if held is not None:
-            length = held["mean_length"]
-            held_out = GreedySuccess(
-                int(held["episodes"]),
-                int(held["reached"]),
-                float("nan") if length is None else float(length),
-            )
-        return cls(
-            str(data["goal"]),
-            bool(data["record"]),
-            tuple(int(n) for n in data["steps"]),
-            tuple(bool(c) for c in data["capped"]),
-            None if greedy is None else GreedySummary(**greedy),
-            held_out,
-        )
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """One finished (configuration, run): what ``runs/<config>/run-NNN.json`` holds."""
-
-    config: str
-    run: int
-    seconds: float
-    phases: tuple[PhaseRecord, ...]
-    fingerprint: str = ""
-    """What the run depends on, hashed (:meth:`ExperimentFolder.run_fingerprint`); ``""``: unknown."""
-
-    def to_json(self) -> dict[str, Any]:
-        """The run as it is stored in ``run-NNN.json`` (``json.dumps`` of this, one line)."""
-        out: dict[str, Any] = {
-            "config": self.config,
-            "run": self.run,
-            "seconds": self.seconds,
-            "phases": [ph.to_json() for ph in self.phases],
-        }
-        if self.fingerprint:
-            out["fingerprint"] = self.fingerprint
-        return out
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> RunRecord:
-        """A run read back from :meth:`to_json`'s form (also as written by earlier versions)."""
-        return cls(
-            str(data["config"]),
-            int(data["run"]),
-            float(data["seconds"]),
-            tuple(PhaseRecord.from_json(ph) for ph in data["phases"]),
-            str(data.get("fingerprint", "")),
-        )
-
-    def __getitem__(self, key: str) -> Any:
-        """``record["run"]``: the JSON fields, for callers written when runs were dicts."""
-        return self.to_json()[key]
-
-    @property
-    def recorded_steps(self) -> list[int]:
-        """The steps of the recorded phases, one after the other: this run's curve."""
-        return [n for ph in self.phases if ph.record for n in ph.steps]
-
-
-@dataclass(frozen=True)
-class _Job:
-    domain: DomainText
-    config: ConfigSpec
-    run: int
-    seed: int
-    start: QLibrary | None  # the final library of the run it starts from, sent with the job
-    folder: int = 0  # which of the folders run together (a sweep's points)
-    fingerprint: str = ""  # what the run depends on, hashed: written into its record
-
-
-@dataclass(frozen=True)
-class _Done:
-    folder: int
-    record: RunRecord
-    library: QLibrary
-
-
 def _write_run(out: str | Path, record: RunRecord, library: QLibrary) -> None:
     """A finished run's Q-library, then its ``run-NNN.json``, each atomically."""
     library.save(inside(out, _lib_path(out, record.config, record.run)))
@@ -656,39 +542,6 @@ def _run_path(out: str | Path, config: str, run: int) -> Path:
 
 def _lib_path(out: str | Path, config: str, run: int) -> Path:
     return Path(out) / "qlib" / config / f"run-{run:03d}"
-
-
-def _run_job(job: _Job, tick: Tick) -> _Done:
-    """One (configuration, run), wherever it runs: it computes, and the driver writes."""
-    start = time.perf_counter()
-    seq = keyed_seed(job.seed, job.config.name, job.run)
-    phase_seeds = seq.spawn(len(job.config.phases))
-    domain = job.domain.load()
-    env = make_environment(domain)
-    library = job.start if job.start is not None else QLibrary()
-    phases: list[PhaseRecord] = []
-    for phase, pseed in zip(job.config.phases, phase_seeds, strict=True):
-        executor = make_executor(
-            domain,
-            phase.goal,
-            env,
-            phase.config,
-            library=library,
-            rng=np.random.default_rng(pseed),
-        )
-        batch = executor.trial_batch(phase.trials)
-        steps: list[int] = batch.steps.tolist()
-        capped: list[bool] = batch.capped.tolist()
-        greedy = greedy_summary(executor) if phase.record else None
-        held_out = None
-        if phase.record and isinstance(executor, ContinuousExecutor):
-            held_out = executor.greedy_success(HELD_OUT, cap=phase.config.step_cap)
-        phases.append(
-            PhaseRecord(phase.goal, phase.record, tuple(steps), tuple(capped), greedy, held_out)
-        )
-    seconds = time.perf_counter() - start
-    record = RunRecord(job.config.name, job.run, seconds, tuple(phases), job.fingerprint)
-    return _Done(job.folder, record, library)
 
 
 @dataclass
@@ -856,21 +709,30 @@ class ExperimentFolder:
             c.start_from is None or (c.start_from, r) in self.done
         )
 
-    def _job(self, c: ConfigSpec, r: int) -> _Job:
+    def _job(self, c: ConfigSpec, r: int) -> Job:
         start = None
         if c.start_from is not None:  # read here and sent: a worker needs no shared disk
             start = QLibrary.load(_lib_path(self.out, c.start_from, r))
         fingerprint = self.run_fingerprint(c.name, r)
-        return _Job(self.domain, c, r, self.spec.seed, start, self.index, fingerprint)
+        return Job(
+            self.domain,
+            c.name,
+            c.phases,
+            r,
+            self.spec.seed,
+            start,
+            folder=self.index,
+            fingerprint=fingerprint,
+        )
 
-    def todo(self) -> list[_Job]:
+    def todo(self) -> list[Job]:
         """The unfinished jobs that can start now, run by run."""
         spec = self.spec
         return [
             self._job(c, r) for r in range(spec.runs) for c in spec.configs if self._ready(c, r)
         ]
 
-    def follow_up(self, record: RunRecord) -> list[_Job]:
+    def follow_up(self, record: RunRecord) -> list[Job]:
         """The runs that start from this one's Q-library and can go now."""
         return [
             self._job(c, record.run)
@@ -878,11 +740,11 @@ class ExperimentFolder:
             if self._ready(c, record.run)
         ]
 
-    def write(self, done: _Done) -> None:
+    def write(self, done: JobResult) -> None:
         """Write a returned run: its Q-library, then its record (from any thread)."""
         _write_run(self.out, done.record, done.library)
 
-    def finish(self, done: _Done) -> RunRecord:
+    def finish(self, done: JobResult) -> RunRecord:
         """Count a written run finished (its dependants can start)."""
         rec = done.record
         self.done[(rec.config, rec.run)] = rec
@@ -921,13 +783,13 @@ def run_folders(
     if len(by_index) != len(folders):
         raise ValueError("every folder run together needs its own index")
 
-    def finished(done: _Done) -> None:
+    def finished(done: JobResult) -> None:
         folder = by_index[done.folder]
         rec = folder.finish(done)
         if on_job is not None:
             on_job(folder, rec)
 
-    def follow_up(done: _Done) -> list[_Job]:
+    def follow_up(done: JobResult) -> list[Job]:
         return by_index[done.folder].follow_up(done.record)
 
     todo = [job for f in folders for job in f.todo()]
@@ -939,11 +801,11 @@ def run_folders(
     for text in {job.domain for job in todo}:  # a continuous world's compiled loop, likewise
         preload_world(text.load(), engines)
 
-    def write(done: _Done) -> None:
+    def write(done: JobResult) -> None:
         by_index[done.folder].write(done)
 
     outcome = run_jobs(
-        _run_job,
+        job_body.run_job,
         todo,
         dispatch=dispatch,
         on_done=finished,
@@ -1163,13 +1025,9 @@ def _refuse_mixing(folder: Path, existing: str) -> UsageError:
 # reports
 
 
-def _se(values: np.ndarray) -> float:
-    n = len(values)
-    return float(values.std(ddof=1) / math.sqrt(n)) if n > 1 else 0.0
-
-
 def config_summary(result: ExperimentResult, config: ConfigSpec) -> dict[str, Any]:
-    """The figures of one configuration's table row."""
+    """The figures of one configuration's table row (:mod:`rltops.studies.metrics`'s, and the
+    curve's shape: cumulative steps, plateau, settled and converged trials)."""
     steps = result.recorded_steps(config.name)
     out: dict[str, Any] = {
         "config": config.name,
@@ -1180,41 +1038,44 @@ def config_summary(result: ExperimentResult, config: ConfigSpec) -> dict[str, An
         return out
     n_trials = steps.shape[1]
     out["trials"] = n_trials
-    first = steps[:, : min(20, n_trials)].sum(axis=1)
+    out |= curve_figures(steps)
     cum = np.cumsum(steps, axis=1)
-    out["first_20_mean"] = float(first.mean())
-    out["first_20_se"] = _se(first)
     for t in (200, 400):
         if n_trials >= t:
             out[f"cumulative_{t}_mean"] = float(cum[:, t - 1].mean())
     out[f"cumulative_{n_trials}_mean"] = float(cum[:, -1].mean())
     out["capped_trials"] = result.capped(config.name)
     out["capped_recorded_trials"] = result.capped(config.name, recorded_only=True)
-    mean_len = steps.mean(axis=0)
-    window = min(20, n_trials)
-    moving = np.convolve(mean_len, np.ones(window) / window, mode="valid")
-    # the ε-greedy plateau: within 10 % of the mean length over the last 100 trials
-    plateau = float(mean_len[-min(100, n_trials) :].mean())
-    settled = np.nonzero(moving <= 1.1 * plateau)[0]
-    out["plateau_mean_length"] = plateau
-    out["settled_trial"] = int(settled[0] + window) if settled.size else None
-    out["last_20_mean_length"] = float(mean_len[-window:].mean())
+    out |= _curve_shape(steps)
     greedy = result.greedy(config.name)
     if greedy:
         optimal = greedy[0].mean_optimal_all
         out["optimal_mean_trial_length"] = optimal
-        within = np.nonzero(moving <= 1.1 * optimal)[0]
-        out["converged_trial"] = int(within[0] + window) if within.size else None
-        out["greedy_reached_all_runs"] = sum(g.reached == g.states for g in greedy)
-        out["greedy_mean_length"] = float(np.mean([g.mean_length for g in greedy]))
-        out["greedy_ratio"] = float(np.mean([g.mean_length / g.mean_optimal_all for g in greedy]))
-    held = result.held_out(config.name)
-    if held:
-        lengths = [h.mean_length for h in held if h.reached]
-        out["held_out_episodes"] = held[0].episodes
-        out["held_out_reached_mean"] = float(np.mean([h.reached for h in held]))
-        out["held_out_mean_length"] = float(np.mean(lengths)) if lengths else None
+        out["converged_trial"] = _first_within(steps, 1.1 * optimal)
+        out |= greedy_figures(greedy)
+    out |= held_out_figures(result.held_out(config.name))
     return out
+
+
+def _moving(steps: np.ndarray) -> tuple[np.ndarray, int]:
+    """The mean trial length over runs, smoothed over 20 trials, and the window."""
+    mean_len = steps.mean(axis=0)
+    window = min(20, steps.shape[1])
+    return np.convolve(mean_len, np.ones(window) / window, mode="valid"), window
+
+
+def _first_within(steps: np.ndarray, bound: float) -> int | None:
+    """The first trial where the smoothed mean length is within ``bound``."""
+    moving, window = _moving(steps)
+    within = np.nonzero(moving <= bound)[0]
+    return int(within[0] + window) if within.size else None
+
+
+def _curve_shape(steps: np.ndarray) -> dict[str, Any]:
+    """The ε-greedy plateau (the mean length over the last 100 trials) and the trial the
+    smoothed curve first comes within 10 % of it."""
+    plateau = float(steps.mean(axis=0)[-min(100, steps.shape[1]) :].mean())
+    return {"plateau_mean_length": plateau, "settled_trial": _first_within(steps, 1.1 * plateau)}
 
 
 def write_reports(
@@ -1291,7 +1152,7 @@ def _first20_ratio(result: ExperimentResult, spec: ExperimentSpec) -> dict[str, 
     fb = b[:, :20].sum(axis=1).astype(float)
     r = fa.mean() / fb.mean()
     # delta method on the ratio of two independent means
-    rel = math.sqrt((_se(fa) / fa.mean()) ** 2 + (_se(fb) / fb.mean()) ** 2)
+    rel = math.sqrt((standard_error(fa) / fa.mean()) ** 2 + (standard_error(fb) / fb.mean()) ** 2)
     return {
         "numerator": str(pair[0]),
         "denominator": str(pair[1]),
@@ -1338,7 +1199,7 @@ def ordering_check(result: ExperimentResult) -> list[dict[str, Any]]:
             continue
         a, b = finals[hi], finals[lo]
         diff = float(a.mean() - b.mean())
-        se = math.sqrt(_se(a) ** 2 + _se(b) ** 2)
+        se = math.sqrt(standard_error(a) ** 2 + standard_error(b) ** 2)
         low, high = diff - 1.96 * se, diff + 1.96 * se
         verdict = "holds" if low > 0 else "reversed" if high < 0 else "unresolved"
         runs = min(len(a), len(b))

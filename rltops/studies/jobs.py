@@ -8,7 +8,7 @@ workers and returns what finished.  An error in a job or a callback ends the
 workers too and propagates.
 
 A job's randomness comes from a :class:`numpy.random.SeedSequence` that depends
-only on the seed and the job's identity (:func:`run_seed`, :func:`keyed_seed`),
+only on the seed and the job's identity (:func:`keyed_seed`; the tree: :mod:`rltops.studies.job`),
 never on the order jobs run in or on ``workers``, so results are the same
 whatever the number of processes.
 
@@ -64,7 +64,6 @@ __all__ = [
     "keyed_seed",
     "progress_bar",
     "run_jobs",
-    "run_seed",
     "sigterm_as_interrupt",
     "stop_pool",
 ]
@@ -120,13 +119,9 @@ class DomainText:
         return domain
 
 
-def run_seed(seed: int, run: int, runs: int) -> np.random.SeedSequence:
-    """Run ``run`` of ``runs``: child ``run`` of ``SeedSequence(seed)`` (``learn``'s runs)."""
-    return np.random.SeedSequence(seed).spawn(runs)[run]
-
-
 def keyed_seed(seed: int, key: str, run: int) -> np.random.SeedSequence:
-    """Run ``run`` of a named job: ``SeedSequence(seed, spawn_key=(crc32(key), run))`` (experiments)."""
+    """Run ``run`` of the configuration named ``key``: ``SeedSequence(seed, spawn_key=(crc32(key),
+    run))``, the root of a job's seed tree (:mod:`rltops.studies.job`)."""
     return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(key.encode("utf-8")), run))
 
 

@@ -61,9 +61,9 @@ from rltops.studies.experiment import (
     ExperimentResult,
     ExperimentSpec,
     RunRecord,
-    _bad,
-    _check_keys,
+    check_keys,
     check_name,
+    file_error,
     find_definition,
     parse_experiment,
     read_definition,
@@ -78,6 +78,7 @@ from rltops.studies.jobs import (
     interrupts_deferred,
     progress_bar,
 )
+from rltops.studies.metrics import PASS_RATIO, run_figures
 
 __all__ = [
     "METRICS",
@@ -119,8 +120,6 @@ capped trials; greedy evaluation (tabular worlds): states reached, states not wi
 BFS distance, greedy over BFS path length, and 1 when no state fails and the ratio is at most
 :data:`PASS_RATIO` (issue 4's bar), else 0."""
 
-PASS_RATIO = 1.2
-"""``greedy_pass``'s bar on the greedy over BFS path length."""
 
 _OVERRIDES = ("runs", "trials", "seed", "learner", "params")
 _PER_POINT = tuple(
@@ -179,14 +178,14 @@ def _value(path: str, where: str, value: Any) -> Value:
             return value
         return cast(Value, table_setting(name).check(value, where))
     except SettingError as exc:
-        raise _bad(path, str(exc)) from None
+        raise file_error(path, str(exc)) from None
 
 
 def _setting(path: str, where: str, name: str) -> str:
     if name in SETTINGS or (name.startswith("params.") and len(name) > len("params.")):
         return name
     known = ", ".join((*SETTINGS, "params.NAME"))
-    raise _bad(path, f"{where}: unknown setting {name!r} (settings: {known})")
+    raise file_error(path, f"{where}: unknown setting {name!r} (settings: {known})")
 
 
 def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
@@ -194,13 +193,13 @@ def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise _bad(path, f"not valid TOML: {exc}") from None
+        raise file_error(path, f"not valid TOML: {exc}") from None
     except RecursionError:
-        raise _bad(path, "not valid TOML: nested too deeply") from None
-    _check_keys(path, "the sweep", data, _TOP_KEYS)
+        raise file_error(path, "not valid TOML: nested too deeply") from None
+    check_keys(path, "the sweep", data, _TOP_KEYS)
     for key in ("name", "experiment"):
         if key not in data:
-            raise _bad(path, f"missing `{key}`")
+            raise file_error(path, f"missing `{key}`")
     check_name(path, "name", data["name"], text)
     here = Path(path).parent
     base = _base_experiment(data["experiment"], path, here)
@@ -209,7 +208,7 @@ def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
     }
     if "params" in overrides:
         if not isinstance(overrides["params"], dict):
-            raise _bad(path, "`params` must be a table of learner parameters")
+            raise file_error(path, "`params` must be a table of learner parameters")
         overrides["params"] = tuple(
             (str(k), cast(ParamValue, _value(path, f"params.{k}", v)))
             for k, v in overrides["params"].items()
@@ -218,13 +217,13 @@ def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
     if only is not None and (
         not isinstance(only, list) or not only or not all(isinstance(n, str) for n in only)
     ):
-        raise _bad(path, "`only` must be a non-empty list of configuration names")
+        raise file_error(path, "`only` must be a non-empty list of configuration names")
     if not isinstance(data.get("title", ""), str):
-        raise _bad(path, f"title must be a string, not {data['title']!r}")
+        raise file_error(path, f"title must be a string, not {data['title']!r}")
     try:
         base = with_overrides(base, only=[str(n) for n in only] if only else None, **overrides)
     except RltopsError as exc:
-        raise _bad(path, str(exc)) from None
+        raise file_error(path, str(exc)) from None
     points = _points(data, path)
     axes = tuple(dict.fromkeys(k for p in points for k, _ in p))
     fixed = tuple(
@@ -232,18 +231,18 @@ def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
     )
     plot = data.get("plot", {})
     if not isinstance(plot, dict):
-        raise _bad(path, "`plot` must be a table")
-    _check_keys(path, "plot", plot, _PLOT_KEYS)
+        raise file_error(path, "`plot` must be a table")
+    check_keys(path, "plot", plot, _PLOT_KEYS)
     if not isinstance(plot.get("log_x", False), bool):
-        raise _bad(path, f"plot.log_x must be true or false (no quotes), not {plot['log_x']!r}")
+        raise file_error(path, f"plot.log_x must be true or false (no quotes), not {plot['log_x']!r}")
     if not isinstance(plot.get("metric", ""), str):
-        raise _bad(path, f"plot.metric must be a string, not {plot['metric']!r}")
+        raise file_error(path, f"plot.metric must be a string, not {plot['metric']!r}")
     plot_x = plot.get("x", axes[0] if axes else None)
     if plot_x is not None and plot_x not in axes:
-        raise _bad(path, f"plot.x {plot_x!r} is not a setting the sweep varies ({', '.join(axes)})")
+        raise file_error(path, f"plot.x {plot_x!r} is not a setting the sweep varies ({', '.join(axes)})")
     metric = str(plot.get("metric", "steps"))
     if metric not in METRICS:
-        raise _bad(path, f"plot.metric {metric!r} is not one of {', '.join(METRICS)}")
+        raise file_error(path, f"plot.metric {metric!r} is not one of {', '.join(METRICS)}")
     spec = SweepSpec(
         str(data["name"]),
         str(data.get("title", data["name"])),
@@ -267,7 +266,7 @@ def _base_experiment(raw: Any, path: str, here: Path) -> ExperimentSpec:
 
         return parse_experiment(tomli_w.dumps(raw), f"{path} [experiment]", str(here))
     if not isinstance(raw, str) or not raw:
-        raise _bad(path, "`experiment` must be a file, a shipped name or an [experiment] table")
+        raise file_error(path, "`experiment` must be a file, a shipped name or an [experiment] table")
     beside = here / raw
     found = beside if beside.is_file() else find_definition(raw)
     return parse_experiment(read_definition(found), str(found))
@@ -276,13 +275,13 @@ def _base_experiment(raw: Any, path: str, here: Path) -> ExperimentSpec:
 def _points(data: Mapping[str, Any], path: str) -> tuple[tuple[tuple[str, Value], ...], ...]:
     grid = data.get("grid", {})
     if not isinstance(grid, dict):
-        raise _bad(path, "`grid` must be a table of setting = [values]")
+        raise file_error(path, "`grid` must be a table of setting = [values]")
     axes: list[tuple[str, list[Value]]] = []
     for name, values in grid.items():
         where = f"grid.{name}"
         _setting(path, where, name)
         if not isinstance(values, list) or not values:
-            raise _bad(path, f"{where} must be a non-empty array of values")
+            raise file_error(path, f"{where} must be a non-empty array of values")
         axes.append((name, [_value(path, where, v) for v in values]))
     points: list[tuple[tuple[str, Value], ...]] = []
     if axes:
@@ -291,11 +290,11 @@ def _points(data: Mapping[str, Any], path: str) -> tuple[tuple[tuple[str, Value]
             points.append(tuple(zip(names, combo, strict=True)))
     listed = data.get("points", [])
     if not isinstance(listed, list):
-        raise _bad(path, "`points` must be an array of tables ([[points]])")
+        raise file_error(path, "`points` must be an array of tables ([[points]])")
     for i, raw in enumerate(listed):
         where = f"points[{i}]"
         if not isinstance(raw, dict) or not raw:
-            raise _bad(path, f"{where} must be a table of settings")
+            raise file_error(path, f"{where} must be a table of settings")
         flat: list[tuple[str, Value]] = []
         for name, value in raw.items():
             if name == "params" and isinstance(value, dict):
@@ -307,7 +306,7 @@ def _points(data: Mapping[str, Any], path: str) -> tuple[tuple[tuple[str, Value]
                 flat.append((_setting(path, where, name), _value(path, f"{where}.{name}", value)))
         points.append(tuple(flat))
     if not points:
-        raise _bad(path, "no points: give a [grid] or [[points]]")
+        raise file_error(path, "no points: give a [grid] or [[points]]")
     return tuple(points)
 
 
@@ -547,25 +546,11 @@ def run_sweep(
 
 
 def _run_metrics(rec: RunRecord) -> dict[str, Value | None]:
-    steps = np.array(rec.recorded_steps, dtype=np.int64)
+    """A run's figures (:func:`rltops.studies.metrics.run_figures`) over its recorded phases,
+    evaluated greedily at the last one."""
     greedy = [ph.greedy for ph in rec.phases if ph.record and ph.greedy is not None]
-    out: dict[str, Value | None] = {
-        "steps": int(steps.sum()),
-        "first_20": int(steps[:20].sum()),
-        "last_20_mean_length": float(steps[-20:].mean()) if steps.size else None,
-        "capped": sum(sum(ph.capped) for ph in rec.phases if ph.record),
-        "greedy_reached": None,
-        "greedy_fail": None,
-        "greedy_ratio": None,
-        "greedy_pass": None,
-    }
-    if greedy:
-        g = greedy[-1]
-        out["greedy_reached"] = g.reached
-        out["greedy_fail"] = g.states - g.within_3x
-        out["greedy_ratio"] = g.ratio
-        out["greedy_pass"] = int(g.states == g.within_3x and g.ratio <= PASS_RATIO)
-    return out
+    capped = sum(sum(ph.capped) for ph in rec.phases if ph.record)
+    return dict(run_figures(rec.recorded_steps, capped, greedy[-1] if greedy else None))
 
 
 def sweep_rows(result: SweepResult) -> tuple[list[str], list[dict[str, Value | None]]]:

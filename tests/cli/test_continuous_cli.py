@@ -38,9 +38,10 @@ def test_run_follows_the_tree_on_raw_observations(
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].endswith("3 of 3 Q-module(s) match TOPs of mountain_car")
     assert lines[1].startswith("   0  position=") and lines[1].endswith("rock")
-    assert lines[-1] == "119 steps: reached the goal over_the_hill (TOPs run: rock, charge, climb)"
+    assert lines[-1] == "140 steps: reached the goal over_the_hill (TOPs run: rock, charge, climb)"
 
 
+@pytest.mark.slow
 def test_run_films_the_car_beside_its_tree(
     library: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -48,9 +49,9 @@ def test_run_films_the_car_beside_its_tree(
     target = tmp_path / "car.gif"
     assert main(["run", CAR, "--load", str(library), "--seed", "3", "--video", str(target)]) == 0
     out = capsys.readouterr().out
-    assert out.splitlines()[-1].startswith(f"wrote {target} (120 frames of 532x280)")
+    assert out.splitlines()[-1].startswith(f"wrote {target} (141 frames of 532x280)")
     with image.open(target) as gif:
-        assert gif.n_frames == 120
+        assert gif.n_frames == 141
 
 
 def test_start_and_trq_are_refused_on_a_continuous_world(

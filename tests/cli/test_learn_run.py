@@ -54,10 +54,24 @@ def test_run_prints_the_path_and_the_shortest_one(
     assert out[0] == f"{learnt / 'q' / 'run-000'}: 4 of 4 Q-module(s) match TOPs of five_rooms"
     assert out[1].startswith("#" * 30)  # then the ASCII map
     assert re.fullmatch(r"\s+0\s+\(3, 2\)\s+go02", next(line for line in out if "(3, 2)" in line))
-    # seeded: 30 trials leave a greedy loop from (3, 2), so the walk runs to its 1,000-step bound
-    # and says so (shortest path: (3, 2) → door (7, 7) → door (22, 13))
-    assert out[-1] == "1000 steps: did NOT reach the goal room4 (shortest path: 31 steps)"
-    assert code == 1
+    # seeded: after 30 trials the greedy walk arrives, 8 steps longer than the shortest path
+    # ((3, 2) → door (7, 7) → door (22, 13))
+    assert out[-1] == "39 steps: reached the goal room4 (shortest path: 31 steps)"
+    assert code == 0
+
+
+def test_run_says_when_the_walk_does_not_arrive(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Two trials leave a greedy loop from (3, 2) (seed 3): the walk runs to its 1,000-step
+    bound, says so, and exits 1."""
+    argv = ["learn", FIVE, "--goal", "room4", "--trials", "2", "--runs", "1", "--seed", "3"]
+    assert main([*argv, "--jobs", "1", "--save", str(tmp_path), "--no-eval"]) == 0
+    capsys.readouterr()
+    run = ["run", FIVE, "--goal", "room4", "--load", str(tmp_path / "run-000"), "--start", "3,2"]
+    assert main(run) == 1
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert last == "1000 steps: did NOT reach the goal room4 (shortest path: 31 steps)"
 
 
 @pytest.mark.parametrize(

@@ -87,7 +87,8 @@ def test_a_library_of_another_domain_is_refused_by_run_and_warned_by_learn(
     lib = tmp_path / "lib"
     assert main([*LEARN, "--save", str(lib), "--no-eval"]) == 0
     capsys.readouterr()
-    assert main(["run", ROOMS, "--goal", "room4", "--load", str(lib)]) == 0
+    near = ["--start", "22,12"]  # two steps from room 4: two trials' modules walk it
+    assert main(["run", ROOMS, "--goal", "room4", "--load", str(lib), *near]) == 0
     shown = capsys.readouterr().out.splitlines()[0]
     assert shown == f"{lib / 'run-000'}: 4 of 4 Q-module(s) match TOPs of five_rooms"
     assert main(["run", ROUTES, "--load", str(lib)]) == 1

@@ -21,6 +21,8 @@ HAS_DOT = shutil.which("dot") is not None
 HAS_GYM = importlib.util.find_spec("gymnasium") is not None
 HAS_PYGAME = importlib.util.find_spec("pygame") is not None
 
+pytestmark = pytest.mark.slow  # a film per test: learning, then frames drawn and encoded
+
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory: pytest.TempPathFactory) -> Path:
@@ -43,13 +45,13 @@ def test_gridworld_gif_one_frame_per_state(
     gif = tmp_path / "films" / "run.gif"
     assert main(_run(library, "--video", str(gif))) == 0
     out = capsys.readouterr().out.splitlines()
-    # seeded: 55 steps from (3, 2); the printed run is the one without --video, then the film
-    assert plain[-1] == "55 steps: reached the goal room4 (shortest path: 31 steps)"
+    # seeded: 49 steps from (3, 2); the printed run is the one without --video, then the film
+    assert plain[-1] == "49 steps: reached the goal room4 (shortest path: 31 steps)"
     assert out[:-1] == plain
-    assert out[-1] == f"wrote {gif} (56 frames of 650x356)"
+    assert out[-1] == f"wrote {gif} (50 frames of 650x356)"
     with Image.open(gif) as im:
-        assert (im.n_frames, im.size) == (56, (650, 356))
-        im.seek(55)
+        assert (im.n_frames, im.size) == (50, (650, 356))
+        im.seek(49)
         assert im.info["duration"] == 170 + 1500  # 6 fps, the goal held 1.5 s longer
 
 
@@ -65,7 +67,7 @@ def test_gridworld_without_dot_draws_the_tree_as_text(
     gif = tmp_path / "text.gif"
     assert main(_run(library, "--video", str(gif))) == 0
     captured = capsys.readouterr()
-    assert captured.out.splitlines()[-1] == f"wrote {gif} (56 frames of 650x356)"
+    assert captured.out.splitlines()[-1] == f"wrote {gif} (50 frames of 650x356)"
     note = captured.err.splitlines()
     assert len(note) == 1 and note[0].startswith("note: --video draws the TR-tree as text (")
     assert "Graphviz 'dot' program" in note[0]
@@ -97,7 +99,7 @@ def test_video_errors_are_one_line(
 def test_gridworld_mp4(library: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     mp4 = tmp_path / "run.mp4"
     assert main(_run(library, "--video", str(mp4))) == 0
-    assert capsys.readouterr().out.splitlines()[-1] == f"wrote {mp4} (56 frames of 650x356)"
+    assert capsys.readouterr().out.splitlines()[-1] == f"wrote {mp4} (50 frames of 650x356)"
     assert mp4.read_bytes()[4:8] == b"ftyp"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mp4"]
 
@@ -121,8 +123,8 @@ def test_taxi_gif_is_gymnasiums_frames_beside_the_tree(
         main(["run", TAXI, "--load", str(q / "run-000"), "--seed", "1", "--video", str(gif)]) == 0
     )
     out = capsys.readouterr().out.splitlines()
-    # seeded: 21 steps; Taxi's own 536x456 picture, its tree beside it
-    assert out[-2] == "21 steps: reached the goal delivered (shortest path: 13 steps)"
-    assert out[-1] == f"wrote {gif} (22 frames of 766x476)"
+    # seeded: 17 steps; Taxi's own 536x456 picture, its tree beside it
+    assert out[-2] == "17 steps: reached the goal delivered (shortest path: 13 steps)"
+    assert out[-1] == f"wrote {gif} (18 frames of 766x476)"
     with Image.open(gif) as im:
-        assert (im.n_frames, im.size) == (22, (766, 476))
+        assert (im.n_frames, im.size) == (18, (766, 476))

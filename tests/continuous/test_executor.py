@@ -81,6 +81,8 @@ def test_a_module_saved_with_another_tiling_is_refused(tmp_path: Path) -> None:
         ContinuousExecutor(domain, "end", LineWorld(), library=ex.library)  # type: ignore[arg-type]
 
 
+@pytest.mark.slow  # both engines, two learners: the linear loop compiled afresh (not cached)
+@pytest.mark.numba
 def test_mountain_car_pinned_and_both_engines_agree() -> None:
     domain = rltops.load(MOUNTAIN_CAR)
     results = []
@@ -97,6 +99,7 @@ def test_mountain_car_pinned_and_both_engines_agree() -> None:
     assert results[1][1] == [2311, 1107, 445, 271, 276, 223]
 
 
+@pytest.mark.slow
 def test_greedy_success_after_learning() -> None:
     domain = rltops.load(MOUNTAIN_CAR)
     config = ExecutorConfig(learner="sarsa-lambda", beta=0.5, gamma=1.0, epsilon=0.0,
@@ -172,6 +175,7 @@ def test_initial_q_starts_fresh_modules_there(five_rooms: object) -> None:
     assert float(grid._arrays.table(0).min()) == 1.0
 
 
+@pytest.mark.slow
 def test_learn_evaluates_continuous_runs_on_held_out_starts() -> None:
     from rltops.studies import learn
 
@@ -179,8 +183,13 @@ def test_learn_evaluates_continuous_runs_on_held_out_starts() -> None:
     config = ExecutorConfig(learner="sarsa-lambda", beta=0.5, gamma=0.99, epsilon=0.0,
                             initial_q=1.0, engine=Engine.PYTHON)  # fmt: skip
     result = learn(domain, "over_the_hill", config, trials=10, runs=1, seed=0, progress=False)
-    held = result.summary()["greedy_held_out"]
-    assert held == {"episodes": 20, "reached_mean": 20.0, "mean_length_reached": 162.25}
+    summary = result.summary()
+    held = {k: summary[k] for k in summary if k.startswith("held_out_")}
+    assert held == {
+        "held_out_episodes": 20,
+        "held_out_reached_mean": 20.0,
+        "held_out_mean_length": 152.85,
+    }
 
 
 def test_a_state_no_top_covers_is_a_clear_error() -> None:

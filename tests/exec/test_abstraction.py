@@ -37,7 +37,7 @@ def corridor(tmp_path: Path, rows: int) -> Domain:
     )
 
 
-@pytest.mark.parametrize("engine", ["python", "compiled"])
+@pytest.mark.parametrize("engine", ["python", pytest.param("compiled", marks=pytest.mark.numba)])
 def test_a_projected_table_is_indexed_by_the_seen_features(tmp_path: Path, engine: str) -> None:
     """One row: seeing x alone is the same state, relabelled; the learning is the same."""
     domain = corridor(tmp_path, 1)
@@ -74,7 +74,7 @@ def test_seeing_every_feature_gives_todays_numbers() -> None:
         seeing(domain, all=("y", "x")), "room4", ExecutorConfig(), trials=400, runs=1, seed=0
     )
     assert plain.steps.tolist() == seen.steps.tolist()
-    assert int(plain.steps.sum()) == 20469
+    assert int(plain.steps.sum()) == 22586
 
 
 def test_an_unknown_feature_is_an_error_naming_the_world_s() -> None:
@@ -99,9 +99,8 @@ def test_the_manifest_keeps_the_feature_set_and_refuses_another(tmp_path: Path) 
     again = PlanExecutor(seeing(domain, go24=("x", "y")), "room4", env, library=loaded, rng=1)
     k = [t.name for t in again.tops].index("go24")
     assert np.array_equal(again.greedy_module(k).q, loaded["go24"].to_array())
-    other = PlanExecutor(domain, "room4", env, library=loaded, rng=1)
     with pytest.raises(ModuleMismatchError, match=r"go24 sees x, y\n  domain: go24 sees the whole"):
-        other.trial_batch(400)
+        PlanExecutor(domain, "room4", env, library=loaded, rng=1)  # refused before any trial
 
 
 def test_a_wrong_claim_warns_once_with_an_example_and_a_right_one_does_not() -> None:
@@ -155,6 +154,7 @@ def test_gymnasium_worlds_name_their_features() -> None:
         make_environment(rltops.loads(bad, name="taxi.tops"))
 
 
+@pytest.mark.numba
 @pytest.mark.parametrize("concurrent", [False, True])
 def test_taxi_abstraction_is_the_same_on_both_engines(concurrent: bool) -> None:
     pytest.importorskip("gymnasium", reason="Taxi is Gymnasium's")

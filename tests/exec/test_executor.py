@@ -181,14 +181,14 @@ def test_learn_refuses_a_domain_without_environment() -> None:
         learn(d, "g")
 
 
-@pytest.mark.parametrize("engine", ["python", "compiled"])
+@pytest.mark.parametrize("engine", ["python", pytest.param("compiled", marks=pytest.mark.numba)])
 def test_end_to_end_five_rooms_greedy_policy_after_400_trials(
     domain: rltops.Domain, engine: str
 ) -> None:
     """Issue 4's end-to-end check, seed 0, the paper's settings (ε = 0.1), pinned exactly.
 
-    From 383 of the 384 cells outside room 4 the greedy policy reaches it, 382
-    within 3 × the BFS distance, mean length 27.1 steps (1.44 × the mean BFS distance).  With
+    From all 384 cells outside room 4 the greedy policy reaches it, all within 3 × the BFS
+    distance, mean length 28.6 steps (1.52 × the mean BFS distance).  With
     ε = 0.1 the greedy policy is limited by what exploration has tried
     (docs/learning.md; over many seeds: benchmarks/ctrace_variants.py); the
     next test meets the bar with more exploration.  Both engines, one result.
@@ -197,12 +197,12 @@ def test_end_to_end_five_rooms_greedy_policy_after_400_trials(
     result = learn(domain, "room4", cfg, trials=400, runs=1, seed=0)
     greedy = result.runs[0].greedy
     assert greedy is not None
-    assert (int(result.steps.sum()), result.capped) == (20469, 0)
-    assert (greedy.states, greedy.reached, greedy.within_3x) == (384, 383, 382)
-    assert greedy.mean_length == pytest.approx(27.143603133159267, rel=1e-15)
+    assert (int(result.steps.sum()), result.capped) == (22586, 0)
+    assert (greedy.states, greedy.reached, greedy.within_3x) == (384, 384, 384)
+    assert greedy.mean_length == pytest.approx(28.559895833333332, rel=1e-15)
 
 
-@pytest.mark.parametrize("engine", ["python", "compiled"])
+@pytest.mark.parametrize("engine", ["python", pytest.param("compiled", marks=pytest.mark.numba)])
 def test_end_to_end_five_rooms_meets_the_greedy_bar_with_more_exploration(
     domain: rltops.Domain, engine: str
 ) -> None:
@@ -210,12 +210,12 @@ def test_end_to_end_five_rooms_meets_the_greedy_bar_with_more_exploration(
 
     Same learner (C-Trace, the coin rule), β and γ as the paper; only the
     exploration rate is raised.  Seed 0, pinned: all 384 cells within 3 ×,
-    mean 19.41 steps against 18.79 (1.03 ×).
+    mean 19.01 steps against 18.79 (1.01 ×).
     """
     cfg = ExecutorConfig(epsilon=0.7, engine=engine)  # type: ignore[arg-type]
     result = learn(domain, "room4", cfg, trials=400, runs=1, seed=0)
     greedy = result.runs[0].greedy
     assert greedy is not None
-    assert (int(result.steps.sum()), result.capped) == (56330, 0)
+    assert (int(result.steps.sum()), result.capped) == (55333, 0)
     assert greedy.reached == greedy.within_3x == greedy.states == 384
-    assert greedy.mean_length == pytest.approx(19.40625, rel=1e-15)
+    assert greedy.mean_length == pytest.approx(19.005208333333332, rel=1e-15)

@@ -105,7 +105,7 @@ def test_rl_tops_learns_to_deliver_from_every_start_state() -> None:
         path = ex.greedy_path(s)
         assert path.reached, f"no delivery from {decode(s)}"
         lengths.append(path.length / dist[s])
-    # seed 0, pinned: 1.22 × the BFS optimum on average; 12,598 steps in the first 100
+    # seed 0, pinned: 1.26 × the BFS optimum on average; 8,840 steps in the first 100
     # episodes (the monolithic learners need several times more, docs/taxi.md)
-    assert sum(lengths) / len(lengths) == pytest.approx(1.2160638381226625, rel=1e-12)
-    assert int(result.steps[0, :100].sum()) == 12598
+    assert sum(lengths) / len(lengths) == pytest.approx(1.2608183363477483, rel=1e-12)
+    assert int(result.steps[0, :100].sum()) == 8840

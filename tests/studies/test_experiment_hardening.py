@@ -214,14 +214,14 @@ def test_experiment_out_over_a_learn_folder_is_refused(tmp_path: Path) -> None:
 
 
 def test_a_resumed_report_counts_honestly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import rltops.studies.experiment as experiment
+    import rltops.studies.job as job_body
 
     spec = load_experiment(str(small_experiment(tmp_path, runs=3)))
     out = tmp_path / "out"
     # Ctrl-C as the fourth run starts: three runs done, whatever the speed of their writes
     # (an interrupt from on_job could come after every run had finished, written in threads)
     calls = 0
-    run_job = experiment._run_job
+    run_job = job_body.run_job
 
     def interrupted_job(job: Any, tick: Any) -> Any:
         nonlocal calls
@@ -230,7 +230,7 @@ def test_a_resumed_report_counts_honestly(tmp_path: Path, monkeypatch: pytest.Mo
             raise KeyboardInterrupt
         return run_job(job, tick)
 
-    monkeypatch.setattr(experiment, "_run_job", interrupted_job)
+    monkeypatch.setattr(job_body, "run_job", interrupted_job)
     cut = run_experiment(spec, out, jobs=1, plot=False)
     monkeypatch.undo()
     assert cut.interrupted

@@ -27,7 +27,7 @@ from rltops.studies.experiment import (
     run_experiment,
     with_overrides,
 )
-from rltops.studies.jobs import Tick, keyed_seed, run_jobs, run_seed
+from rltops.studies.jobs import Tick, keyed_seed, run_jobs
 
 ROOT = Path(__file__).resolve().parents[2]
 FIVE = ROOT / "domains" / "five_rooms.tops"
@@ -201,18 +201,19 @@ def test_an_empty_job_list() -> None:
 
 
 def test_seed_formulas() -> None:
-    ref = np.random.SeedSequence(3).spawn(5)[4]
-    assert run_seed(3, 4, 5).generate_state(4).tolist() == ref.generate_state(4).tolist()
     import zlib
 
     ref = np.random.SeedSequence(3, spawn_key=(zlib.crc32(b"1b"), 2))
     assert keyed_seed(3, "1b", 2).generate_state(4).tolist() == ref.generate_state(4).tolist()
 
 
-def test_learn_run_r_is_child_r_of_the_seed(domain: rltops.Domain) -> None:
+def test_learn_run_r_is_the_job_seed_of_configuration_learn(domain: rltops.Domain) -> None:
+    """``learn``'s run r: ``SeedSequence(seed, spawn_key=(crc32("learn"), r)).spawn(1)[0]``."""
+    import zlib
+
     cfg = ExecutorConfig(learner="q")
     result = learn(domain, "room4", cfg, trials=15, runs=3, seed=4, jobs=2, evaluate=False)
-    child = np.random.SeedSequence(4).spawn(3)[2]
+    child = np.random.SeedSequence(4, spawn_key=(zlib.crc32(b"learn"), 2)).spawn(1)[0]
     alone = PlanExecutor(
         domain, "room4", make_environment(domain), cfg, rng=np.random.default_rng(child)
     )

@@ -19,7 +19,7 @@ import pytest
 ray = pytest.importorskip("ray")
 
 from rltops.cli import main  # noqa: E402
-from rltops.studies import experiment as experiment_module  # noqa: E402
+from rltops.studies import job as job_body  # noqa: E402
 from rltops.studies.experiment import (  # noqa: E402
     ExperimentSpec,
     RunRecord,
@@ -120,10 +120,10 @@ def test_learn_on_ray_equals_local(tmp_path: Path) -> None:
 
 def _dies_once(marker: Path, victim: tuple[str, int]) -> Callable[[Any, Tick], Any]:
     """The experiment's job, but the worker running ``victim`` kills itself on the first attempt."""
-    real = experiment_module._run_job
+    real = job_body.run_job
 
     def job(j: Any, tick: Tick) -> Any:
-        if (j.config.name, j.run) == victim:
+        if (j.name, j.run) == victim:
             with (marker.parent / "attempts").open("a") as log:
                 log.write(f"{os.getpid()}\n")
             if not marker.exists():
@@ -138,7 +138,7 @@ def test_a_killed_worker_is_retried_and_counted_once(
     local_ref: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     marker = tmp_path / "killed"
-    monkeypatch.setattr(experiment_module, "_run_job", _dies_once(marker, ("1b", 1)))
+    monkeypatch.setattr(job_body, "run_job", _dies_once(marker, ("1b", 1)))
     seen: list[tuple[str, int]] = []
     out = tmp_path / "out"
     result = run_experiment(
