@@ -79,8 +79,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from rltops.envs import make_environment  # noqa: E402
-from rltops.exec import ExecutorConfig  # noqa: E402
-from rltops.exec.continuous import ContinuousExecutor, make_executor  # noqa: E402
+from rltops.exec import ExecutorConfig, make_executor  # noqa: E402
 from rltops.exec.evaluate import greedy_episode  # noqa: E402
 from rltops.lang import load  # noqa: E402
 
@@ -183,12 +182,8 @@ def held_out(ex: Any, env: Any, job: Job) -> tuple[int, float, int]:
     used = 0
     for i in range(job.held_out):
         obs = env.reset(np.random.default_rng([EVAL_SEED, i]), avoid=goal)
-        if isinstance(ex, ContinuousExecutor):
-            ep = ex.greedy_episode(obs, cap=job.greedy_cap)
-            steps, reached = ep.steps, ep.reached
-        else:
-            path = greedy_episode(ex, obs, max_steps=job.greedy_cap)
-            steps, reached = path.length, path.reached
+        path = greedy_episode(ex, obs, max_steps=job.greedy_cap)
+        steps, reached = path.length, path.reached
         used += steps
         if reached:
             lengths.append(steps)

@@ -4,15 +4,21 @@ Library entry points: :func:`load` and :func:`loads` read ``.tops`` domains
 into a :class:`~rltops.model.Domain`; ``rltops.build_tree`` plans a TR-tree;
 ``rltops.learn`` learns a goal's behaviours; ``rltops.QLibrary`` holds and
 saves the learnt Q-modules.
+
+Every name is imported when first used (module ``__getattr__``), so ``import rltops`` and
+``rltops --version`` load none of the package's modules, nor Lark or numpy.
 """
 
 from __future__ import annotations
 
-import os
+from typing import TYPE_CHECKING, Any
 
-from rltops.errors import RltopsError, SourceError, UsageError
-from rltops.model import Domain
-from rltops.strips.grounding import MAX_GROUND_TOPS
+if TYPE_CHECKING:  # the names' types for mypy (``learn`` is above this layer: Any)
+    from rltops.errors import RltopsError, SourceError, UsageError
+    from rltops.lang import load, loads
+    from rltops.learning.library import QLibrary
+    from rltops.model import Domain
+    from rltops.planning import build_tree as build_tree
 
 __version__ = "0.1.0"
 
@@ -29,43 +35,32 @@ __all__ = [
 ]
 
 _LAZY = {
-    "learn": ("rltops.studies.learn", "learn"),
-    "QLibrary": ("rltops.learning.library", "QLibrary"),
-    "build_tree": ("rltops.planning", "build_tree"),
+    "Domain": "rltops.model",
+    "QLibrary": "rltops.learning.library",
+    "RltopsError": "rltops.errors",
+    "SourceError": "rltops.errors",
+    "UsageError": "rltops.errors",
+    "build_tree": "rltops.planning",
+    "learn": "rltops.studies.learn",
+    "load": "rltops.lang",
+    "loads": "rltops.lang",
 }
+"""Each public name → the module that defines it, imported on first use."""
 
 
-def __getattr__(name: str) -> object:
-    """``rltops.learn`` and ``rltops.QLibrary`` without importing numpy for ``import rltops``."""
-    if name in _LAZY:
-        import importlib
+def __getattr__(name: str) -> Any:
+    """``rltops.load``, ``rltops.learn``, … from their modules, imported on first use (and kept
+    in the package's namespace, so the lookup runs once per name)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rltops' has no attribute {name!r}")
+    import importlib
 
-        module, attr = _LAZY[name]
-        return getattr(importlib.import_module(module), attr)
-    raise AttributeError(f"module 'rltops' has no attribute {name!r}")
-
-
-def load(
-    path: str | os.PathLike[str],
-    *,
-    max_ground_tops: int = MAX_GROUND_TOPS,
-    timeout: float | None = None,
-) -> Domain:
-    """Parse, resolve and ground the ``.tops`` file at ``path`` (grounding stops, with an error
-    at the TOP, past ``max_ground_tops`` ground TOPs or ``timeout`` seconds)."""
-    from rltops.lang import load as _load
-
-    return _load(path, max_ground_tops=max_ground_tops, timeout=timeout)
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
 
 
-def loads(
-    text: str,
-    name: str = "<string>",
-    *,
-    max_ground_tops: int = MAX_GROUND_TOPS,
-    timeout: float | None = None,
-) -> Domain:
-    """Parse, resolve and ground ``.tops`` source text; ``name`` is used in diagnostics."""
-    from rltops.lang import loads as _loads
-
-    return _loads(text, name, max_ground_tops=max_ground_tops, timeout=timeout)
+def __dir__() -> list[str]:
+    """The module's names, the lazy ones included (what ``dir(rltops)`` and completion show)."""
+    return sorted({*globals(), *_LAZY})

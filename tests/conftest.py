@@ -1,7 +1,10 @@
-"""Fixtures every test folder may use: the shipped domains that several layers' tests read."""
+"""Fixtures every test folder may use: the shipped domains that several layers' tests read; and
+the ``numba`` marker's skip (a test that runs the compiled engine says so, and skips with the
+reason where numba is not installed)."""
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
 
 import pytest
@@ -22,3 +25,9 @@ def five_rooms() -> Domain:
 def blocks() -> Domain:
     """The shipped blocks world, loaded once per session."""
     return rltops.load(DOMAINS / "blocks.tops")
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Skip a test marked ``numba`` (the compiled engine) where numba is not installed."""
+    if item.get_closest_marker("numba") is not None and importlib.util.find_spec("numba") is None:
+        pytest.skip("the compiled engine needs numba, which is not installed (rltops[fast])")

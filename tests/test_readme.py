@@ -25,6 +25,7 @@ def python_blocks() -> list[tuple[int, str]]:
 BLOCKS = python_blocks()
 
 
+@pytest.mark.slow  # each block in a fresh interpreter; the quick start learns
 @pytest.mark.skipif(not BLOCKS, reason="README.md has no ```python blocks yet")
 @pytest.mark.parametrize(("line", "code"), BLOCKS, ids=[f"line{n}" for n, _ in BLOCKS] or None)
 def test_readme_block_runs(line: int, code: str) -> None:

@@ -16,7 +16,6 @@ from types import FrameType
 from typing import NoReturn
 
 from rltops import __version__
-from rltops.errors import RltopsError
 
 _COMMANDS = (
     "check_cmd",
@@ -30,6 +29,9 @@ _COMMANDS = (
     "convert_cmd",
     "export_cmd",
 )
+
+
+_VERSION = f"rltops {__version__}"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -46,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="rltops",
         description="RL-TOPs: plan teleo-reactive trees and learn their behaviours.",
     )
-    parser.add_argument("--version", action="version", version=f"rltops {__version__}")
+    parser.add_argument("--version", action="version", version=_VERSION)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     import importlib
@@ -71,7 +73,12 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one sub-command: errors are one line (or diagnostics) and exit code 1; Ctrl-C or
-    SIGTERM (what kill, systemd and container stops send) exit code 130."""
+    SIGTERM (what kill, systemd and container stops send) exit code 130.
+
+    ``rltops --version`` alone answers before the parser is built (it imports no sub-command)."""
+    if list(sys.argv[1:] if argv is None else argv) == ["--version"]:
+        print(_VERSION)  # what argparse's version action prints, without its parser
+        return 0
     parser = build_parser()
     args = parser.parse_args(argv)
     main_thread = threading.current_thread() is threading.main_thread()
@@ -84,6 +91,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from rltops.errors import RltopsError
+
     try:
         if getattr(args, "allow_module", None):
             from rltops.gym.labelling import allow_modules

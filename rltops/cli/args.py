@@ -223,7 +223,7 @@ def finish_study(
 
 def add_ground_limit(parser: argparse.ArgumentParser) -> None:
     """``--max-ground-tops N``: grounding stops with an error at the TOP past N ground TOPs."""
-    from rltops.lang.resolve import MAX_GROUND_TOPS
+    from rltops.strips.grounding import MAX_GROUND_TOPS
 
     parser.add_argument(
         "--max-ground-tops",

@@ -8,8 +8,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import UsageError
-from rltops.exec import Engine, ExecutorConfig
-from rltops.exec.continuous import ContinuousExecutor
+from rltops.exec import Engine, ExecutorConfig, make_executor
 from rltops.learning import QLibrary
 from rltops.model import Domain
 
@@ -33,22 +32,16 @@ def _run(args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary,
         raise UsageError("--start names a state index or cell; a continuous world starts by --seed")
     if getattr(args, "trq", None):
         raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
-    executor = ContinuousExecutor(
-        domain,
-        goal,
-        env,
-        ExecutorConfig(epsilon=0.0, engine=Engine.PYTHON),
-        library=library,
-        rng=args.seed,
-    )
+    config = ExecutorConfig(epsilon=0.0, engine=Engine.PYTHON)
+    executor = make_executor(domain, goal, env, config, library=library, rng=args.seed)
     first = env.reset(np.random.default_rng(args.seed), avoid=executor.goal.condition)
     names = [f.name for f in env.real_features]
     lines: list[str] = []
 
-    def show(step: int, top: int, observation: Any) -> None:
+    def show(step: int, top: str, observation: Any) -> None:
         values = env.feature_values(observation)
         where = ", ".join(f"{n}={v:+.4f}" for n, v in zip(names, values.tolist(), strict=True))
-        lines.append(f"{step:4d}  {where}  {executor.tops[top].name}")  # a TOP acts each step
+        lines.append(f"{step:4d}  {where}  {top}")  # a TOP acts each step
 
     film = None
     video = getattr(args, "video", None)
@@ -57,18 +50,19 @@ def _run(args: argparse.Namespace, domain: Domain, goal: str, library: QLibrary,
 
         film = executor_film(domain, env, executor)  # the target was checked when env was made
 
-    def hook(step: int, top: int, observation: Any) -> None:
+    def hook(step: int, top: str, observation: Any) -> None:
         show(step, top, observation)
         if film is not None:
             film.on_step(step, top, observation)
 
-    episode = executor.greedy_episode(first, cap=args.max_steps, on_step=hook)
+    episode = executor.greedy_episode(first, max_steps=args.max_steps, on_step=hook)
     if film is not None:
-        film.end(episode.steps, episode.observation, reached=episode.reached)
+        film.end(episode.length, episode.observation, reached=episode.reached)
         note_text_tree(film)
     print("\n".join(lines))
     status = "reached the goal" if episode.reached else "did NOT reach the goal"
-    print(f"{episode.steps} steps: {status} {goal} (TOPs run: {', '.join(episode.tops) or 'none'})")
+    used = ", ".join(episode.tops_used) or "none"
+    print(f"{episode.length} steps: {status} {goal} (TOPs run: {used})")
     if film is not None:
         from rltops.cli.video_run import PendingVideo
 

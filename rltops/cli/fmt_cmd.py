@@ -8,7 +8,6 @@ import os
 import sys
 
 from rltops.errors import RltopsError, UsageError
-from rltops.fileio import atomic_write_text
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -30,6 +29,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """``rltops fmt``: rewrite (or with ``--check`` only compare) each file in canonical form."""
+    from rltops.fileio import atomic_write_text
     from rltops.lang import read_source
     from rltops.lang.format import format_file
     from rltops.lang.parser import parse_file_text

@@ -4,24 +4,22 @@ Nothing here is an algorithm.  Importing this module registers the learners'
 rules (:mod:`rltops.learning.rules`) and the loop (:mod:`rltops.exec.kernel`)
 with numba and defines :func:`_entry`, the one signature the engine calls.
 
-:func:`build` compiles ``_entry`` ahead of time (numba's ``pycc``) into an
-extension module in :func:`rltops.exec.native.cache_dir`, which later
-processes load without importing numba.  The module is built without numba's
-reference counting (``use_nrt = False``: the kernel allocates nothing).
-Counting references to every array each helper call passes, a few calls per
-step, cost more than the learning itself (measured on the bare rules: 31 → 11
-ns per Q-learning step, 81 → 19 per C-Trace step); the learners' state is in
-two flat buffers for the same reason.  Where that cannot be done (no C
-compiler to link it), :func:`jit_entry` compiles it just in time instead,
-cached by numba in the same folder.
+:func:`jit_entry` compiles ``_entry`` just in time, cached on disk by numba in
+:func:`rltops.exec.native.cache_dir` (a folder per version of the kernel's
+sources), so a process after the first loads the machine code instead of
+compiling it.  It is compiled without numba's reference counting (``_nrt=False``:
+the kernel allocates nothing).  numba inlines only the small helpers
+:data:`rltops.exec.kernel.INLINE` run every step (passing arrays to a call it
+does not inline costs seven words an array); the rest, the learners' rules
+too, is left to LLVM: numba's own inlining of the rules as well doubled the
+cold compile time and bought nothing measurable per step (``docs/execution.md``,
+"The compiled engine").
 """
 
 from __future__ import annotations
 
-import os
 import warnings
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numba
@@ -33,133 +31,85 @@ from numba.extending import register_jitable
 from rltops.exec import kernel as loop
 from rltops.learning import rules
 
-__all__ = ["build", "jit_entry"]
+__all__ = ["jit_entry"]
 
 
 for _fn in (*rules.JITTABLE, *loop.JITTABLE):
-    # inlining the small hot helpers pays; inlining the big ones multiplies compile time
-    _small = _fn in rules.INLINE or _fn in loop.INLINE
-    register_jitable(inline="always" if _small else "never")(_fn)
+    register_jitable(inline="always" if _fn in loop.INLINE else "never")(_fn)
 
 
 _run_batch = loop.run_batch
+_Batch, _Control, _World, _Plan = loop.Batch, loop.Control, loop.World, loop.Plan
+_Modules, _Scratch = loop.Modules, loop.Scratch
 
 
 def _entry(
     n: int,
-    starts: Any,
-    out: Any,
-    st: Any,
-    cf: Any,
-    fs: Any,
-    table: Any,
-    goal: Any,
-    active: Any,
-    pre: Any,
-    rew: Any,
-    policy: Any,
-    frozen: Any,
-    made: Any,
-    used: Any,
-    used_mark: Any,
-    visited: Any,
-    path_states: Any,
-    path_tops: Any,
+    batch: Any,
+    ctl: Any,
+    world: Any,
+    plan: Any,
+    mods: Any,
+    scratch: Any,
     uniforms: Any,
-    fb: Any,
-    ib: Any,
-    proj: Any,
-    gf: Any,
-    gi: Any,
-    pv: Any,
-    choices: Any,
 ) -> int:
-    """:func:`rltops.exec.kernel.run_batch`, the one signature the engine calls with."""
+    """:func:`rltops.exec.kernel.run_batch` over its groups handed in as plain tuples: numba's
+    dispatcher types a plain tuple of arrays at the cost of its arrays, a named tuple at four
+    times that, and the engine calls once per trial where a user's loop calls ``trial()``."""
     return _run_batch(
-        n, starts, out, st, cf, fs, table, goal, active, pre, rew, policy, frozen, made, used,
-        used_mark, visited, path_states, path_tops, uniforms, fb, ib, proj, gf, gi, pv, choices,
-    )  # fmt: skip
+        n,
+        _Batch(*batch),
+        _Control(*ctl),
+        _World(*world),
+        _Plan(*plan),
+        _Modules(*mods),
+        _Scratch(*scratch),
+        uniforms,
+    )
 
 
-_KINDS = [
-    "i8",
-    "i8",
-    "i8",
-    "i8",
-    "f8",
-    "i8",
-    "i1",
-    "i8",
-    "i1",
-    "i1",
-    "i8",
-    "i1",
-    "i1",
-    "i8",
-    "i8",
-    "i8",
-    "i8",
-    "i8",
-    "f8",
-    "f8",
-    "i8",
-    "i8",
-    "f8",
-    "i8",
-    "f8",
-    "i8",
-]
-_SIGNATURE = "i8(i8, " + ", ".join(f"{kind}[::1]" for kind in _KINDS) + ")"
-"""``_entry``'s one signature: the number of trials, then the arrays as ``run_batch`` takes them."""
+_I8, _I1, _F8 = np.int64, np.int8, np.float64
+_DTYPES = (
+    (_I8, _I8),  # Batch: starts, out
+    (_I8, _I8, _F8),  # Control: st, cf, fs
+    (_I8, _I1, _I1, _I1),  # World: table, goal, pre, rew
+    (_I8, _I8, _F8),  # Plan: active, choices, pv
+    (_F8, _I8, _F8, _I8, _I8, _I8, _I1, _I1),  # Modules: fb, ib, gf, gi, proj, policy, frozen, made
+    (_I8, _I8, _I8, _I8, _I8),  # Scratch: used, used_mark, visited, path_states, path_tops
+)
+"""Each group's arrays' dtypes, in the order of its fields (the buffers :mod:`rltops.exec.core`
+allocates): the one signature ``_entry`` is compiled for."""
 
 
-def build() -> Path:
-    """Compile the kernel ahead of time into :func:`rltops.exec.native.module_path`.
+def _dummy_groups() -> tuple[tuple[np.ndarray, ...], ...]:
+    # zeros as long as the loop's state (st[ST_INDEX] reads 0: the call runs no trial)
+    size = max(loop.ST_SIZE, loop.CF_SIZE)
+    return tuple(tuple(np.zeros(size, dtype=d) for d in group) for group in _DTYPES)
 
-    Built in a temporary folder and renamed into place, so processes building
-    at once (test workers) never load a half-written module.
-    """
-    import tempfile
 
-    from rltops.exec.native import MODULE, module_path
-
-    target = module_path()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # pycc's pending deprecation, numba's IR notes
-        from numba.pycc import CC
-
-        with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-            cc = CC(MODULE)
-            cc.output_dir = tmp
-            cc.verbose = False
-            cc.use_nrt = False  # the kernel allocates nothing: no reference counting at all
-            cc.export("entry", _SIGNATURE)(_entry)
-            cc.compile()
-            built = [p for p in Path(tmp).iterdir() if p.name.startswith(MODULE + ".")]
-            if not built:
-                raise RuntimeError("numba's pycc wrote no module")
-            os.replace(built[0], target)
-    return target
+_JITTED: list[Callable[..., int]] = []
 
 
 def jit_entry() -> Callable[..., int]:
-    """``_entry`` compiled just in time (cached by numba), where no module can be built."""
+    """``_entry`` compiled just in time, or loaded from numba's cache in
+    :func:`rltops.exec.native.cache_dir` where an earlier process compiled it (once per process)."""
+    if _JITTED:
+        return _JITTED[0]
     from rltops.exec.native import cache_dir
 
     saved = numba.config.CACHE_DIR
     try:
         numba.config.CACHE_DIR = str(cache_dir())
-        compiled: Callable[..., int] = njit(cache=True, nogil=True)(_entry)
+        compiled: Callable[..., int] = njit(cache=True, nogil=True, _nrt=False)(_entry)
     except RuntimeError:  # no writable cache folder anywhere: compile in memory
-        compiled = njit(nogil=True)(_entry)
+        compiled = njit(nogil=True, _nrt=False)(_entry)
     finally:
         numba.config.CACHE_DIR = saved
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaWarning)
-        dtypes = {"i8": np.int64, "i1": np.int8, "f8": np.float64}
-        # the signature the engine calls with (_KINDS); no trials, so the call returns at once
-        compiled(0, *(np.zeros(32, dtype=dtypes[kind]) for kind in _KINDS))
+        # the one signature the engine calls with; no trials, so the call returns at once
+        compiled(0, *_dummy_groups(), np.zeros(1, dtype=_F8))
+    _JITTED.append(compiled)
     return compiled
 
 

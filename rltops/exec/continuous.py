@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, overload
+from typing import Any
 
 import numpy as np
 
@@ -43,7 +43,6 @@ from rltops.exec.contract import (
     check_ties,
 )
 from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
-from rltops.exec.executor import PlanExecutor
 from rltops.exec.settings import LearnerName, MonolithicReward, Reselect
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
@@ -55,12 +54,10 @@ from rltops.planning import TRTree
 
 __all__ = [
     "ContinuousExecutor",
-    "GreedyEpisode",
     "GreedySuccess",
     "TilingDefaults",
     "coding_arrays",
     "learner_arrays",
-    "make_executor",
     "preload_world",
     "resolve_continuous_engine",
     "tile_coding_for",
@@ -69,10 +66,6 @@ __all__ = [
 
 TRACE_CAP = 1000
 """Pairs a module's trace or C-Trace segment holds at most (Sutton's MAX_NONZERO_TRACES)."""
-
-_CONTRACT: Any = object()
-"""``greedy_episode`` called without ``cap=``: the contract's form."""
-
 
 _KINDS = {
     LearnerName.C_TRACE: LR.LC_TRACE,
@@ -296,7 +289,7 @@ def coding_arrays(
 
 
 @dataclass(frozen=True)
-class GreedyEpisode:
+class _Episode:
     """One greedy (ε = 0, no learning) episode: its length, whether it reached the goal, TOPs run."""
 
     steps: int
@@ -696,7 +689,6 @@ class ContinuousExecutor(Executor):
         mean = float(lengths.mean()) if len(lengths) else float("nan")
         return GreedySuccess(episodes, int(reached.sum()), mean)
 
-    @overload
     def greedy_episode(
         self,
         observation: Any = None,
@@ -705,37 +697,9 @@ class ContinuousExecutor(Executor):
         ties: str | None = None,
         on_step: StepHook | None = None,
     ) -> GreedyPath:
-        """The contract's form: a :class:`GreedyPath`, ``on_step`` given the TOP's name."""
-
-    @overload
-    def greedy_episode(
-        self,
-        observation: Any,
-        *,
-        cap: int | None,
-        on_step: Callable[[int, int, Any], None] | None = None,
-    ) -> GreedyEpisode:
-        """The earlier form (``cap=``): a :class:`GreedyEpisode`, ``on_step`` given the index."""
-
-    def greedy_episode(
-        self,
-        observation: Any = None,
-        *,
-        max_steps: int | None = None,
-        ties: str | None = None,
-        on_step: Any = None,
-        cap: Any = _CONTRACT,
-    ) -> GreedyPath | GreedyEpisode:
         """One greedy episode from the world's state (``observation``: where it is; default a
         reset), as the contract says (:meth:`rltops.exec.contract.Executor.greedy_episode`):
-        ties broken at random unless ``ties="first"``; its path's states are ``-1`` each.
-
-        The earlier form, ``cap=`` with ``on_step(step, top index, observation)``, returns
-        a :class:`GreedyEpisode` (kept until ``rltops run``'s continuous command takes the
-        contract's).
-        """
-        if cap is not _CONTRACT:
-            return self._greedy(observation, cap, on_step)
+        ties broken at random unless ``ties="first"``; its path's states are ``-1`` each."""
         names = [t.name for t in self.tops]
         tops: list[str] = []
         hook: StepHook | None = on_step
@@ -759,7 +723,7 @@ class ContinuousExecutor(Executor):
         observation: Any,
         cap: int | None,
         on_step: Callable[[int, int, Any], None] | None,
-    ) -> GreedyEpisode:
+    ) -> _Episode:
         """One greedy episode; ``on_step(step, top index, observation)`` before each action."""
         goal = self.goal.condition
         first = (
@@ -781,7 +745,7 @@ class ContinuousExecutor(Executor):
         )  # fmt: skip
         batch = self._batch(rows)
         record = batch.records()[0]
-        return GreedyEpisode(record.steps, not record.capped, record.tops_used, self._holder[0])
+        return _Episode(record.steps, not record.capped, record.tops_used, self._holder[0])
 
 
 @dataclass(frozen=True)
@@ -809,21 +773,6 @@ def combinations(atoms: Sequence[Atom]) -> list[frozenset[Atom]]:
         frozenset(a for i, a in enumerate(atoms) if mask >> i & 1)
         for mask in range(1 << len(atoms))
     ]
-
-
-def make_executor(
-    domain: Domain,
-    goal: str | Goal,
-    env: Any,
-    config: ExecutorConfig | None = None,
-    *,
-    library: QLibrary | None = None,
-    rng: np.random.Generator | int | None = None,
-) -> Executor:
-    """The factory's earlier address, kept until its callers import
-    :func:`rltops.exec.factory.make_executor` (issue 24): the same choice, by the same rule."""
-    kind = ContinuousExecutor if ContinuousExecutor.runs(env) else PlanExecutor
-    return kind(domain, goal, env, config, library=library, rng=rng)
 
 
 def preload_world(domain: Domain, engines: Sequence[Engine]) -> None:

@@ -22,7 +22,6 @@ runs, which is why the engines agree bit for bit.
 from __future__ import annotations
 
 import importlib.util
-import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -90,31 +89,13 @@ def preload(engines: Iterable[Engine]) -> None:
 
 
 def _compiled_entry() -> Any:
-    """The compiled kernel: the built module (built on first use on this machine), or
-    numba's just-in-time compilation where no module can be built."""
+    """The compiled kernel: numba's compilation of it, loaded from numba's cache in the user's
+    cache folder where an earlier process compiled it (:mod:`rltops.exec.compiled`)."""
     global _COMPILED
     if _COMPILED is None:
-        from rltops.exec import native
+        from rltops.exec import compiled
 
-        entry = native.load_built()
-        if entry is None:
-            from rltops.exec import compiled
-
-            try:
-                compiled.build()
-                entry = native.load_built()
-            except Exception as exc:  # no C compiler, or pycc gone from numba
-                warnings.warn(
-                    f"rltops: the compiled kernel could not be built ({type(exc).__name__}: "
-                    f"{str(exc).splitlines()[0] if str(exc) else ''}); numba compiles it just in "
-                    "time instead (the same results, each process pays numba's start-up)",
-                    RuntimeWarning,
-                    stacklevel=2,
-                )
-                entry = None
-            if entry is None:
-                entry = compiled.jit_entry()
-        _COMPILED = entry
+        _COMPILED = compiled.jit_entry()
     return _COMPILED
 
 
@@ -399,6 +380,7 @@ class Loop:
         else:
             self._trq = (Buffer("d", 1), Buffer("q", 1), Buffer("d", 1))
         self._stamp = 0
+        self._fixed: tuple[tuple[bool, int], tuple[Any, ...]] | None = None
         if self.engine is Engine.COMPILED:
             self._run = _compiled_entry()
         else:
@@ -433,6 +415,78 @@ class Loop:
             self.see(s, self.env.atoms(observation))
         return s
 
+    def _control(
+        self, options: LoopOptions, *, cap: int, tabular: bool, epsilons: Sequence[float]
+    ) -> K.Control:
+        """A batch's :class:`~rltops.exec.kernel.Control`: a fresh loop state, the configuration,
+        and each module's exploration."""
+        st = Buffer("q", K.ST_SIZE)
+        st.py[K.ST_FRESH] = 1
+        st.py[K.ST_STAMP] = self._stamp
+        cf = Buffer("q", K.CF_SIZE)
+        c = cf.py
+        c[K.CF_N_MODULES] = self.n_modules
+        c[K.CF_N_STATES] = self.n_states
+        c[K.CF_N_ACTIONS] = self.n_actions
+        c[K.CF_LEARN] = int(options.learn)
+        c[K.CF_CONCURRENT] = int(options.concurrent)
+        c[K.CF_KEEP_RUNNING] = int(options.keep_running)
+        c[K.CF_TABULAR] = int(tabular)
+        c[K.CF_TIES_FIRST] = int(options.ties_first)
+        c[K.CF_RECORD] = int(options.record)
+        c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
+        c[K.CF_CAP] = cap
+        c[K.CF_TRQ] = int(options.trq)
+        fs = Buffer("d", K.FS_SIZE * self.n_modules)
+        for k, eps in enumerate(epsilons):
+            fs.py[k * K.FS_SIZE + K.FS_EPSILON] = eps
+            fs.py[k * K.FS_SIZE + K.FS_SCALE] = self.n_actions / eps if eps > 0 else 0.0
+            fs.py[k * K.FS_SIZE + K.FS_INV] = 1.0 / (1.0 - eps) if eps < 1 else 0.0
+        return K.Control(st, cf, fs)
+
+    def _groups(self, batch: K.Batch, ctl: K.Control, *, compiled: bool) -> tuple[Any, ...]:
+        """The kernel's argument groups over every buffer (:class:`~rltops.exec.kernel.Batch`
+        to :class:`~rltops.exec.kernel.Scratch`): named tuples of ``array.array`` for the Python
+        engine, plain tuples of numpy arrays for the compiled one (its entry names them)."""
+        if compiled:
+            return (tuple(b.np for b in batch), tuple(b.np for b in ctl), *self._fixed_groups(True))
+        return (
+            K.Batch(*(b.py for b in batch)),
+            K.Control(*(b.py for b in ctl)),
+            *self._fixed_groups(False),
+        )
+
+    def _fixed_groups(self, compiled: bool) -> tuple[Any, ...]:
+        """World, Plan, Modules and Scratch, built once (per view) over buffers that stay put
+        (a trial per call pays for every tuple built; only the recorded path is reallocated)."""
+        key = (compiled, len(self.path_states.py))
+        if self._fixed is None or self._fixed[0] != key:
+            gf, gi, pv = self._trq
+            tables, policy = self.tables, self.policy
+            groups = (
+                K.World(self.table, tables.goal, tables.pre, tables.rew),
+                K.Plan(policy.active, policy.choices, pv),
+                K.Modules(
+                    self.learners.floats,
+                    self.learners.ints,
+                    gf,
+                    gi,
+                    self.projection,
+                    self.policy_actions,
+                    self.frozen,
+                    self.made,
+                ),
+                K.Scratch(
+                    self.used, self.used_mark, self.visited, self.path_states, self.path_tops
+                ),
+            )
+            if compiled:
+                views = tuple(tuple(b.np for b in group) for group in groups)
+            else:
+                views = tuple(type(group)(*(b.py for b in group)) for group in groups)
+            self._fixed = (key, views)
+        return self._fixed[1]
+
     def batch(
         self,
         options: LoopOptions,
@@ -456,64 +510,24 @@ class Loop:
         out = Buffer("q", count * width)
         start_buf = Buffer("q", len(starts))
         start_buf.np[:] = np.asarray(starts, dtype=np.int64)
-        st = Buffer("q", K.ST_SIZE)
-        st.py[K.ST_FRESH] = 1
-        st.py[K.ST_STAMP] = self._stamp
-        cf = Buffer("q", K.CF_SIZE)
-        c = cf.py
-        c[K.CF_N_MODULES] = self.n_modules
-        c[K.CF_N_STATES] = self.n_states
-        c[K.CF_N_ACTIONS] = self.n_actions
-        c[K.CF_LEARN] = int(options.learn)
-        c[K.CF_CONCURRENT] = int(options.concurrent)
-        c[K.CF_KEEP_RUNNING] = int(options.keep_running)
-        c[K.CF_TABULAR] = int(tabular)
-        c[K.CF_TIES_FIRST] = int(options.ties_first)
-        c[K.CF_RECORD] = int(options.record)
-        c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
-        c[K.CF_CAP] = cap
-        c[K.CF_TRQ] = int(options.trq)
-        fs = Buffer("d", K.FS_SIZE * self.n_modules)
-        for k, eps in enumerate(epsilons):
-            fs.py[k * K.FS_SIZE + K.FS_EPSILON] = eps
-            fs.py[k * K.FS_SIZE + K.FS_SCALE] = self.n_actions / eps if eps > 0 else 0.0
-            fs.py[k * K.FS_SIZE + K.FS_INV] = 1.0 / (1.0 - eps) if eps < 1 else 0.0
+        ctl = self._control(options, cap=cap, tabular=tabular, epsilons=epsilons)
         if options.record and len(self.path_states.py) < cap + 1:
             self.path_states = Buffer("q", cap + 1)
             self.path_tops = Buffer("q", cap + 1)
-        shared = (
-            self.table, self.tables.goal, self.policy.active, self.tables.pre, self.tables.rew,
-            self.policy_actions, self.frozen, self.made, self.used, self.used_mark, self.visited,
-            self.path_states, self.path_tops,
-        )  # fmt: skip
-        view = "np" if self.engine is Engine.COMPILED else "py"
-        head = [getattr(b, view) for b in (start_buf, out, st, cf, fs, *shared)]
-        tail = [
-            getattr(b, view)
-            for b in (
-                self.learners.floats,
-                self.learners.ints,
-                self.projection,
-                *self._trq,
-                self.policy.choices,
-            )
-        ]
+        groups = self._groups(K.Batch(start_buf, out), ctl, compiled=self.engine is Engine.COMPILED)
         run = self._run
         env = self.env
         episodic = not tabular and is_episodic(env)
         obs = stepped
-        stp = st.py
-        args = [count, *head, stream.block, *tail]  # built once: a stepped world re-enters per step
-        block = 1 + len(head)
+        stp = ctl.st.py
         while True:
             stp[K.ST_UPOS] = stream.pos
-            event = run(*args)
+            event = run(count, *groups, stream.block)
             stream.pos = stp[K.ST_UPOS]
             if event == K.DONE:
                 break
             if event == K.NEED_UNIFORMS:
                 stream.refill()
-                args[block] = stream.block
             elif event == K.NEED_ACTIVE:
                 self.policy.resolve(stp[K.ST_S])
             elif event == K.NEED_NEXT_ACTIVE:

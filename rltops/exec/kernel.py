@@ -1,6 +1,8 @@
 """The trial loop: the one loop every engine, every learner and greedy evaluation run.
 
-:func:`run` is a plain Python function over flat arrays (see
+:func:`run` is a plain Python function over flat arrays, handed over in six
+groups named by meaning (:class:`Control`, :class:`World`, :class:`Plan`,
+:class:`Modules`, :class:`Scratch`, and the block of uniform numbers; see
 :mod:`rltops.learning.rules` for the layout of ``fb``/``ib``, the Q-tables and
 the learners' state).  The Python
 engine calls it as it is; the compiled engine calls the numba compilation of
@@ -29,6 +31,8 @@ and the learners' updates.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 from rltops.learning.rules import (
     COIN_FIRED,
@@ -64,8 +68,15 @@ __all__ = [
     "NEED_UNIFORMS",
     "UNCOVERED",
     "UNKNOWN",
+    "Batch",
+    "Control",
+    "Modules",
+    "Plan",
+    "Scratch",
+    "World",
     "act",
     "act_trq",
+    "exit_value",
     "run",
     "run_batch",
 ]
@@ -137,6 +148,67 @@ FS_EPSILON = 0
 FS_SCALE = 1  # n_actions / ε
 FS_INV = 2  # 1 / (1 − ε)
 FS_SIZE = 3
+
+
+# -- the kernel's arguments, grouped by meaning -------------------------------------------------
+# The compiled engine is handed the same groups as plain tuples (numba's dispatcher types a
+# plain tuple of arrays as fast as flat arrays, a named tuple four times slower) and rebuilds
+# them (rltops.exec.compiled); the field order is the contract.
+
+
+class Control(NamedTuple):
+    """How a trial runs and where it stands: what is needed to resume it after an event."""
+
+    st: Array  # the loop's state, ST_*
+    cf: Array  # the configuration, CF_*
+    fs: Array  # each module's exploration, FS_*
+
+
+class World(NamedTuple):
+    """The world's tables, read-only in a trial: its successors and the schema per state."""
+
+    table: Array  # table[s·A + a]: the successor (tabular worlds; a stepped world: unused)
+    goal: Array  # goal[s] != 0: the goal holds in s
+    pre: Array  # pre[s·K + k] != 0: TOP k's pre-image holds in s
+    rew: Array  # rew[s·K + k]: TOP k's reinforcement on arriving in s (+1, −1, 0)
+
+
+class Plan(NamedTuple):
+    """The plan's tables: the TR-tree's active TOP per state, TRQ's candidates and values."""
+
+    active: Array  # active[s]: a TOP's index, or GOAL / UNCOVERED_STATE / UNKNOWN
+    choices: Array  # row s (K + 1 wide): s's high-level id, the candidate TOPs, −1 after
+    pv: Array  # pv[h·K + k]: TRQ's plan value P(h, k)
+
+
+class Modules(NamedTuple):
+    """The modules' state: what learning changes, and how each module sees and acts."""
+
+    fb: Array  # the learners' floats (rltops.learning.rules)
+    ib: Array  # the learners' ints
+    gf: Array  # TRQ: the goal-specific modules' floats, as fb
+    gi: Array  # TRQ: their ints, as ib
+    proj: Array  # proj[k·S + s]: state s as module k sees it
+    policy: Array  # policy[k·S + s]: an external policy's action (−1: the module acts)
+    frozen: Array  # frozen[k] != 0: module k learns nothing
+    made: Array  # made[k] != 0: module k has run (it joins the library)
+
+
+class Scratch(NamedTuple):
+    """A trial's bookkeeping: the TOPs it ran, the states it visited, the path it recorded."""
+
+    used: Array  # the TOPs run this trial, in the order they first ran
+    used_mark: Array  # used_mark[k] == this trial's stamp: k is in used
+    visited: Array  # visited[s] == this trial's stamp: s was visited (stop_on_repeat)
+    path_states: Array  # the recorded path's states (record)
+    path_tops: Array  # the TOP acting at each recorded step
+
+
+class Batch(NamedTuple):
+    """A batch of trials: where each starts, and one output row (OUT_*) per finished trial."""
+
+    starts: Array
+    out: Array
 
 
 def explore_action(u: float, scale: float, n_actions: int) -> int:
@@ -263,18 +335,17 @@ def exit_value(
     goal: Array,
     active: Array,
     s: int,
-    width: int,
-    n_mod: int,
-    n_s: int,
-    n_a: int,
+    dims: tuple[int, int, int],
 ) -> float:
     """TRQ's pseudo-reward at a behaviour's exit state ``s``: 1 where the goal holds, else
-    the goal-specific value max_a G(k', s, a) of the TOP k' the plan runs next there."""
+    the goal-specific value max_a G(k', s, a) of the TOP k' the plan runs next there
+    (``dims``: modules, states, actions)."""
+    n_mod, n_s, n_a = dims
     if goal[s] != 0 or active[s] == GOAL:
         return 1.0
     if active[s] < 0:
         return 0.0
-    k2 = plan_choice(pv, choices, s, width, n_mod)
+    k2 = plan_choice(pv, choices, s, n_mod + 1, n_mod)
     return row_max(gf, gi[gi[IO_QOFF] + k2] + proj[k2 * n_s + s] * n_a, n_a)
 
 
@@ -293,139 +364,298 @@ def close_option(pv: Array, st: Array, value: float, n_mod: int, beta: float, ga
     st[ST_OPT_T] = 0
 
 
-def run(
+# -- the steps of a trial ------------------------------------------------------------------------
+# The helpers run every step take arrays, not groups: numba passes a group to a function it
+# does not inline as every field of every array (seven words an array), which cost more
+# than the step itself (measured: 300 against 70 ns per step); a group is unpacked once per
+# trial, in run.
+
+
+def _next_top(cf: Array, active: Array, pv: Array, choices: Array, s: int, cur: int) -> int:
+    """The TOP to act in ``s`` (the running one kept where the loop keeps running TOPs, TRQ's
+    choice among the candidates), or the active table's code (< 0) where no TOP applies."""
+    if cf[CF_KEEP_RUNNING] != 0 and cur >= 0:
+        return cur
+    k: int = active[s]
+    if k >= 0 and cf[CF_TRQ] != 0:
+        n_mod = cf[CF_N_MODULES]
+        k = plan_choice(pv, choices, s, n_mod + 1, n_mod)
+    return k
+
+
+def _end_module(mods: Modules, k: int, trq: bool, n_s: int, n_a: int) -> None:
+    """Module ``k`` (and its goal-specific module with TRQ) stops being fed: bootstrap."""
+    if mods.frozen[k] == 0:
+        end_episode(mods.fb, mods.ib, k, n_s, n_a)
+    if trq:
+        end_episode(mods.gf, mods.gi, k, n_s, n_a)
+
+
+def _switch(ctl: Control, mods: Modules, scratch: Scratch, k: int, cur: int, n_used: int) -> int:
+    """TOP ``k`` takes over from ``cur``: ``cur`` stops learning (unless concurrent), ``k``
+    joins the library and this trial's TOPs used; returns how many TOPs the trial used."""
+    cf = ctl.cf
+    learn = cf[CF_LEARN] != 0
+    if cur >= 0 and learn and cf[CF_CONCURRENT] == 0:
+        _end_module(mods, cur, cf[CF_TRQ] != 0, cf[CF_N_STATES], cf[CF_N_ACTIONS])
+    if learn:
+        mods.made[k] = 1  # the module has run: it joins the library
+    stamp = ctl.st[ST_STAMP]
+    if scratch.used_mark[k] != stamp:
+        scratch.used_mark[k] = stamp
+        scratch.used[n_used] = k
+        n_used += 1
+    return n_used
+
+
+def _track_option(
     st: Array,
     cf: Array,
-    fs: Array,
-    table: Array,
     goal: Array,
     active: Array,
-    pre: Array,
-    rew: Array,
-    policy: Array,
-    frozen: Array,
-    made: Array,
-    used: Array,
-    used_mark: Array,
-    visited: Array,
-    path_states: Array,
-    path_tops: Array,
+    choices: Array,
+    pv: Array,
+    fb: Array,
+    ib: Array,
+    s: int,
+    k: int,
+) -> None:
+    """TRQ learning: a behaviour (option) is TOP ``k`` from one high-level state; another one
+    starting closes the running one with the plan value of ``s`` (β, γ: the learner's)."""
+    n_mod = cf[CF_N_MODULES]
+    width = n_mod + 1
+    h = choices[s * width]
+    if st[ST_OPT_K] != k or st[ST_OPT_H] != h:
+        if st[ST_OPT_K] >= 0:
+            v = plan_value(pv, choices, goal, active, s, width, n_mod)
+            fo = ib[IO_FP]
+            close_option(pv, st, v, n_mod, fb[fo + FP_BETA], fb[fo + FP_GAMMA])
+        st[ST_OPT_K] = k
+        st[ST_OPT_H] = h
+        st[ST_OPT_T] = 0
+
+
+def _choose_action(
+    cf: Array,
+    fs: Array,
+    fb: Array,
+    ib: Array,
+    gf: Array,
+    proj: Array,
     uniforms: Array,
+    s: int,
+    k: int,
+    upos: int,
+) -> tuple[int, int, int]:
+    """The TOP executor's action for TOP ``k`` in ``s`` (the greedy one at ε = 0 with first
+    ties, else ε-greedy on the next uniform): (action, coin, next upos)."""
+    n_a = cf[CF_N_ACTIONS]
+    trq = cf[CF_TRQ] != 0
+    ties_first = cf[CF_TIES_FIRST] != 0
+    base = ib[ib[IO_QOFF] + k] + proj[k * cf[CF_N_STATES] + s] * n_a
+    eps = fs[k * FS_SIZE + FS_EPSILON]
+    if ties_first and eps == 0.0:
+        if trq:
+            return act_trq(fb, gf, base, n_a, 0.0, 0.0, 0.0, 1.0, True), COIN_HELD, upos
+        return act(fb, base, n_a, 0.0, 0.0, 0.0, 1.0, True), COIN_HELD, upos
+    scale = fs[k * FS_SIZE + FS_SCALE]
+    inv = fs[k * FS_SIZE + FS_INV]
+    u = uniforms[upos]
+    coin = COIN_FIRED if u < eps else COIN_HELD
+    if trq:
+        a = act_trq(fb, gf, base, n_a, u, eps, scale, inv, ties_first)
+    else:
+        a = act(fb, base, n_a, u, eps, scale, inv, ties_first)
+    return a, coin, upos + 1
+
+
+def _feed(
+    cf: Array,
     fb: Array,
     ib: Array,
     proj: Array,
+    k: int,
+    tr: tuple[int, int, int],
+    value: float,
+    terminal: bool,
+    coin: int,
+) -> None:
+    """Module ``k`` of ``fb``/``ib`` learns from the transition ``tr = (s, a, s2)``, seen through
+    its projection, with reward ``value``."""
+    n_s = cf[CF_N_STATES]
+    s, a, s2 = tr
+    ps, ps2 = proj[k * n_s + s], proj[k * n_s + s2]
+    observe(fb, ib, k, n_s, cf[CF_N_ACTIONS], ps, a, value, ps2, terminal, coin)
+
+
+def _fan_out(
+    cf: Array,
+    pre: Array,
+    rew: Array,
+    proj: Array,
+    frozen: Array,
+    fb: Array,
+    ib: Array,
+    tr: tuple[int, int, int],
+    k: int,
+) -> None:
+    """Concurrent learning: every other TOP whose pre-image held in ``s`` learns from the step
+    ``tr = (s, a, s2)``, with its own reinforcement."""
+    n_mod = cf[CF_N_MODULES]
+    s, s2 = tr[0], tr[2]
+    for j in range(n_mod):
+        if j != k and pre[s * n_mod + j] != 0 and frozen[j] == 0:
+            rj = rew[s2 * n_mod + j]
+            _feed(cf, fb, ib, proj, j, tr, float(rj), rj != 0, NOT_ACTING)
+
+
+def _fan_out_goal(
+    cf: Array,
+    pre: Array,
+    rew: Array,
+    proj: Array,
     gf: Array,
     gi: Array,
-    pv: Array,
-    choices: Array,
-) -> int:
-    """Run (or resume) one trial until it ends or needs Python; returns the event.
+    tr: tuple[int, int, int],
+    k: int,
+    w2: float,
+) -> None:
+    """TRQ's concurrent learning: every other TOP's goal-specific module whose pre-image held in
+    ``s`` learns from the step, seeing ``w2`` where its TOP exits."""
+    n_mod = cf[CF_N_MODULES]
+    s, s2 = tr[0], tr[2]
+    for j in range(n_mod):
+        if j != k and pre[s * n_mod + j] != 0:
+            rj = rew[s2 * n_mod + j]
+            _feed(cf, gf, gi, proj, j, tr, w2 if rj != 0 else 0.0, rj != 0, NOT_ACTING)
 
-    ``proj[k·S + s]`` is state ``s`` as module ``k`` sees it (its row; ``s`` itself
-    without an abstraction).  With TRQ (``cf[CF_TRQ]``) ``gf``/``gi`` are the goal-specific modules G
-    (one per TOP, the learner's own layout, as ``fb``/``ib``), ``pv`` the plan
-    values P(h, k), and ``choices`` each state's high-level id and candidate TOPs.
-    """
+
+def _learn_goal(
+    ctl: Control,
+    world: World,
+    plan: Plan,
+    mods: Modules,
+    tr: tuple[int, int, int],
+    k: int,
+    coin: int,
+) -> None:
+    """TRQ: the goal-specific modules learn from the step ``tr = (s, a, s2)`` after the Q-modules
+    (their updates read and write only their own buffers, so the order between the two is free),
+    and the running option's clock ticks."""
+    cf = ctl.cf
+    n_mod = cf[CF_N_MODULES]
+    concurrent = cf[CF_CONCURRENT] != 0
+    r = world.rew[tr[2] * n_mod + k]
+    # a TOP's goal-specific module sees the value of what follows its exit
+    # (needed only where a module exits: r != 0 here, or another's rj when concurrent)
+    w2 = 0.0
+    if r != 0 or concurrent:
+        dims = (n_mod, cf[CF_N_STATES], cf[CF_N_ACTIONS])
+        w2 = exit_value(
+            mods.gf, mods.gi, mods.proj, plan.pv, plan.choices, world.goal, plan.active, tr[2], dims
+        )
+    if concurrent:
+        _fan_out_goal(cf, world.pre, world.rew, mods.proj, mods.gf, mods.gi, tr, k, w2)
+    _feed(cf, mods.gf, mods.gi, mods.proj, k, tr, w2 if r != 0 else 0.0, r != 0, coin)
+    ctl.st[ST_OPT_T] += 1
+
+
+def _finish(ctl: Control, world: World, plan: Plan, mods: Modules, s: int, cur: int) -> None:
+    """The trial ended in ``s``: close TRQ's running option, and stop feeding the modules
+    still learning (every module made, when concurrent; else the running TOP ``cur``)."""
+    st, cf = ctl.st, ctl.cf
+    if cf[CF_LEARN] == 0:
+        return
     n_mod = cf[CF_N_MODULES]
     n_s = cf[CF_N_STATES]
     n_a = cf[CF_N_ACTIONS]
-    learn = cf[CF_LEARN] != 0
-    concurrent = cf[CF_CONCURRENT] != 0
-    keep_running = cf[CF_KEEP_RUNNING] != 0
-    tabular = cf[CF_TABULAR] != 0
-    ties_first = cf[CF_TIES_FIRST] != 0
-    record = cf[CF_RECORD] != 0
-    stop_on_repeat = cf[CF_STOP_ON_REPEAT] != 0
+    trq = cf[CF_TRQ] != 0
+    if trq and st[ST_OPT_K] >= 0:
+        v = plan_value(plan.pv, plan.choices, world.goal, plan.active, s, n_mod + 1, n_mod)
+        fo = mods.ib[IO_FP]
+        close_option(plan.pv, st, v, n_mod, mods.fb[fo + FP_BETA], mods.fb[fo + FP_GAMMA])
+    if cf[CF_CONCURRENT] != 0:
+        for j in range(n_mod):
+            if mods.made[j] != 0:
+                _end_module(mods, j, trq, n_s, n_a)
+    elif cur >= 0:
+        _end_module(mods, cur, trq, n_s, n_a)
+
+
+def _no_top_event(k: int, learn: bool) -> int:
+    """The event where the active table's code ``k`` (< 0) says no TOP acts: the tree must grow
+    (UNKNOWN), no node applies while learning (UNCOVERED), else the trial is done (the goal)."""
+    if k == UNKNOWN:
+        return NEED_ACTIVE
+    if k == UNCOVERED_STATE and learn:
+        return UNCOVERED
+    return DONE
+
+
+def _learn(
+    cf: Array,
+    pre: Array,
+    rew: Array,
+    proj: Array,
+    frozen: Array,
+    fb: Array,
+    ib: Array,
+    tr: tuple[int, int, int],
+    k: int,
+    coin: int,
+) -> None:
+    """The Q-modules the step ``tr = (s, a, s2)`` feeds learn from it: the others concurrently,
+    then the acting TOP ``k`` (its ε ``coin``)."""
+    if cf[CF_CONCURRENT] != 0:
+        _fan_out(cf, pre, rew, proj, frozen, fb, ib, tr, k)
+    if frozen[k] == 0:
+        r = rew[tr[2] * cf[CF_N_MODULES] + k]
+        _feed(cf, fb, ib, proj, k, tr, float(r), r != 0, coin)
+
+
+def run(
+    ctl: Control, world: World, plan: Plan, mods: Modules, scratch: Scratch, uniforms: Array
+) -> int:
+    """Run (or resume) one trial until it ends or needs Python; returns the event (the trial's
+    scalars live in locals while it runs, in ``ctl.st`` between calls)."""
+    st, cf, fs = ctl
+    table, goal, pre, rew = world
+    active, choices, pv = plan
+    fb, ib, gf, _gi, proj, policy, frozen, _made = mods
+    n_mod, n_s, n_a = cf[CF_N_MODULES], cf[CF_N_STATES], cf[CF_N_ACTIONS]
+    learn, tabular, ties_first = cf[CF_LEARN] != 0, cf[CF_TABULAR] != 0, cf[CF_TIES_FIRST] != 0
+    record, stop_on_repeat = cf[CF_RECORD] != 0, cf[CF_STOP_ON_REPEAT] != 0
     trq = cf[CF_TRQ] != 0
     trq_learn = trq and learn
-    width = n_mod + 1
-    beta = fb[ib[IO_FP] + FP_BETA]
-    gamma = fb[ib[IO_FP] + FP_GAMMA]
     n_u = len(uniforms)
-
-    s = st[ST_S]
-    cur = st[ST_CUR]
-    steps = st[ST_STEPS]
-    cap = st[ST_CAP]
-    phase = st[ST_PHASE]
-    upos = st[ST_UPOS]
-    successes = st[ST_SUCCESSES]
-    failures = st[ST_FAILURES]
-    n_used = st[ST_USED]
-    trial_stamp = st[ST_STAMP]
-    k = st[ST_TOP]
-    a = st[ST_ACTION]
-    coin = st[ST_COIN]
+    s, cur, steps, cap, phase = st[ST_S], st[ST_CUR], st[ST_STEPS], st[ST_CAP], st[ST_PHASE]
+    upos, n_used, k, a, coin = st[ST_UPOS], st[ST_USED], st[ST_TOP], st[ST_ACTION], st[ST_COIN]
+    successes, failures = st[ST_SUCCESSES], st[ST_FAILURES]
     event = DONE
     while True:
         if phase == PHASE_CHOOSE:
             # nothing below changes any state until the last possible return to Python
-            if goal[s] != 0:
+            if goal[s] != 0 or steps >= cap:
                 break
-            if steps >= cap:
+            k = _next_top(cf, active, pv, choices, s, cur)
+            if k < 0:
+                event = _no_top_event(k, learn)
                 break
-            if keep_running and cur >= 0:
-                k = cur
-            else:
-                k = active[s]
-                if k < 0:
-                    if k == UNKNOWN:
-                        event = NEED_ACTIVE
-                        break
-                    if k == UNCOVERED_STATE and learn:
-                        event = UNCOVERED
-                    break  # GOAL: the tree says the goal is achieved
-                if trq:
-                    k = plan_choice(pv, choices, s, width, n_mod)
             pol = policy[k * n_s + s]
-            eps = fs[k * FS_SIZE + FS_EPSILON]
-            if pol < 0 and not (ties_first and eps == 0.0) and upos >= n_u:
+            if pol < 0 and upos >= n_u and not (ties_first and fs[k * FS_SIZE + FS_EPSILON] == 0.0):
                 event = NEED_UNIFORMS
                 break
             if k != cur:
-                if cur >= 0 and learn and not concurrent:
-                    if frozen[cur] == 0:
-                        end_episode(fb, ib, cur, n_s, n_a)
-                    if trq:
-                        end_episode(gf, gi, cur, n_s, n_a)
+                n_used = _switch(ctl, mods, scratch, k, cur, n_used)
                 cur = k
-                if learn:
-                    made[k] = 1  # the module has run: it joins the library
-                if used_mark[k] != trial_stamp:
-                    used_mark[k] = trial_stamp
-                    used[n_used] = k
-                    n_used += 1
             if trq_learn:
-                h = choices[s * width]
-                if st[ST_OPT_K] != k or st[ST_OPT_H] != h:
-                    if st[ST_OPT_K] >= 0:
-                        v = plan_value(pv, choices, goal, active, s, width, n_mod)
-                        close_option(pv, st, v, n_mod, beta, gamma)
-                    st[ST_OPT_K] = k
-                    st[ST_OPT_H] = h
-                    st[ST_OPT_T] = 0
-            coin = COIN_HELD
-            base = ib[ib[IO_QOFF] + k] + proj[k * n_s + s] * n_a
+                _track_option(st, cf, goal, active, choices, pv, fb, ib, s, k)
             if pol >= 0:
-                a = pol
-            elif ties_first and eps == 0.0:
-                if trq:
-                    a = act_trq(fb, gf, base, n_a, 0.0, 0.0, 0.0, 1.0, True)
-                else:
-                    a = act(fb, base, n_a, 0.0, 0.0, 0.0, 1.0, True)
+                a, coin = pol, COIN_HELD
             else:
-                scale = fs[k * FS_SIZE + FS_SCALE]
-                inv = fs[k * FS_SIZE + FS_INV]
-                u = uniforms[upos]
-                if u < eps:
-                    coin = COIN_FIRED
-                if trq:
-                    a = act_trq(fb, gf, base, n_a, u, eps, scale, inv, ties_first)
-                else:
-                    a = act(fb, base, n_a, u, eps, scale, inv, ties_first)
-                upos += 1
+                a, coin, upos = _choose_action(cf, fs, fb, ib, gf, proj, uniforms, s, k, upos)
             if record:
-                path_tops[steps] = k
+                scratch.path_tops[steps] = k
             if not tabular:
                 phase = PHASE_AWAIT
                 event = NEED_STEP
@@ -443,146 +673,90 @@ def run(
         steps += 1
         r = rew[s2 * n_mod + k]
         if learn:
-            # TRQ: a TOP's goal-specific module sees the value of what follows its exit
-            # (needed only where a module exits: r != 0 here, or another's rj when concurrent)
-            w2 = 0.0
-            if trq and (r != 0 or concurrent):
-                w2 = exit_value(gf, gi, proj, pv, choices, goal, active, s2, width, n_mod, n_s, n_a)
-            if concurrent:
-                for j in range(n_mod):
-                    if j != k and pre[s * n_mod + j] != 0:
-                        rj = rew[s2 * n_mod + j]
-                        ps, ps2 = proj[j * n_s + s], proj[j * n_s + s2]
-                        if frozen[j] == 0:
-                            observe(fb, ib, j, n_s, n_a, ps, a, float(rj), ps2, rj != 0, NOT_ACTING)
-                        if trq:
-                            gj = w2 if rj != 0 else 0.0
-                            observe(gf, gi, j, n_s, n_a, ps, a, gj, ps2, rj != 0, NOT_ACTING)
-            ps, ps2 = proj[k * n_s + s], proj[k * n_s + s2]
-            if frozen[k] == 0:
-                observe(fb, ib, k, n_s, n_a, ps, a, float(r), ps2, r != 0, coin)
+            _learn(cf, pre, rew, proj, frozen, fb, ib, (s, a, s2), k, coin)
             if trq:
-                observe(gf, gi, k, n_s, n_a, ps, a, w2 if r != 0 else 0.0, ps2, r != 0, coin)
-                st[ST_OPT_T] += 1
+                _learn_goal(ctl, world, plan, mods, (s, a, s2), k, coin)
+        successes += 1 if r > 0 else 0
+        failures += 1 if r < 0 else 0
         if r != 0:
-            if r > 0:
-                successes += 1
-            else:
-                failures += 1
-            cur = -1
+            cur = -1  # the TOP terminated
         s = s2
         if record:
-            path_states[steps] = s
+            scratch.path_states[steps] = s
         if stop_on_repeat:
-            if visited[s] == trial_stamp:
+            if scratch.visited[s] == st[ST_STAMP]:
                 break
-            visited[s] = trial_stamp
-    if event == DONE and trq_learn and st[ST_OPT_K] >= 0:
-        v = plan_value(pv, choices, goal, active, s, width, n_mod)
-        close_option(pv, st, v, n_mod, beta, gamma)
-    if event == DONE and learn:
-        if concurrent:
-            for j in range(n_mod):
-                if made[j] != 0:
-                    if frozen[j] == 0:
-                        end_episode(fb, ib, j, n_s, n_a)
-                    if trq:
-                        end_episode(gf, gi, j, n_s, n_a)
-        elif cur >= 0:
-            if frozen[cur] == 0:
-                end_episode(fb, ib, cur, n_s, n_a)
-            if trq:
-                end_episode(gf, gi, cur, n_s, n_a)
-    st[ST_S] = s
-    st[ST_CUR] = cur
-    st[ST_STEPS] = steps
-    st[ST_CAP] = cap
-    st[ST_PHASE] = phase
-    st[ST_UPOS] = upos
-    st[ST_SUCCESSES] = successes
-    st[ST_FAILURES] = failures
-    st[ST_USED] = n_used
-    st[ST_TOP] = k
-    st[ST_ACTION] = a
-    st[ST_COIN] = coin
+            scratch.visited[s] = st[ST_STAMP]
+    if event == DONE:
+        _finish(ctl, world, plan, mods, s, cur)
+    st[ST_S], st[ST_CUR], st[ST_STEPS], st[ST_CAP], st[ST_PHASE] = s, cur, steps, cap, phase
+    st[ST_UPOS], st[ST_USED], st[ST_TOP], st[ST_ACTION], st[ST_COIN] = upos, n_used, k, a, coin
+    st[ST_SUCCESSES], st[ST_FAILURES] = successes, failures
     return event
+
+
+def _start_trial(ctl: Control, scratch: Scratch, s0: int) -> None:
+    """A fresh trial from ``s0``: its counters reset, a new stamp, its first recorded state."""
+    st, cf = ctl.st, ctl.cf
+    st[ST_S] = s0
+    st[ST_CUR] = -1
+    st[ST_STEPS] = 0
+    st[ST_CAP] = cf[CF_CAP]
+    st[ST_PHASE] = PHASE_CHOOSE
+    st[ST_SUCCESSES] = 0
+    st[ST_FAILURES] = 0
+    st[ST_USED] = 0
+    st[ST_OPT_K] = -1
+    st[ST_OPT_T] = 0
+    st[ST_STAMP] += 1
+    st[ST_FRESH] = 0
+    if cf[CF_STOP_ON_REPEAT] != 0:
+        scratch.visited[s0] = st[ST_STAMP]
+    if cf[CF_RECORD] != 0:
+        scratch.path_states[0] = s0
+
+
+def _write_row(ctl: Control, scratch: Scratch, out: Array, i: int) -> None:
+    """Trial ``i`` ended: its row of ``out`` (OUT_*, then the TOPs used in the order they ran)."""
+    st = ctl.st
+    row = i * (OUT_SIZE + ctl.cf[CF_N_MODULES])
+    out[row + OUT_STEPS] = st[ST_STEPS]
+    out[row + OUT_END] = st[ST_S]
+    out[row + OUT_SUCCESSES] = st[ST_SUCCESSES]
+    out[row + OUT_FAILURES] = st[ST_FAILURES]
+    out[row + OUT_CAP] = st[ST_CAP]
+    n_used = st[ST_USED]
+    out[row + OUT_USED] = n_used
+    for j in range(n_used):
+        out[row + OUT_SIZE + j] = scratch.used[j]
 
 
 def run_batch(
     n: int,
-    starts: Array,
-    out: Array,
-    st: Array,
-    cf: Array,
-    fs: Array,
-    table: Array,
-    goal: Array,
-    active: Array,
-    pre: Array,
-    rew: Array,
-    policy: Array,
-    frozen: Array,
-    made: Array,
-    used: Array,
-    used_mark: Array,
-    visited: Array,
-    path_states: Array,
-    path_tops: Array,
+    batch: Batch,
+    ctl: Control,
+    world: World,
+    plan: Plan,
+    mods: Modules,
+    scratch: Scratch,
     uniforms: Array,
-    fb: Array,
-    ib: Array,
-    proj: Array,
-    gf: Array,
-    gi: Array,
-    pv: Array,
-    choices: Array,
 ) -> int:
-    """Run (or resume) trials ``st[ST_INDEX] .. n − 1``, trial ``i`` from ``starts[i]``.
+    """Run (or resume) trials ``st[ST_INDEX] .. n − 1``, trial ``i`` from ``batch.starts[i]``.
 
-    A trial's row of ``out`` is written when it ends.  Any event but DONE
-    returns with the trial under way kept in ``st``, to be resumed by calling
+    A trial's row of ``batch.out`` is written when it ends.  Any event but DONE
+    returns with the trial under way kept in ``ctl.st``, to be resumed by calling
     again.
     """
-    n_mod = cf[CF_N_MODULES]
-    width = OUT_SIZE + n_mod
+    st = ctl.st
     i = st[ST_INDEX]
     while i < n:
         if st[ST_FRESH] != 0:
-            s0 = starts[i]
-            st[ST_S] = s0
-            st[ST_CUR] = -1
-            st[ST_STEPS] = 0
-            st[ST_CAP] = cf[CF_CAP]
-            st[ST_PHASE] = PHASE_CHOOSE
-            st[ST_SUCCESSES] = 0
-            st[ST_FAILURES] = 0
-            st[ST_USED] = 0
-            st[ST_OPT_K] = -1
-            st[ST_OPT_T] = 0
-            st[ST_STAMP] += 1
-            st[ST_FRESH] = 0
-            if cf[CF_STOP_ON_REPEAT] != 0:
-                visited[s0] = st[ST_STAMP]
-            if cf[CF_RECORD] != 0:
-                path_states[0] = s0
-        event = run(
-            st, cf, fs, table, goal, active, pre, rew, policy, frozen, made, used, used_mark,
-            visited, path_states, path_tops, uniforms, fb, ib, proj, gf, gi,
-            pv, choices,
-        )  # fmt: skip
+            _start_trial(ctl, scratch, batch.starts[i])
+        event = run(ctl, world, plan, mods, scratch, uniforms)
         if event != DONE:
             st[ST_INDEX] = i
             return event
-        row = i * width
-        out[row + OUT_STEPS] = st[ST_STEPS]
-        out[row + OUT_END] = st[ST_S]
-        out[row + OUT_SUCCESSES] = st[ST_SUCCESSES]
-        out[row + OUT_FAILURES] = st[ST_FAILURES]
-        out[row + OUT_CAP] = st[ST_CAP]
-        n_used = st[ST_USED]
-        out[row + OUT_USED] = n_used
-        for j in range(n_used):
-            out[row + OUT_SIZE + j] = used[j]
+        _write_row(ctl, scratch, batch.out, i)
         i += 1
         st[ST_FRESH] = 1
     st[ST_INDEX] = i
@@ -599,8 +773,25 @@ JITTABLE = (
     plan_value,
     exit_value,
     close_option,
+    _next_top,
+    _end_module,
+    _switch,
+    _track_option,
+    _choose_action,
+    _feed,
+    _fan_out,
+    _fan_out_goal,
+    _learn,
+    _learn_goal,
+    _no_top_event,
+    _finish,
     run,
+    _start_trial,
+    _write_row,
     run_batch,
 )
-INLINE = (explore_action, tie_rank, nth_best, act)
-"""The kernel's helpers the compiled engine registers with numba before compiling :func:`run`."""
+"""The kernel's functions the compiled engine registers with numba before compiling
+:func:`run_batch`, callees first."""
+INLINE = (_next_top, _choose_action, _feed, _learn, _no_top_event)
+"""The small helpers run every step that numba inlines where they are called
+(:mod:`rltops.exec.compiled`); the rest are left to LLVM."""

@@ -18,11 +18,17 @@ Per primitive step: the world steps; its atoms give the high-level state
 learns from the same transition (:func:`rltops.learning.linear.linear_observe`).
 Random numbers come from a generator of the loop's own (:func:`uniform`, MRG32k3a)
 seeded from the run's generator, so no call needs to come back for more.
+
+:func:`run_trial` takes the world's three functions and its arrays in five
+groups named by meaning (:class:`HighLevel`, :class:`Control`, :class:`Coding`,
+:class:`Linear`, :class:`Work`) and the output row; a trial records the TOPs
+it ran in the order they first ran (``out[OUT_SIZE + k]``: TOP ``k``'s rank,
+0 if it never ran), as the tabular kernel does.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from rltops.exec.kernel import explore_action, tie_rank
 from rltops.learning.linear import (
@@ -73,7 +79,7 @@ OUT_SUCCESSES = 2
 OUT_FAILURES = 3
 OUT_STATUS = 4
 OUT_HIGH = 5  # the high-level state the trial ended in
-OUT_SIZE = 6  # then each module's primitive steps this trial
+OUT_SIZE = 6  # then each module's rank in the order the TOPs first ran this trial (0: never)
 
 STATUS_UNCOVERED = 1
 """The trial stopped in a high-level state where no TOP of the plan applies."""
@@ -116,52 +122,159 @@ def seed_state(seed: int) -> Array:
     return state
 
 
-def _code(
-    x: Array,
-    m: int,
-    cols: Array,
-    lows: Array,
-    scales: Array,
-    tops: Array,
-    dims: Array,
-    tilings: Array,
-    memory: Array,
-    woff: Array,
-    n_actions: int,
-    coords: Array,
-    tiles: Array,
-    p: int,
-) -> None:
-    """Module ``m``'s active weight rows for the features ``x``, into ``tiles[p, m]``."""
-    row = tiles[p, m]
-    n = tilings[m]
-    tile_indices(x, cols[m], lows[m], scales[m], tops[m], dims[m], n, memory[m], coords, row, 0)
-    base = woff[m]
+class HighLevel(NamedTuple):
+    """The world's tables per high-level state ``h``: the goal, the active TOP, and each TOP's
+    pre-image and reinforcement (``h·K + k``)."""
+
+    goal: Array
+    active: Array
+    pre: Array
+    rew: Array
+
+
+class Control(NamedTuple):
+    """How the trial runs: the configuration (CF_*), each module's ε, the generator's state."""
+
+    cf: Array
+    eps: Array
+    rng: Array
+
+
+class Coding(NamedTuple):
+    """Every module's tile coding (:func:`rltops.learning.tiles.tile_indices`' arguments, one
+    row per module) and where its weights start (``woff``)."""
+
+    cols: Array
+    lows: Array
+    scales: Array
+    tops: Array
+    dims: Array
+    tilings: Array
+    memory: Array
+    woff: Array
+
+
+class Work(NamedTuple):
+    """Scratch buffers: the features, the tile coder's coordinates, tied actions, and the
+    active tiles ``tiles[p, m]`` of the step's two states (``p`` and ``1 − p``)."""
+
+    x: Array
+    coords: Array
+    acts: Array
+    tiles: Array
+
+
+class Linear(NamedTuple):
+    """The linear modules' state: weights, the rules' parameters, and the traces or C-Trace
+    segments (:func:`rltops.learning.linear.linear_observe`'s buffers)."""
+
+    w: Array
+    lp: Array
+    li: Array
+    tkey: Array
+    tval: Array
+    tlen: Array
+    pos: Array
+    seg: Array
+    ret: Array
+
+
+def _code(coding: Coding, work: Work, m: int, n_actions: int, p: int) -> None:
+    """Module ``m``'s active weight rows for the features ``work.x``, into ``tiles[p, m]``."""
+    row = work.tiles[p, m]
+    n = coding.tilings[m]
+    tile_indices(
+        work.x, coding.cols[m], coding.lows[m], coding.scales[m], coding.tops[m],
+        coding.dims[m], n, coding.memory[m], work.coords, row, 0,
+    )  # fmt: skip
+    base = coding.woff[m]
     for t in range(n):
         row[t] = base + row[t] * n_actions
 
 
-def _choose(
-    w: Array,
-    tiles: Array,
-    p: int,
-    k: int,
-    n: int,
-    n_actions: int,
-    eps: float,
-    ties_first: bool,
-    acts: Array,
-    rng: Array,
-) -> tuple[int, int]:
+def _choose(ctl: Control, learners: Linear, work: Work, p: int, k: int, n: int) -> tuple[int, int]:
     """The TOP executor: ε-greedy over module ``k``'s linear values, one uniform for it all."""
-    u = uniform(rng)
+    n_actions = ctl.cf[CF_N_ACTIONS]
+    eps = ctl.eps[k]
+    u = uniform(ctl.rng)
     if u < eps:
         return explore_action(u, n_actions / eps, n_actions), COIN_FIRED
-    c = best_actions(w, tiles, p, k, n, n_actions, acts)
-    if c == 1 or ties_first:
+    acts = work.acts
+    c = best_actions(learners.w, work.tiles, p, k, n, n_actions, acts)
+    if c == 1 or ctl.cf[CF_TIES_FIRST] != 0:
         return acts[0], COIN_HELD
     inv = 1.0 / (1.0 - eps)
     return acts[tie_rank(u, eps, inv, c)], COIN_HELD
+
+
+def _fed(cf: Array, high: HighLevel, h: int, m: int, k: int) -> bool:
+    """Whether module ``m`` is fed in ``h`` where TOP ``k`` acts (concurrent: every module whose
+    pre-image holds there)."""
+    return m == k or (cf[CF_CONCURRENT] != 0 and high.pre[h * cf[CF_N_MODULES] + m] != 0)
+
+
+def _code_next(
+    ctl: Control,
+    high: HighLevel,
+    coding: Coding,
+    work: Work,
+    now: Any,
+    nxt: Any,
+    q: int,
+    over: bool,
+) -> None:
+    """s′'s tiles (into ``tiles[q]``): for every module learning from this step, and every module
+    that will act or learn from the next one (a module entering its pre-image needs them then)."""
+    cf = ctl.cf
+    learn = cf[CF_LEARN] != 0
+    for m in range(cf[CF_N_MODULES]):
+        if (learn and _fed(cf, high, now[0], m, now[1])) or (
+            not over and _fed(cf, high, nxt[0], m, nxt[1])
+        ):
+            _code(coding, work, m, cf[CF_N_ACTIONS], q)
+
+
+def _learn(
+    ctl: Control,
+    high: HighLevel,
+    coding: Coding,
+    lr: Linear,
+    work: Work,
+    p: int,
+    now: Any,
+    nxt: Any,
+    over: bool,
+) -> None:
+    """Every module fed in ``h`` learns from the step ``now = (h, k, a, coin)`` to
+    ``nxt = (h2, k2, a2)``; a module whose run ends there without a terminal bootstraps."""
+    cf = ctl.cf
+    n_mod = cf[CF_N_MODULES]
+    h, k, a, coin = now
+    h2, k2, a2 = nxt
+    for m in range(n_mod):
+        if not _fed(cf, high, h, m, k):
+            continue
+        terminal = high.rew[h2 * n_mod + m] != 0  # the monolithic module's: at the goal
+        r = -1 if cf[CF_STEP_COST] != 0 else high.rew[h2 * n_mod + m]
+        cont = (not over) and (not terminal) and _fed(cf, high, h2, m, k2)
+        a_next = a2 if (cont and m == k and m == k2) else -1
+        mc = coin if m == k else NOT_ACTING
+        n = coding.tilings[m]
+        linear_observe(lr.w, lr.lp, lr.li, work.tiles, p, m, n, a, float(r), a_next, terminal,
+                       mc, lr.tkey, lr.tval, lr.tlen, lr.pos, lr.seg, lr.ret)  # fmt: skip
+        if not terminal and not cont:
+            linear_end(lr.w, lr.lp, lr.li, m, n, lr.tkey, lr.tval, lr.tlen, lr.pos, lr.seg, lr.ret)
+
+
+def _ran(out: Array, n_mod: int, k: int) -> None:
+    """TOP ``k`` takes a step: the first time this trial, it is given the next rank (1, 2, …) in
+    ``out[OUT_SIZE + k]``, the order the TOPs first ran in, as the tabular loop records it."""
+    if out[OUT_SIZE + k] == 0:
+        rank = 1
+        for m in range(n_mod):
+            if out[OUT_SIZE + m] >= rank:
+                rank = out[OUT_SIZE + m] + 1
+        out[OUT_SIZE + k] = rank
 
 
 def run_trial(
@@ -169,126 +282,70 @@ def run_trial(
     step_fn: Any,
     label_fn: Any,
     values_fn: Any,
-    hl_goal: Array,
-    hl_active: Array,
-    hl_pre: Array,
-    hl_rew: Array,
-    cf: Array,
-    eps: Array,
-    cols: Array,
-    lows: Array,
-    scales: Array,
-    tops: Array,
-    dims: Array,
-    tilings: Array,
-    memory: Array,
-    woff: Array,
-    x: Array,
-    coords: Array,
-    acts: Array,
-    w: Array,
-    lp: Array,
-    li: Array,
-    tiles: Array,
-    tkey: Array,
-    tval: Array,
-    tlen: Array,
-    pos: Array,
-    seg: Array,
-    ret: Array,
-    rng: Array,
+    high: HighLevel,
+    ctl: Control,
+    coding: Coding,
+    learners: Linear,
+    work: Work,
     out: Array,
 ) -> int:
     """Run one trial from the world's current state; its figures into ``out``; the status."""
+    cf = ctl.cf
     n_mod = cf[CF_N_MODULES]
-    n_actions = cf[CF_N_ACTIONS]
     learn = cf[CF_LEARN] != 0
-    conc = cf[CF_CONCURRENT] != 0
-    cap = cf[CF_CAP]
-    ties_first = cf[CF_TIES_FIRST] != 0
-    step_cost = cf[CF_STEP_COST] != 0
     for i in range(OUT_SIZE + n_mod):
         out[i] = 0
     h = label_fn(state)
-    if hl_goal[h] != 0:
+    if high.goal[h] != 0:
         return 0
-    k = hl_active[h]
+    k = high.active[h]
     out[OUT_HIGH] = h
     if k < 0:
         out[OUT_CAPPED] = 1  # not reached: learning stops with an error, a greedy episode fails
         out[OUT_STATUS] = STATUS_UNCOVERED
         return STATUS_UNCOVERED
-    values_fn(state, x)
+    values_fn(state, work.x)
     p = 0
     for m in range(n_mod):
-        if m == k or (learn and conc and hl_pre[h * n_mod + m] != 0):
-            _code(x, m, cols, lows, scales, tops, dims, tilings, memory, woff, n_actions, coords,
-                  tiles, p)  # fmt: skip
-    a, coin = _choose(w, tiles, p, k, tilings[k], n_actions, eps[k], ties_first, acts, rng)
+        if m == k or (learn and _fed(cf, high, h, m, k)):
+            _code(coding, work, m, cf[CF_N_ACTIONS], p)
+    a, coin = _choose(ctl, learners, work, p, k, coding.tilings[k])
     steps = 0
     status = 0
     while True:
         over_flag = step_fn(state, a)
         steps += 1
-        out[OUT_SIZE + k] += 1
+        _ran(out, n_mod, k)
         h2 = label_fn(state)
-        values_fn(state, x)
-        goal2 = hl_goal[h2] != 0
-        k2 = -1 if goal2 else hl_active[h2]
-        over = goal2 or steps >= cap or over_flag != 0
+        values_fn(state, work.x)
+        goal2 = high.goal[h2] != 0
+        k2 = -1 if goal2 else high.active[h2]
+        over = goal2 or steps >= cf[CF_CAP] or over_flag != 0
         if not over and k2 < 0:
             over = True
             status = STATUS_UNCOVERED
         q = 1 - p
-        for m in range(n_mod):
-            # s′'s tiles: for every module learning from this step, and every module that will
-            # act or learn from the next one (a module entering its pre-image needs them then)
-            fed = m == k or (conc and hl_pre[h * n_mod + m] != 0)
-            fed_next = m == k2 or (conc and hl_pre[h2 * n_mod + m] != 0)
-            if (learn and fed) or (not over and fed_next):
-                _code(x, m, cols, lows, scales, tops, dims, tilings, memory, woff, n_actions,
-                      coords, tiles, q)  # fmt: skip
+        _code_next(ctl, high, coding, work, (h, k), (h2, k2), q, over)
         a2 = -1
         coin2 = COIN_HELD
         if not over:
-            a2, coin2 = _choose(
-                w, tiles, q, k2, tilings[k2], n_actions, eps[k2], ties_first, acts, rng
-            )
-        r_k = hl_rew[h2 * n_mod + k]
+            a2, coin2 = _choose(ctl, learners, work, q, k2, coding.tilings[k2])
+        r_k = high.rew[h2 * n_mod + k]
         if r_k > 0:
             out[OUT_SUCCESSES] += 1
         elif r_k < 0:
             out[OUT_FAILURES] += 1
         if learn:
-            for m in range(n_mod):
-                if not (m == k or (conc and hl_pre[h * n_mod + m] != 0)):
-                    continue
-                terminal = hl_rew[h2 * n_mod + m] != 0  # the monolithic module's: at the goal
-                r = -1 if step_cost else hl_rew[h2 * n_mod + m]
-                cont = (
-                    (not over)
-                    and (not terminal)
-                    and (m == k2 or (conc and hl_pre[h2 * n_mod + m] != 0))
-                )
-                a_next = a2 if (cont and m == k and m == k2) else -1
-                mc = coin if m == k else NOT_ACTING
-                linear_observe(w, lp, li, tiles, p, m, tilings[m], a, float(r), a_next, terminal,
-                               mc, tkey, tval, tlen, pos, seg, ret)  # fmt: skip
-                if not terminal and not cont:
-                    linear_end(w, lp, li, m, tilings[m], tkey, tval, tlen, pos, seg, ret)
+            _learn(ctl, high, coding, learners, work, p, (h, k, a, coin), (h2, k2, a2), over)
         if over:
             out[OUT_CAPPED] = 0 if goal2 else 1
             break
-        p = q
-        h = h2
-        k = k2
-        a = a2
-        coin = coin2
+        p, h, k, a, coin = q, h2, k2, a2, coin2
     out[OUT_STEPS] = steps
     out[OUT_STATUS] = status
     out[OUT_HIGH] = h2
     return status
 
 
-JITTABLE = (uniform, _code, _choose)
+JITTABLE = (uniform, _code, _choose, _fed, _code_next, _learn, _ran)
 """The loop's helpers the compiled engine registers with numba before compiling :func:`run_trial`."""

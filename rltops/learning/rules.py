@@ -448,5 +448,3 @@ JITTABLE = (
     end_episode,
 )
 """Every function the compiled engine registers with numba, callees first."""
-INLINE = (row_max, _count, observe, _ctrace_observe)
-"""The small ones it inlines where they are called."""

@@ -301,72 +301,82 @@ def _level(
     return out
 
 
-def parse_experiment(
-    text: str, path: str = "<experiment>", base_dir: str | None = None
-) -> ExperimentSpec:
-    """Read an experiment definition; every mistake is a one-line :class:`UsageError`."""
+@dataclass(frozen=True)
+class _Source:
+    """Where an experiment file's values come from: its name for errors, its text for lines."""
+
+    path: str
+    lines: str
+    """The file's text, for a mistake's line number ("" when there are no lines to point at)."""
+
+
+def _toml(path: str, text: str) -> dict[str, Any]:
+    """The file as TOML, or a one-line error."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise file_error(path, f"not valid TOML: {exc}") from None
     except RecursionError:
         raise file_error(path, "not valid TOML: nested too deeply") from None
-    check_keys(path, "the experiment", data, _TOP_KEYS)
-    for key in ("name", "domain", "configs"):
-        if key not in data:
-            raise file_error(path, f"missing `{key}`")
-    _no_dates(path, "", data)
-    # lines of the file itself (a sweep's inline [experiment] arrives re-written: no lines)
-    lines = "" if path.endswith("[experiment]") else text
-    check_name(path, "name", data["name"], lines)
-    if "title" in data:
-        _str(path, "title", data["title"])
-    base = Path(base_dir) if base_dir is not None else Path(path).parent
-    domain_path = str((base / _str(path, "domain", data["domain"])).resolve())
-    study = {x.name: _checked(path, lines, "", x, data.get(x.name, x.default)) for x in STUDY}
-    runs, trials, seed = study["runs"], study["trials"], study["seed"]
-    top = _level(path, lines, "", data, {x.name: x.default for x in LEARNING})
+
+
+def _phase(src: _Source, where: str, ph: Any, last: bool, inherited: Mapping[str, Any],
+           trials: int) -> PhaseSpec:  # fmt: skip
+    """One ``{ goal = … }`` table of a configuration's ``phases``."""
+    path = src.path
+    if not isinstance(ph, dict) or "goal" not in ph:
+        raise file_error(path, f"{where} must be a table with a `goal`")
+    check_keys(path, where, ph, _PHASE_KEYS)
+    goal = _str(path, f"{where}.goal", ph["goal"])
+    record = _bool(path, f"{where}.record", ph.get("record", last))
+    settings = _level(path, src.lines, where, ph, inherited)
+    try:
+        cfg = ExecutorConfig(**settings)
+    except RltopsError as exc:
+        raise file_error(path, f"{where}: {exc}") from None
+    n = _checked(path, src.lines, where, setting("trials"), ph.get("trials", trials))
+    return PhaseSpec(goal, n, cfg, record)
+
+
+def _config(src: _Source, i: int, raw: Any, top: Mapping[str, Any], trials: int) -> ConfigSpec:
+    """The ``i``-th ``[[configs]]`` table: its name, label, phases and ``start_from``."""
+    path, where = src.path, f"configs[{i}]"
+    if not isinstance(raw, dict):
+        raise file_error(path, f"{where} must be a table")
+    check_keys(path, where, raw, _CONFIG_KEYS)
+    if "name" not in raw:
+        raise file_error(path, f"{where} needs a unique `name`")
+    name = check_name(path, f"{where}.name", raw["name"], src.lines)
+    inherited = _level(path, src.lines, where, raw, top)
+    raw_phases = raw.get("phases")
+    if not isinstance(raw_phases, list) or not raw_phases:
+        raise file_error(path, f"{where} needs `phases`, an array of {{ goal = ... }} tables")
+    last = len(raw_phases) - 1
+    phases = tuple(
+        _phase(src, f"{where}.phases[{j}]", ph, j == last, inherited, trials)
+        for j, ph in enumerate(raw_phases)
+    )
+    if not any(p.record for p in phases):
+        raise file_error(path, f"{where}: no phase has record = true, so it has no curve")
+    start_from = raw.get("start_from")
+    if start_from is not None:
+        check_name(path, f"{where}.start_from", start_from, src.lines)
+    label = _str(path, f"{where}.label", raw.get("label", name))
+    return ConfigSpec(name, label, phases, start_from)
+
+
+def _configs(src: _Source, data: Mapping[str, Any], trials: int) -> tuple[ConfigSpec, ...]:
+    """Every configuration, names unique, ``start_from`` naming another, no cycles."""
+    path = src.path
     if not isinstance(data["configs"], list) or not data["configs"]:
         raise file_error(path, "`configs` must be a non-empty array of tables ([[configs]])")
+    top = _level(path, src.lines, "", data, {x.name: x.default for x in LEARNING})
     configs: list[ConfigSpec] = []
-    names: set[str] = set()
     for i, raw in enumerate(data["configs"]):
-        where = f"configs[{i}]"
-        if not isinstance(raw, dict):
-            raise file_error(path, f"{where} must be a table")
-        check_keys(path, where, raw, _CONFIG_KEYS)
-        if "name" not in raw:
-            raise file_error(path, f"{where} needs a unique `name`")
-        name = check_name(path, f"{where}.name", raw["name"], lines)
-        if name in names:
-            raise file_error(path, f"{where} needs a unique `name` (got {name!r} twice)")
-        names.add(name)
-        inherited = _level(path, lines, where, raw, top)
-        phases: list[PhaseSpec] = []
-        raw_phases = raw.get("phases")
-        if not isinstance(raw_phases, list) or not raw_phases:
-            raise file_error(path, f"{where} needs `phases`, an array of {{ goal = ... }} tables")
-        for j, ph in enumerate(raw_phases):
-            pw = f"{where}.phases[{j}]"
-            if not isinstance(ph, dict) or "goal" not in ph:
-                raise file_error(path, f"{pw} must be a table with a `goal`")
-            check_keys(path, pw, ph, _PHASE_KEYS)
-            goal = _str(path, f"{pw}.goal", ph["goal"])
-            record = _bool(path, f"{pw}.record", ph.get("record", j == len(raw_phases) - 1))
-            settings = _level(path, lines, pw, ph, inherited)
-            try:
-                cfg = ExecutorConfig(**settings)
-            except RltopsError as exc:
-                raise file_error(path, f"{pw}: {exc}") from None
-            n = _checked(path, lines, pw, setting("trials"), ph.get("trials", trials))
-            phases.append(PhaseSpec(goal, n, cfg, record))
-        if not any(p.record for p in phases):
-            raise file_error(path, f"{where}: no phase has record = true, so it has no curve")
-        start_from = raw.get("start_from")
-        if start_from is not None:
-            check_name(path, f"{where}.start_from", start_from, lines)
-        label = _str(path, f"{where}.label", raw.get("label", name))
-        configs.append(ConfigSpec(name, label, tuple(phases), start_from))
+        c = _config(src, i, raw, top, trials)
+        if any(c.name == other.name for other in configs):
+            raise file_error(path, f"configs[{i}] needs a unique `name` (got {c.name!r} twice)")
+        configs.append(c)
     known = {c.name for c in configs}
     for c in configs:
         if c.start_from is not None and (c.start_from not in known or c.start_from == c.name):
@@ -375,14 +385,44 @@ def parse_experiment(
                 f"configuration {c.name}: start_from {c.start_from!r} is not another configuration",
             )
     _order(configs, path)  # rejects cycles
+    return tuple(configs)
+
+
+def _paper_of(path: str, data: Mapping[str, Any], known: set[str]) -> dict[str, Any]:
+    """The ``[paper]`` table, its ordering naming configurations of this file."""
     paper = _paper(path, data.get("paper", {}))
     ordering = paper.get("ordering")
     if ordering is not None:
         if not isinstance(ordering, list) or len(ordering) < 2:
-            raise file_error(path, "paper.ordering must list at least two configurations, highest first")
+            raise file_error(
+                path, "paper.ordering must list at least two configurations, highest first"
+            )
         unknown = [str(n) for n in ordering if str(n) not in known]
         if unknown:
             raise file_error(path, f"paper.ordering names no configuration: {', '.join(unknown)}")
+    return paper
+
+
+def parse_experiment(
+    text: str, path: str = "<experiment>", base_dir: str | None = None
+) -> ExperimentSpec:
+    """Read an experiment definition; every mistake is a one-line :class:`UsageError`."""
+    data = _toml(path, text)
+    check_keys(path, "the experiment", data, _TOP_KEYS)
+    for key in ("name", "domain", "configs"):
+        if key not in data:
+            raise file_error(path, f"missing `{key}`")
+    _no_dates(path, "", data)
+    # lines of the file itself (a sweep's inline [experiment] arrives re-written: no lines)
+    src = _Source(path, "" if path.endswith("[experiment]") else text)
+    check_name(path, "name", data["name"], src.lines)
+    if "title" in data:
+        _str(path, "title", data["title"])
+    base = Path(base_dir) if base_dir is not None else Path(path).parent
+    domain_path = str((base / _str(path, "domain", data["domain"])).resolve())
+    study = {x.name: _checked(path, src.lines, "", x, data.get(x.name, x.default)) for x in STUDY}
+    configs = _configs(src, data, study["trials"])
+    paper = _paper_of(path, data, {c.name for c in configs})
     curve = _str(path, "curve", data.get("curve", "cumulative"))
     if curve not in ("cumulative", "steps"):
         raise file_error(path, f'curve must be "cumulative" or "steps", not {curve!r}')
@@ -390,10 +430,10 @@ def parse_experiment(
         str(data["name"]),
         str(data.get("title", data["name"])),
         domain_path,
-        runs,
-        trials,
-        seed,
-        tuple(configs),
+        study["runs"],
+        study["trials"],
+        study["seed"],
+        configs,
         paper,
         text,
         curve,
@@ -1228,28 +1268,17 @@ def _fmt(value: Any, digits: int = 0) -> str:
     return f"{value:,}" if isinstance(value, int) else str(value)
 
 
-def _table(
-    spec: ExperimentSpec,
-    rows: list[dict[str, Any]],
-    ratio: dict[str, Any] | None,
-    ordering: Sequence[Mapping[str, Any]] = (),
-) -> str:
+Column = tuple[str, Callable[[dict[str, Any]], str]]
+"""A column of ``table.md``: its heading and how a configuration's row fills it."""
+
+
+def _columns(spec: ExperimentSpec, rows: list[dict[str, Any]]) -> list[Column]:
+    """``table.md``'s columns after the first 20 trials: those the rows have figures for."""
     paper_first = spec.paper.get("first_20", {})
-    finished = [int(r.get("runs", 0)) for r in rows]
-    runs = f"{spec.runs} runs per configuration"
-    if any(n < spec.runs for n in finished):  # interrupted: say what the figures cover
-        each = ", ".join(f"{r['config']} {int(r.get('runs', 0))}" for r in rows)
-        runs = f"{spec.runs} runs per configuration asked for, finished: {each}"
-    out = [
-        f"# {spec.title}",
-        "",
-        f"{runs}, seed {spec.seed}; steps are primitive actions.",
-        "",
-    ]
     last = max((int(r.get("trials", 0)) for r in rows), default=0)
     checkpoints = sorted({t for t in (200, 400) if t < last} | ({last} if last else set()))
     tabular = any("optimal_mean_trial_length" in r for r in rows)
-    columns: list[tuple[str, Callable[[dict[str, Any]], str]]] = []
+    columns: list[Column] = []
     if isinstance(paper_first, dict) and paper_first:
         columns.append(("paper", lambda r: _fmt(paper_first.get(r["config"]))))
     columns += [(f"cumulative @{cp}", _getter(f"cumulative_{cp}_mean")) for cp in checkpoints]
@@ -1270,7 +1299,12 @@ def _table(
             ("greedy length", _getter("held_out_mean_length", 1)),
         ]
     columns.append(("capped", _capped_cell))
-    out += [
+    return columns
+
+
+def _rows_table(rows: list[dict[str, Any]], columns: list[Column]) -> list[str]:
+    """The table itself: one line per configuration."""
+    out = [
         "| config | | first 20 trials (mean ± s.e.) | " + " | ".join(h for h, _ in columns) + " |",
         "| --- | --- | ---: |" + " ---: |" * len(columns),
     ]
@@ -1285,35 +1319,65 @@ def _table(
             f"| {r['config']} | {r['label']} | {_fmt(r['first_20_mean'])} ± {_fmt(r['first_20_se'])} "
             f"| {cells} |"
         )
-    if ratio is not None:
-        lo, hi = ratio["ci95"]
-        paper = ratio.get("paper")
-        out += [
-            "",
-            f"First-20-trial ratio {ratio['numerator']}/{ratio['denominator']}: "
-            f"**{ratio['ratio']:.2f}** (95 % CI {lo:.2f}–{hi:.2f})"
-            + (f"; paper: {paper}" if paper is not None else "")
-            + ".",
-        ]
-    if ordering:
-        out += [
-            "",
-            "Claimed order of the cumulative steps at the last trial, pair by pair "
-            "(difference of means, 95 % CI):",
-            "",
-        ]
-        for o in ordering:
-            lo, hi = o["ci95"]
-            need = o["runs_needed"]
-            extra = ""
-            if o["verdict"] == "unresolved" and o["difference"] < 0:
-                extra = "; the measured difference goes against the claim, within noise"
-            elif o["verdict"] == "unresolved" and need is not None:
-                extra = f"; about {need:,} runs would resolve a difference this size"
-            out.append(
-                f"- {o['higher']} > {o['lower']}: {o['difference']:+,.0f} "
-                f"({lo:+,.0f} to {hi:+,.0f}) — **{o['verdict']}** at {o['runs']} runs{extra}"
-            )
+    return out
+
+
+def _ratio_lines(ratio: dict[str, Any] | None) -> list[str]:
+    """The first-20-trial ratio with its interval, and the paper's."""
+    if ratio is None:
+        return []
+    lo, hi = ratio["ci95"]
+    paper = ratio.get("paper")
+    return [
+        "",
+        f"First-20-trial ratio {ratio['numerator']}/{ratio['denominator']}: "
+        f"**{ratio['ratio']:.2f}** (95 % CI {lo:.2f}–{hi:.2f})"
+        + (f"; paper: {paper}" if paper is not None else "")
+        + ".",
+    ]
+
+
+def _ordering_lines(ordering: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The claimed order's verdicts, pair by pair."""
+    if not ordering:
+        return []
+    out = [
+        "",
+        "Claimed order of the cumulative steps at the last trial, pair by pair "
+        "(difference of means, 95 % CI):",
+        "",
+    ]
+    for o in ordering:
+        lo, hi = o["ci95"]
+        need = o["runs_needed"]
+        extra = ""
+        if o["verdict"] == "unresolved" and o["difference"] < 0:
+            extra = "; the measured difference goes against the claim, within noise"
+        elif o["verdict"] == "unresolved" and need is not None:
+            extra = f"; about {need:,} runs would resolve a difference this size"
+        out.append(
+            f"- {o['higher']} > {o['lower']}: {o['difference']:+,.0f} "
+            f"({lo:+,.0f} to {hi:+,.0f}) — **{o['verdict']}** at {o['runs']} runs{extra}"
+        )
+    return out
+
+
+def _table(
+    spec: ExperimentSpec,
+    rows: list[dict[str, Any]],
+    ratio: dict[str, Any] | None,
+    ordering: Sequence[Mapping[str, Any]] = (),
+) -> str:
+    """``table.md``: the title, what the figures cover, the table, the ratio, the order, notes."""
+    finished = [int(r.get("runs", 0)) for r in rows]
+    runs = f"{spec.runs} runs per configuration"
+    if any(n < spec.runs for n in finished):  # interrupted: say what the figures cover
+        each = ", ".join(f"{r['config']} {int(r.get('runs', 0))}" for r in rows)
+        runs = f"{spec.runs} runs per configuration asked for, finished: {each}"
+    out = [f"# {spec.title}", "", f"{runs}, seed {spec.seed}; steps are primitive actions.", ""]
+    out += _rows_table(rows, _columns(spec, rows))
+    out += _ratio_lines(ratio)
+    out += _ordering_lines(ordering)
     notes = spec.paper.get("notes")
     if isinstance(notes, list):
         out += ["", *[f"- {n}" for n in notes]]

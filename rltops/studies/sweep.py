@@ -234,12 +234,16 @@ def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
         raise file_error(path, "`plot` must be a table")
     check_keys(path, "plot", plot, _PLOT_KEYS)
     if not isinstance(plot.get("log_x", False), bool):
-        raise file_error(path, f"plot.log_x must be true or false (no quotes), not {plot['log_x']!r}")
+        raise file_error(
+            path, f"plot.log_x must be true or false (no quotes), not {plot['log_x']!r}"
+        )
     if not isinstance(plot.get("metric", ""), str):
         raise file_error(path, f"plot.metric must be a string, not {plot['metric']!r}")
     plot_x = plot.get("x", axes[0] if axes else None)
     if plot_x is not None and plot_x not in axes:
-        raise file_error(path, f"plot.x {plot_x!r} is not a setting the sweep varies ({', '.join(axes)})")
+        raise file_error(
+            path, f"plot.x {plot_x!r} is not a setting the sweep varies ({', '.join(axes)})"
+        )
     metric = str(plot.get("metric", "steps"))
     if metric not in METRICS:
         raise file_error(path, f"plot.metric {metric!r} is not one of {', '.join(METRICS)}")
@@ -266,7 +270,9 @@ def _base_experiment(raw: Any, path: str, here: Path) -> ExperimentSpec:
 
         return parse_experiment(tomli_w.dumps(raw), f"{path} [experiment]", str(here))
     if not isinstance(raw, str) or not raw:
-        raise file_error(path, "`experiment` must be a file, a shipped name or an [experiment] table")
+        raise file_error(
+            path, "`experiment` must be a file, a shipped name or an [experiment] table"
+        )
     beside = here / raw
     found = beside if beside.is_file() else find_definition(raw)
     return parse_experiment(read_definition(found), str(found))

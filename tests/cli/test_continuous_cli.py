@@ -14,6 +14,9 @@ CAR = str(ROOT / "domains" / "mountain_car.tops")
 LEARN = ["--learner", "sarsa-lambda", "--beta", "0.5", "--gamma", "0.99", "--epsilon", "0"]
 
 
+pytestmark = pytest.mark.slow  # every test reads the library the module fixture learns
+
+
 @pytest.fixture(scope="module")
 def library(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """20 episodes of Mountain Car, seed 0, on the python engine."""
@@ -41,7 +44,6 @@ def test_run_follows_the_tree_on_raw_observations(
     assert lines[-1] == "140 steps: reached the goal over_the_hill (TOPs run: rock, charge, climb)"
 
 
-@pytest.mark.slow
 def test_run_films_the_car_beside_its_tree(
     library: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

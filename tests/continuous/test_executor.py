@@ -10,8 +10,8 @@ import pytest
 import rltops
 from rltops.envs import make_environment
 from rltops.errors import SourceError, UsageError
-from rltops.exec import Engine, ExecutorConfig
-from rltops.exec.continuous import ContinuousExecutor, make_executor
+from rltops.exec import Engine, ExecutorConfig, make_executor
+from rltops.exec.continuous import ContinuousExecutor
 from rltops.learning import ModuleMismatchError, QLibrary
 from rltops.learning.linear import I_REPLACING as LR_REPLACING
 from tests.continuous.lineworld import LINE_TOPS, LineWorld

@@ -33,6 +33,7 @@ phases = [{{ goal = "over_the_hill", monolithic = true, monolithic_reward = "ste
 """
 
 
+@pytest.mark.slow  # a whole experiment on mountain car, both phases
 def test_a_continuous_experiment_records_held_out_greedy_results(tmp_path: Path) -> None:
     spec = parse_experiment(SPEC, str(tmp_path / "car.toml"))
     out = tmp_path / "out"

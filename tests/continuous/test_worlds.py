@@ -69,6 +69,7 @@ def test_the_gymnasium_labeller_agrees_with_the_native_world() -> None:
         assert frozenset(labels(obs)) == car.atoms(obs)
 
 
+@pytest.mark.slow
 def test_gymnasium_mountain_car_learns_without_bins() -> None:
     pytest.importorskip("gymnasium")
     domain = rltops.load(ROOT / "domains" / "mountain_car_gym.tops")

@@ -254,6 +254,7 @@ def test_features_follow_the_simulated_pose(env) -> None:  # type: ignore[no-unt
 
 
 @needs_pybullet
+@pytest.mark.slow
 def test_seeded_reset_gives_identical_features_twice() -> None:
     from rltops.envs.hexapod import ContinuousHexapodEnv, HexapodEnv
 

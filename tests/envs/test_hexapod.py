@@ -241,6 +241,7 @@ def _episode(e, seed: int, actions: list[int]) -> list[tuple[float, ...]]:  # ty
 
 
 @needs_pybullet
+@pytest.mark.slow
 def test_seeded_episode_is_bit_identical() -> None:
     from rltops.envs.hexapod import HexapodEnv
 
@@ -308,6 +309,7 @@ def test_binding_errors(tmp_path: Path) -> None:
 
 
 @needs_pybullet
+@pytest.mark.slow
 def test_learning_and_greedy_episode_smoke() -> None:
     from rltops.envs import make_environment
     from rltops.exec import ExecutorConfig, PlanExecutor
@@ -346,6 +348,7 @@ def test_cli_urdf(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 @needs_pybullet
+@pytest.mark.slow
 def test_cli_run_films_a_greedy_episode(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from rltops.cli import main
     from rltops.envs import make_environment

@@ -154,6 +154,7 @@ def test_gymnasium_worlds_name_their_features() -> None:
         make_environment(rltops.loads(bad, name="taxi.tops"))
 
 
+@pytest.mark.slow
 @pytest.mark.numba
 @pytest.mark.parametrize("concurrent", [False, True])
 def test_taxi_abstraction_is_the_same_on_both_engines(concurrent: bool) -> None:

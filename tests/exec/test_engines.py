@@ -9,6 +9,7 @@ greedy evaluation must be equal.
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 from typing import Any
 
@@ -238,17 +239,31 @@ def test_the_kernel_cache_is_per_source_version(
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     folder = native.cache_dir()
     assert folder.parent == tmp_path and folder.name.startswith("rltops-kernel-")
-    assert native.load_built() is None  # nothing built in an empty cache
     monkeypatch.setattr(native, "_SOURCES", (*native._SOURCES[:2], "rltops/exec/core.py"))
     assert native.cache_dir() != folder  # other sources, another folder: never a stale build
 
 
-def test_the_just_in_time_fallback_gives_the_same_results(
-    rooms: rltops.Domain, monkeypatch: pytest.MonkeyPatch
+@pytest.mark.slow
+def test_the_kernel_compiled_into_an_empty_cache_is_loaded_from_it_in_a_new_process(
+    tmp_path: Path,
 ) -> None:
-    """Where no kernel module can be built (no C compiler), numba compiles just in time."""
-    from rltops.exec import compiled, core
+    """numba caches the compiled kernel in the keyed folder; a later process loads it there."""
+    import subprocess
+    import sys
 
-    monkeypatch.setattr(core, "_COMPILED", compiled.jit_entry())
-    kw = {"concurrent": True, "learner": "q-lambda"}
-    assert _run(rooms, "room4", Engine.COMPILED, **kw) == _run(rooms, "room4", Engine.PYTHON, **kw)
+    child = (
+        "from rltops.exec import compiled, native; s = compiled.jit_entry().stats; "
+        "print(sum(s.cache_hits.values()), sum(s.cache_misses.values()), native.cache_dir())"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", child], capture_output=True, text=True, env=env, check=True
+        ).stdout.split()
+        for _ in range(2)
+    ]
+    folder = Path(runs[0][-1])
+    assert folder.parent == tmp_path
+    assert any(p.suffix == ".nbi" for p in folder.rglob("*"))  # numba's index, in our folder
+    assert runs[0][:2] == ["0", "1"]  # the first process compiled it (a miss) ...
+    assert runs[1][:2] == ["1", "0"]  # ... and the second loaded that build (a hit)

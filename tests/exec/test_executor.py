@@ -181,6 +181,7 @@ def test_learn_refuses_a_domain_without_environment() -> None:
         learn(d, "g")
 
 
+@pytest.mark.slow  # 400 trials, greedy evaluation from every cell
 @pytest.mark.parametrize("engine", ["python", pytest.param("compiled", marks=pytest.mark.numba)])
 def test_end_to_end_five_rooms_greedy_policy_after_400_trials(
     domain: rltops.Domain, engine: str
@@ -202,6 +203,7 @@ def test_end_to_end_five_rooms_greedy_policy_after_400_trials(
     assert greedy.mean_length == pytest.approx(28.559895833333332, rel=1e-15)
 
 
+@pytest.mark.slow  # 400 trials, greedy evaluation from every cell
 @pytest.mark.parametrize("engine", ["python", pytest.param("compiled", marks=pytest.mark.numba)])
 def test_end_to_end_five_rooms_meets_the_greedy_bar_with_more_exploration(
     domain: rltops.Domain, engine: str

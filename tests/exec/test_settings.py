@@ -122,3 +122,11 @@ def test_learn_reads_the_param_flag(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["learn", rooms, "--goal", "room4", "--runs", "1", "--param", "lamda=1"])
     assert code == 1
     assert "no parameter lamda" in capsys.readouterr().err
+
+
+def test_the_learner_choices_are_the_registered_learners() -> None:
+    """``--learner``'s choices (the settings table's) are the learners ``learning`` registers,
+    in the same order: a new learner is one class there and one enum member here."""
+    from rltops.learning.learners import LEARNERS
+
+    assert setting("learner").choices == tuple(LEARNERS)

@@ -49,8 +49,8 @@ def test_plan_choice_and_exit_value_read_the_best_candidate() -> None:
 
     def exit_value(s: int) -> float:
         return K.exit_value(  # type: ignore[no-any-return]
-            g.floats.py, g.ints.py, proj.py, pv.py, choices.py, goal.py, active.py, s, width,
-            n_mod, n_s, n_a,
+            g.floats.py, g.ints.py, proj.py, pv.py, choices.py, goal.py, active.py, s,
+            (n_mod, n_s, n_a),
         )  # fmt: skip
 
     assert K.plan_choice(pv.py, choices.py, 0, width, n_mod) == 2  # P(0, 2) = 0.7 > P(0, 0)
@@ -83,7 +83,7 @@ environment gridworld(layout = "LAYOUT")
 """
 
 
-@pytest.mark.parametrize("engine", ["python", "compiled"])
+@pytest.mark.parametrize("engine", ["python", pytest.param("compiled", marks=pytest.mark.numba)])
 def test_trq_updates_by_hand_on_a_corridor(tmp_path: Path, engine: str) -> None:
     """Cells x = 1..4: room 0, room 1, room 1, room 2; both TOPs walk east (fixed policies,
     so only the goal-specific and plan values learn); Q-learning, β = 0.5, γ = 0.9."""

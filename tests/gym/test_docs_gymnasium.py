@@ -23,6 +23,7 @@ def test_the_doc_has_examples_of_both_directions() -> None:
     assert any("TopEnv(" in b and "use_policy(" in b for b in BLOCKS)
 
 
+@pytest.mark.slow  # each example learns in a fresh interpreter
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_gymnasium_doc_example_runs(index: int) -> None:
     proc = subprocess.run(

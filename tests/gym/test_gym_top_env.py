@@ -146,6 +146,7 @@ def q_learning(env: gymnasium.Env, episodes: int, seed: int) -> np.ndarray:  # t
     return q
 
 
+@pytest.mark.slow
 def test_a_policy_learnt_through_top_env_plugs_back_into_the_plan() -> None:
     top_env = TimeLimit(TopEnv(FIVE_ROOMS, "go24"), max_episode_steps=300)
     q = q_learning(top_env, episodes=1000, seed=1)

@@ -114,12 +114,14 @@ def mutated(draw: st.DrawFn, sources: st.SearchStrategy[str] | None = None) -> s
     return "".join(toks)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(mutated())
 def test_mutated_shipped_files(text: str) -> None:
     check(text)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(mutated(domains().map(lambda g: g.text)))
 def test_mutated_generated_domains(text: str) -> None:
@@ -150,6 +152,7 @@ def test_random_printable_text(text: str) -> None:
     check("domain d\n" + text)
 
 
+@pytest.mark.slow
 def test_truncations_of_every_shipped_file() -> None:
     """Every prefix of every shipped file (cut at token boundaries)."""
     for source in SOURCES:

@@ -139,6 +139,7 @@ def check_generated(gen: Generated) -> None:
     assert format_file(parse_file_text(formatted, "gen.tops")) == formatted
 
 
+@pytest.mark.slow
 @GENERATED
 @given(domains())
 def test_generated_domains_round_trip(gen: Generated) -> None:

@@ -153,9 +153,9 @@ def test_no_metric_means_unit_costs(tmp_path: Path) -> None:
 QUICK_SHARED = [
     *(("blocks", k) for k in range(1, 9)),
     ("gripper", 1),
-    ("gripper", 2),
-    ("logistics", 3),
-    ("logistics", 6),
+    pytest.param("gripper", 2, marks=pytest.mark.slow),
+    pytest.param("logistics", 3, marks=pytest.mark.slow),
+    pytest.param("logistics", 6, marks=pytest.mark.slow),
     ("movie", 1),
     ("movie", 8),
 ]
@@ -182,7 +182,10 @@ def test_astar_lengths_equal_breadth_first(domain: str, number: int) -> None:
     assert len(set(lengths.values())) == 1, lengths
 
 
-@pytest.mark.parametrize(("domain", "problem"), [("blocks", "blocks-4"), ("gripper", "gripper-3")])
+@pytest.mark.parametrize(
+    ("domain", "problem"),
+    [pytest.param("blocks", "blocks-4", marks=pytest.mark.slow), ("gripper", "gripper-3")],
+)
 def test_greedy_search_plans_are_valid(domain: str, problem: str) -> None:
     for heuristic in ("ff", "add"):
         lines, _ = plan_of((domain, problem), search="gbfs", heuristic=heuristic)

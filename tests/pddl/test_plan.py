@@ -84,6 +84,7 @@ def test_fixture_tasks(domain: str, problem: str) -> None:
     check_task(*fixture_paths(domain, problem))
 
 
+@pytest.mark.slow  # the IPC tasks: the fixtures cover the same ground in the quick loop
 @pytest.mark.parametrize(("domain", "number"), SMALL_SHARED)
 def test_small_shared_tasks(domain: str, number: int) -> None:
     need_shared()
@@ -126,6 +127,7 @@ def test_plan_out_and_render(capsys: pytest.CaptureFixture[str], tmp_path: Path)
     assert dot.read_text().startswith("digraph")
 
 
+@pytest.mark.slow
 def test_convert_output_plans_the_same(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     for domain, problem in FIXTURE_TASKS:
         d, p = fixture_paths(domain, problem)

@@ -129,6 +129,7 @@ def test_only_reachable_tops_are_grounded() -> None:
     assert "load-truck(p1,t1,po1)" in {t.name for t in task.domain.tops}
 
 
+@pytest.mark.slow
 def test_shared_tasks_convert_and_ground() -> None:
     need_shared()
     for domain in ("blocks", "gripper", "logistics", "movie"):
@@ -161,6 +162,7 @@ NAMES = st.from_regex(r"[a-z][a-z0-9_\-]{0,8}", fullmatch=True) | st.sampled_fro
 
 @settings(max_examples=300, deadline=None, derandomize=True, database=None)
 @given(st.lists(NAMES, min_size=1, max_size=6, unique=True))
+@pytest.mark.slow
 def test_the_name_code_is_injective_and_round_trips(names: list[str]) -> None:
     tops = [tops_name(n) for n in names]
     assert len(set(tops)) == len(tops)  # distinct PDDL names stay distinct

@@ -9,7 +9,14 @@ import pytest
 import rltops
 from rltops.cli import main
 from rltops.lang.format import format_domain
-from rltops.lang.pddl import PddlTask, domain_to_pddl, load_pddl, loads_pddl, problem_to_pddl
+from rltops.lang.pddl import (
+    PddlTask,
+    domain_to_pddl,
+    load_pddl,
+    loads_pddl,
+    plan_lines,
+    problem_to_pddl,
+)
 from rltops.model import Domain
 from rltops.planning import build_tree, prescribed_plan
 
@@ -39,6 +46,7 @@ def test_fixture_round_trips_are_exact(domain: str, problem: str) -> None:
     assert format_domain(m2) == format_domain(m1)
 
 
+@pytest.mark.slow
 def test_shared_round_trips_are_exact() -> None:
     need_shared()
     for domain in ("blocks", "gripper", "logistics", "movie"):
@@ -147,16 +155,36 @@ def test_overlapping_types_become_type_predicates() -> None:
     assert "(:init" in problem
 
 
-def test_shared_exports_are_read_by_pyperplan(tmp_path: Path) -> None:
+# the first IPC task of each domain pyperplan reads, and the length of its shortest plan
+SHARED_OPTIMA = {"blocks": 6, "gripper": 11, "logistics": 20, "movie": 7}
+
+
+@pytest.mark.parametrize(
+    ("domain", "optimum"),
+    [
+        pytest.param(d, n, marks=pytest.mark.slow) if d == "logistics" else (d, n)
+        for d, n in SHARED_OPTIMA.items()
+    ],
+)
+def test_shared_exports_are_read_by_pyperplan(domain: str, optimum: int, tmp_path: Path) -> None:
+    """The exported files are the same task to both readers: rltops plans them as it plans the
+    original files (the same optimal plan), and pyperplan, grounding them itself, finds that
+    plan valid step by step and no shorter one."""
     need_shared()
-    for domain in ("blocks", "gripper", "logistics", "movie"):
-        task = load_pddl(*shared_paths(domain, 1))
-        m1 = rltops.loads(format_domain(task.domain))
-        dp, pp = tmp_path / f"{domain}-d.pddl", tmp_path / f"{domain}-p.pddl"
-        dp.write_text(domain_to_pddl(m1))
-        pp.write_text(problem_to_pddl(m1, m1.goals[0], m1.inits[0].atoms))
-        ground = pyperplan_check.ground(dp, pp)
-        assert len(ground.operators) > 0
+    task = load_pddl(*shared_paths(domain, 1))
+    m1 = rltops.loads(format_domain(task.domain))
+    dp, pp = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
+    dp.write_text(domain_to_pddl(m1))
+    pp.write_text(problem_to_pddl(m1, m1.goals[0], m1.inits[0].atoms))
+    plans = []
+    for t in (task, load_pddl(dp, pp)):
+        tree = build_tree(t.domain, t.goal, mode="lazy", initial=t.initial)  # A*: optimal
+        plans.append(plan_lines(prescribed_plan(tree, t.initial)))
+    assert plans[1] == plans[0] and len(plans[1]) == optimum
+    ground = pyperplan_check.ground(dp, pp)
+    assert pyperplan_check.simulate(ground, plans[1])
+    assert not pyperplan_check.simulate(ground, plans[1][:-1])  # the goal needs the last step
+    assert pyperplan_check.optimal_length(ground) == optimum
 
 
 def test_exclusive_predicates_come_back_exclusive(tmp_path: Path) -> None:

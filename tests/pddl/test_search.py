@@ -106,6 +106,7 @@ def test_heuristic_search_needs_a_lazy_tree_and_a_state() -> None:
         build_tree(task.domain, task.goal, timeout=0)
 
 
+@pytest.mark.slow
 def test_heuristic_trees_activate_the_shallowest_visible_node() -> None:
     task = fixture_task("blocks", "blocks-4")
     tree = build_tree(task.domain, task.goal, mode="lazy", initial=task.initial, search="heuristic")
@@ -125,6 +126,7 @@ def test_heuristic_trees_activate_the_shallowest_visible_node() -> None:
     assert tree.stats().depth == max(tree.depth(n) for n in tree.nodes())
 
 
+@pytest.mark.slow
 def test_mutex_pruning_keeps_the_plan_of_every_fixture() -> None:
     for domain, problem in FIXTURE_TASKS:
         task = fixture_task(domain, problem)

@@ -33,7 +33,9 @@ def _cheapest(domain: Domain, start: frozenset[Atom], goal: frozenset[Literal]) 
     return None
 
 
-@pytest.mark.parametrize("seed", range(150))
+@pytest.mark.parametrize(
+    "seed", [s if s < 30 else pytest.param(s, marks=pytest.mark.slow) for s in range(150)]
+)
 def test_astar_plans_cost_the_least(seed: int) -> None:
     rng = random.Random(seed)
     base = _random_domain(rng)

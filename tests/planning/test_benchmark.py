@@ -6,11 +6,14 @@ from __future__ import annotations
 
 import importlib.util
 
+import pytest
+
 from rltops.planning import Status, build_tree
 
 from .conftest import ROOT
 
 
+@pytest.mark.slow
 def test_grid_10000_universal_tree() -> None:
     spec = importlib.util.spec_from_file_location(
         "planner_bench", ROOT / "benchmarks" / "planner.py"

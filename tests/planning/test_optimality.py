@@ -83,7 +83,9 @@ def _distances(domain: Domain, goal: frozenset[Literal]) -> dict[frozenset[Atom]
     return dist
 
 
-@pytest.mark.parametrize("seed", range(150))
+@pytest.mark.parametrize(
+    "seed", [s if s < 30 else pytest.param(s, marks=pytest.mark.slow) for s in range(150)]
+)
 def test_tree_depth_is_optimal(seed: int) -> None:
     domain = _random_domain(random.Random(seed))
     goal = frozenset(domain.goals[0].condition)

@@ -426,6 +426,7 @@ sys.stdout.write(render_text(t) + to_dot(t))
 """
 
 
+@pytest.mark.slow
 def test_same_tree_in_every_process(blocks: Domain) -> None:
     from rltops.render import to_dot
 

@@ -54,6 +54,7 @@ def test_text_highlight(five_rooms: Domain) -> None:
     )
 
 
+@pytest.mark.slow
 def test_text_deep_chain_needs_no_recursion() -> None:
     n = 3000
     rooms = ", ".join(str(i) for i in range(n + 1))

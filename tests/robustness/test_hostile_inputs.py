@@ -212,6 +212,7 @@ CASES: list[tuple[str, Callable[[Path], str] | None, list[str], str]] = [
 ]
 
 
+@pytest.mark.slow  # a whole command in a child process per case: seconds each
 @pytest.mark.parametrize(
     ("setup", "args", "message"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
 )
