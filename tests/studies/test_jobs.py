@@ -273,6 +273,7 @@ def _python(code: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 def test_sigterm_to_the_main_process_keeps_finished_runs(tmp_path: Path) -> None:
     code = f"""
     import json, os, signal
@@ -295,6 +296,7 @@ def test_sigterm_to_the_main_process_keeps_finished_runs(tmp_path: Path) -> None
 # --- experiments: interrupt, resume, run records ---
 
 
+@pytest.mark.slow
 def test_experiment_sigterm_then_resume_gives_the_uninterrupted_results(tmp_path: Path) -> None:
     spec = with_overrides(load_experiment("paper"), runs=2, trials=12, only=["1a", "1b", "2"])
     ref = run_experiment(spec, tmp_path / "ref", jobs=1, plot=False)

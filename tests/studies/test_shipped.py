@@ -19,6 +19,8 @@ EXPERIMENTS = [n for n in shipped_experiments() if n not in SWEEPS]
 
 
 def _marks(name: str) -> list[pytest.MarkDecorator]:
+    if name.startswith("mountain_car"):  # compiles the continuous loop: seconds
+        return [pytest.mark.slow]
     if not name.startswith("hexapod"):
         return []
     needs = pytest.mark.skipif(

@@ -134,6 +134,7 @@ def test_bad_sweeps_are_one_line_errors(extra: str, message: str) -> None:
         parse_sweep(text, "s.toml")
 
 
+@pytest.mark.slow
 def test_the_docs_example_runs_and_every_key_is_documented(tmp_path: Path) -> None:
     import re
     import subprocess
@@ -243,6 +244,7 @@ gamma = 0.5
     )
 
 
+@pytest.mark.slow
 def test_a_sweep_varies_initial_q_and_the_monolithic_reward(tmp_path: Path) -> None:
     """Every learning setting of the table is a sweep axis: here the two the old sweep lacked."""
     text = f"""
