@@ -26,6 +26,7 @@ from typing import TypeVar
 from rltops.errors import Span, UsageError
 
 __all__ = [
+    "TILE_MINIMUM",
     "Atom",
     "Constraint",
     "Domain",
@@ -44,6 +45,11 @@ __all__ = [
 ]
 
 EnvValue = str | int | float | bool
+
+TILE_MINIMUM: Mapping[str, int] = {"tilings": 1, "resolution": 1, "memory": 0}
+"""The keys that choose a tile coding (on an ``environment`` line or a TOP's ``tiles(…)``) and
+the least whole number each takes (``memory = 0``: the default size): the one statement of the
+rule that the ``.tops`` resolver, the executor and the tile coding each check at their point."""
 
 
 @dataclass(frozen=True, slots=True, order=True)

@@ -17,6 +17,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from rltops.errors import UsageError
+from rltops.model import TILE_MINIMUM
 
 __all__ = [
     "TILING_KEYS",
@@ -63,7 +64,7 @@ class RealFeature:
         return f"{self.name}:[{self.low:g}, {self.high:g}]"
 
 
-TILING_KEYS = frozenset({"tilings", "resolution", "memory"})
+TILING_KEYS = frozenset(TILE_MINIMUM)
 """Keys of a continuous world's ``environment`` line that choose its tile coding: the
 executor reads them (``rltops.exec.continuous``), the world's factory leaves them alone."""
 

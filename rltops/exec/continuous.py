@@ -49,7 +49,7 @@ from rltops.learning import linear as LR
 from rltops.learning.learners import learner_settings
 from rltops.learning.schema import StateTables
 from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
-from rltops.model import Atom, Domain, Environment, Goal, Top, TopSchema
+from rltops.model import TILE_MINIMUM, Atom, Domain, Environment, Goal, Top, TopSchema
 from rltops.planning import TRTree
 
 __all__ = [
@@ -86,10 +86,10 @@ class TilingDefaults:
     """Weights per action; 0: :func:`rltops.learning.tiles.default_memory`."""
 
 
-def _whole(
-    binding: Environment | None, key: str, value: object, low: int, span: Span | None = None
-) -> int:
-    """A whole number ≥ ``low``, else an error at the TOP's clause (``span``) or the line."""
+def _whole(binding: Environment | None, key: str, value: object, span: Span | None = None) -> int:
+    """A whole number ≥ the key's least (:data:`rltops.model.TILE_MINIMUM`), else an error at
+    the TOP's clause (``span``) or the line."""
+    low = TILE_MINIMUM[key.rpartition(" ")[2]]
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise _binding_error(binding, f"{key} must be a whole number ≥ {low}, not {value!r}", span)
     return value
@@ -123,7 +123,7 @@ def parse_resolution(
     an error is placed at ``span`` when given, else at the ``binding``."""
     names = [f.name for f in features]
     if isinstance(text, int) and not isinstance(text, bool):
-        if text < 1:
+        if text < TILE_MINIMUM["resolution"]:
             raise _binding_error(
                 binding, f"{what}: resolution must be at least 1, not {text}", span
             )
@@ -165,7 +165,7 @@ def parse_resolution(
                 f"{what}: resolution of {name} is not a whole number: {size.strip()!r}",
                 span,
             ) from None
-        if n < 1:
+        if n < TILE_MINIMUM["resolution"]:
             raise _binding_error(binding, f"{what}: resolution of {name} must be at least 1", span)
         out.append((name, n))
     return tuple(out)
@@ -175,8 +175,8 @@ def tiling_defaults(binding: Environment | None, features: Sequence[RealFeature]
     """The ``tilings``, ``resolution`` and ``memory`` of an ``environment`` line, checked."""
     if binding is None:
         return TilingDefaults()
-    tilings = _whole(binding, "tilings", binding.get("tilings", DEFAULT_TILINGS), 1)
-    memory = _whole(binding, "memory", binding.get("memory", 0), 0)
+    tilings = _whole(binding, "tilings", binding.get("tilings", DEFAULT_TILINGS))
+    memory = _whole(binding, "memory", binding.get("memory", 0))
     raw = binding.get("resolution")
     resolution = () if raw is None else parse_resolution(raw, features, binding, "environment")
     return TilingDefaults(tilings, resolution, memory)
@@ -209,8 +209,8 @@ def tile_coding_for(
         schema = _schema_of(domain, top)
         span = schema.tiles_span if schema is not None else None
         what = f"TOP {top.name}"
-        tilings = _whole(None, f"{what}: tilings", own.get("tilings", tilings), 1, span)
-        memory = _whole(None, f"{what}: memory", own.get("memory", memory), 0, span)
+        tilings = _whole(None, f"{what}: tilings", own.get("tilings", tilings), span)
+        memory = _whole(None, f"{what}: memory", own.get("memory", memory), span)
         if "resolution" in own:  # "8, 8": one size per feature it sees, in order
             mine = [features[c] for c in cols]
             chosen.update(parse_resolution(own["resolution"], mine, None, what, span))

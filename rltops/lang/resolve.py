@@ -40,6 +40,7 @@ from rltops.lang.ast import (
 from rltops.lang.diagnose import Unit, plural, suggest
 from rltops.lang.format import quoted
 from rltops.model import (
+    TILE_MINIMUM,
     Atom,
     Constraint,
     Domain,
@@ -78,7 +79,7 @@ class _Unit(Unit):
         self.node = node
 
 
-_TILE_KEYS = ("tilings", "resolution", "memory")
+_TILE_KEYS = tuple(TILE_MINIMUM)
 """The keys of a TOP's ``tiles(…)`` clause."""
 
 
@@ -528,7 +529,7 @@ class _Resolver:
                 continue
             out[key] = value
             whole = isinstance(value, int) and not isinstance(value, bool)
-            low = 0 if key == "memory" else 1
+            low = TILE_MINIMUM[key]
             if whole and int(value) >= low:
                 continue
             if key == "resolution":

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import UsageError
+from rltops.model import TILE_MINIMUM
 
 __all__ = [
     "DEFAULT_TILINGS",
@@ -153,9 +154,9 @@ class TileCoding:
         ):
             if not (math.isfinite(low) and math.isfinite(high) and high > low):
                 raise UsageError(f"tile coding: {name}'s range [{low}, {high}] is empty")
-            if res < 1:
+            if res < TILE_MINIMUM["resolution"]:
                 raise UsageError(f"tile coding: {name}'s resolution must be at least 1, not {res}")
-        if self.tilings < 1:
+        if self.tilings < TILE_MINIMUM["tilings"]:
             raise UsageError(f"tile coding: tilings must be at least 1, not {self.tilings}")
         if self.memory == 0:
             object.__setattr__(self, "memory", default_memory(self.tilings, self.resolutions))
