@@ -347,7 +347,8 @@ def experiment_lines(tmp: Path, c_ns: float | None, kernel_ns: float | None) -> 
         f"experiment paper --runs 20: {small[0]:.2f} s wall ({small[2]:.2f} s its own), "
         f"{small[1]:,} steps; --runs 100: {large[0]:.2f} s ({large[2]:.2f} s), {large[1]:,} steps",
         f"marginal cost per primitive step (100 − 20 runs, --jobs 1): {marginal:.1f} ns wall"
-        f"{c_txt}{k_txt} (goal ≤ 2 ×); {own:.1f} ns of the experiment's own time",
+        f"{c_txt}{k_txt} (goal ≤ 2 ×); {own:.1f} ns of the experiment's own time; "
+        f"{1e3 * (large[0] - small[0]) / 80:.1f} ms wall per extra run of every configuration",
     ]
     parts = [_profiled_experiment(tmp, runs) for runs in (20, 100)]
     spent = {key: parts[1][0][key] - parts[0][0][key] for key in parts[0][0]}

@@ -63,7 +63,7 @@ from rltops.exec.settings import (
     TreeMode,
 )
 from rltops.learning import ModuleSignature, QLibrary, QModule
-from rltops.learning.arrays import SEGMENT_LIMIT, Buffer, LearnerArrays
+from rltops.learning.arrays import SEGMENT_LIMIT, Buffer, LearnerArrays, LearnerSpec
 from rltops.learning.learners import learner_settings
 from rltops.learning.policy import Policy, PolicyModule
 from rltops.learning.schema import StateTables
@@ -193,6 +193,21 @@ def check_abstraction(
         )
 
 
+_LEARNER_SETTINGS: dict[tuple[object, ...], tuple[LearnerSpec, dict[str, Any]]] = {}
+""":func:`learner_settings` by learner and parameters (their types too), in this process."""
+
+
+def _learner_settings(cfg: ExecutorConfig) -> tuple[LearnerSpec, dict[str, Any]]:
+    """The configuration's learner rule (frozen) and a fresh copy of its description: checked
+    and built once per process, as every run of a study asks for the same ones."""
+    kwargs = cfg.learner_kwargs()
+    key = (cfg.learner, *((k, type(v), v) for k, v in sorted(kwargs.items())))
+    found = _LEARNER_SETTINGS.get(key)
+    if found is None:
+        found = _LEARNER_SETTINGS[key] = learner_settings(cfg.learner, **kwargs)
+    return found[0], dict(found[1])
+
+
 ExecutorBase = Executor
 """The executors' shared base under its earlier name (the contract, :class:`Executor`)."""
 
@@ -240,7 +255,7 @@ class PlanExecutor(Executor):
         _refuse_linear_only(cfg)
         super().__init__(domain, goal, env, cfg, rng, tree)
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
-        spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
+        spec, self._description = _learner_settings(cfg)
         sizes, projection = abstraction(self.tops, env, domain)
         self._set_up_loop(spec, sizes, projection)
         self._set_up_streams()
@@ -647,10 +662,9 @@ class PlanExecutor(Executor):
         rows = self._loop.batch(
             options, self._eval_stream, cap=env.n_states, starts=starts, epsilons=zero
         )
-        goal = self._tables.goal.np
-        return [
-            steps if goal[end] else -1 for steps, end in rows[:, [K.OUT_STEPS, K.OUT_END]].tolist()
-        ]
+        reached = self._tables.goal.np[rows[:, K.OUT_END]] != 0
+        lengths: list[int] = np.where(reached, rows[:, K.OUT_STEPS], -1).tolist()
+        return lengths
 
     def greedy_episode(
         self,

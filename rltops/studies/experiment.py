@@ -736,6 +736,8 @@ class ExperimentFolder:
         self.done = _existing(folder, spec, expected) if resume else {}
         self.earlier_seconds = _earlier_seconds(folder) if resume and self.done else 0.0
         self._dependants: dict[str, list[ConfigSpec]] = {}
+        self._read_back: dict[tuple[str, int], QLibrary] = {}
+        """Libraries written this session that other runs start from, read back by the writer."""
         for c in spec.configs:
             if c.start_from is not None:
                 self._dependants.setdefault(c.start_from, []).append(c)
@@ -752,7 +754,9 @@ class ExperimentFolder:
     def _job(self, c: ConfigSpec, r: int) -> Job:
         start = None
         if c.start_from is not None:  # read here and sent: a worker needs no shared disk
-            start = QLibrary.load(_lib_path(self.out, c.start_from, r))
+            start = self._read_back.pop((c.start_from, r), None)
+            if start is None:
+                start = QLibrary.load(_lib_path(self.out, c.start_from, r))
         fingerprint = self.run_fingerprint(c.name, r)
         return Job(
             self.domain,
@@ -781,8 +785,17 @@ class ExperimentFolder:
         ]
 
     def write(self, done: JobResult) -> None:
-        """Write a returned run: its Q-library, then its record (from any thread)."""
-        _write_run(self.out, done.record, done.library)
+        """Write a returned run: its Q-library, then its record (from any thread); a library
+        other runs start from is read back here too, off the thread that runs the jobs."""
+        rec = done.record
+        _write_run(self.out, rec, done.library)
+        waiting = [
+            c for c in self._dependants.get(rec.config, []) if (c.name, rec.run) not in self.done
+        ]
+        if waiting:  # what _job would read from the disk, read now
+            self._read_back[(rec.config, rec.run)] = QLibrary.load(
+                _lib_path(self.out, rec.config, rec.run)
+            )
 
     def finish(self, done: JobResult) -> RunRecord:
         """Count a written run finished (its dependants can start)."""
@@ -1124,19 +1137,8 @@ def write_reports(
     """``trials.csv``, ``summary.json``, ``table.md``, ``timing.json`` and ``graph1.png/.svg``."""
     spec = result.spec
     folder = result.out
-    table = io.StringIO()
-    writer = csv.writer(table, lineterminator="\n")  # quotes a field that needs it
-    writer.writerow(["config", "run", "phase", "goal", "trial", "steps", "capped"])
-    for c in spec.configs:
-        for run in sorted(result.runs.get(c.name, []), key=_run_no):
-            for i, ph in enumerate(run.phases):
-                flags = [1 if capped else 0 for capped in ph.capped]
-                writer.writerows(
-                    (c.name, run.run, i, ph.goal, n, s, f)
-                    for n, (s, f) in enumerate(zip(ph.steps, flags, strict=False), 1)
-                )
     files = [folder / "trials.csv", folder / "summary.json", folder / "table.md"]
-    atomic_write_text(files[0], table.getvalue())
+    atomic_write_text(files[0], _trials_csv(result))
     rows = [config_summary(result, c) for c in spec.configs]
     unfinished = {r["config"]: spec.runs - int(r["runs"]) for r in rows if r["runs"] < spec.runs}
     summary: dict[str, Any] = {
@@ -1177,6 +1179,28 @@ def write_reports(
         if spec.curve == "steps":
             files.extend(plot_steps(recorded, labels, title, folder / "steps"))
     return files
+
+
+def _trials_csv(result: ExperimentResult) -> str:
+    """``trials.csv``: one row per recorded trial.  The text fields of a phase (the
+    configuration and the goal, quoted by :mod:`csv` where they need it) are formatted once;
+    its trials' numbers follow as plain integers, which never need quoting."""
+    table = io.StringIO()
+    writer = csv.writer(table, lineterminator="\n")
+    writer.writerow(["config", "run", "phase", "goal", "trial", "steps", "capped"])
+    for c in result.spec.configs:
+        for run in sorted(result.runs.get(c.name, []), key=_run_no):
+            for i, ph in enumerate(run.phases):
+                head = io.StringIO()
+                csv.writer(head, lineterminator="\n").writerow((c.name, run.run, i, ph.goal))
+                prefix = head.getvalue()[:-1] + ","
+                table.write(
+                    "".join(
+                        f"{prefix}{n},{s},{1 if f else 0}\n"
+                        for n, (s, f) in enumerate(zip(ph.steps, ph.capped, strict=False), 1)
+                    )
+                )
+    return table.getvalue()
 
 
 def _first20_ratio(result: ExperimentResult, spec: ExperimentSpec) -> dict[str, Any] | None:

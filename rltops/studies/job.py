@@ -33,7 +33,7 @@ from rltops.exec.core import TrialRecord
 from rltops.exec.executor import ExecutorConfig
 from rltops.exec.factory import make_executor
 from rltops.learning import QLibrary
-from rltops.studies.jobs import DomainText, Tick, keyed_seed
+from rltops.studies.jobs import DomainText, Tick, keyed_seed, no_tick
 from rltops.studies.metrics import HELD_OUT, greedy_summary
 from rltops.studies.records import PhaseRecord, RunRecord
 
@@ -43,7 +43,9 @@ LEARN = "learn"
 """The configuration name ``rltops learn``'s runs are seeded under."""
 
 TRIAL_CHUNK = 50
-"""Trials run per call to the loop (results do not depend on it; progress moves per chunk)."""
+"""Trials run per call to the loop while someone watches the progress (results do not depend
+on it; progress moves per chunk); a job nobody watches (:func:`rltops.studies.jobs.no_tick`)
+runs each phase in one call, which saves the loop's set-up per call."""
 
 
 @dataclass(frozen=True)
@@ -108,8 +110,9 @@ def run_job(job: Job, tick: Tick) -> JobResult:
         )
         steps: list[int] = []
         capped: list[bool] = []
-        for first in range(0, phase.trials, TRIAL_CHUNK):
-            batch = executor.trial_batch(min(TRIAL_CHUNK, phase.trials - first))
+        chunk = max(1, phase.trials) if tick is no_tick else TRIAL_CHUNK
+        for first in range(0, phase.trials, chunk):
+            batch = executor.trial_batch(min(chunk, phase.trials - first))
             steps += batch.steps.tolist()
             capped += batch.capped.tolist()
             if job.details and phase.record:

@@ -62,6 +62,7 @@ __all__ = [
     "die_with_parent",
     "interrupts_deferred",
     "keyed_seed",
+    "no_tick",
     "progress_bar",
     "run_jobs",
     "sigterm_as_interrupt",
@@ -257,12 +258,13 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
         writer.close()
 
 
-def _no_tick() -> None:
+def no_tick() -> None:
+    """The tick of a job nobody watches: a job may then run each phase in one call."""
     return None
 
 
 def _call(fn: Callable[[J, Tick], R], job: J) -> R:
-    return fn(job, _no_tick)
+    return fn(job, no_tick)
 
 
 @dataclass(frozen=True)
@@ -313,7 +315,7 @@ def run_jobs(
             with interrupts_deferred():  # a result being written is written whole
                 on_done(res)
 
-    tick = on_tick or _no_tick
+    tick = on_tick or no_tick
     how = dispatch or Dispatch(jobs=max(1, workers))
     count = how.workers
     ray_pool = None

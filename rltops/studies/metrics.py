@@ -75,27 +75,22 @@ class GreedySummary:
 def greedy_summary(executor: Executor) -> GreedySummary | None:
     """Greedy paths from every non-goal state, when the world knows its BFS distances
     (``None`` otherwise: a continuous world is evaluated from held-out starts instead)."""
-    dist = executor.goal_distances() if executor.capabilities.every_state else None
-    if dist is None:
+    found = executor.goal_distances() if executor.capabilities.every_state else None
+    if found is None:
         return None
-    starts = [s for s, d in enumerate(dist) if d > 0]
-    if not starts:
+    dist = np.asarray(found, dtype=np.int64)
+    starts = np.flatnonzero(dist > 0)
+    if not starts.size:
         return None
-    everyone = [dist[s] for s in starts]
-    lengths: list[int] = []
-    optimal: list[int] = []
-    within = 0
-    for s, length in zip(starts, executor.greedy_lengths(starts), strict=True):
-        if length >= 0:
-            d = dist[s]
-            lengths.append(length)
-            optimal.append(d)
-            if length <= 3 * d:
-                within += 1
-    mean_len = float(np.mean(lengths)) if lengths else math.nan
-    mean_opt = float(np.mean(optimal)) if optimal else math.nan
+    everyone = dist[starts]
+    lengths = np.asarray(executor.greedy_lengths(starts.tolist()), dtype=np.int64)
+    reached = lengths >= 0
+    length, optimal = lengths[reached], everyone[reached]
+    within = int(np.count_nonzero(length <= 3 * optimal))
+    mean_len = float(np.mean(length)) if length.size else math.nan
+    mean_opt = float(np.mean(optimal)) if optimal.size else math.nan
     return GreedySummary(
-        len(everyone), len(lengths), within, mean_len, mean_opt, float(np.mean(everyone))
+        len(everyone), int(length.size), within, mean_len, mean_opt, float(np.mean(everyone))
     )
 
 
