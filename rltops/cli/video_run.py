@@ -20,7 +20,8 @@ from typing import Any
 from rltops.envs import Env, make_environment, settable
 from rltops.envs.registry import environment_factory
 from rltops.errors import UsageError
-from rltops.exec.executor import ExecutorBase, GreedyPath, PlanExecutor
+from rltops.exec.contract import Executor, GreedyPath
+from rltops.exec.executor import PlanExecutor
 from rltops.model import Domain
 from rltops.render.frames import FPS, HOLD, Film, world_frames
 from rltops.render.video import video_target
@@ -88,7 +89,7 @@ def film_path(
     return PendingVideo(film, target)
 
 
-def executor_film(domain: Domain, env: Any, executor: ExecutorBase) -> Film:
+def executor_film(domain: Domain, env: Any, executor: Executor) -> Film:
     """A film of ``executor``'s run in ``env``: the world's pictures beside its tree."""
     return Film(
         world_frames(env, goal=executor.goal.condition),

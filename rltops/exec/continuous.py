@@ -86,12 +86,15 @@ class TilingDefaults:
     """Weights per action; 0: :func:`rltops.learning.tiles.default_memory`."""
 
 
-def _whole(binding: Environment | None, key: str, value: object, span: Span | None = None) -> int:
+def _whole(
+    binding: Environment | None, key: str, value: object, span: Span | None = None, what: str = ""
+) -> int:
     """A whole number ≥ the key's least (:data:`rltops.model.TILE_MINIMUM`), else an error at
-    the TOP's clause (``span``) or the line."""
-    low = TILE_MINIMUM[key.rpartition(" ")[2]]
+    the TOP's clause (``span``, the message led by ``what``) or the line."""
+    low = TILE_MINIMUM[key]
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise _binding_error(binding, f"{key} must be a whole number ≥ {low}, not {value!r}", span)
+        message = f"{what}{key} must be a whole number ≥ {low}, not {value!r}"
+        raise _binding_error(binding, message, span)
     return value
 
 
@@ -209,8 +212,8 @@ def tile_coding_for(
         schema = _schema_of(domain, top)
         span = schema.tiles_span if schema is not None else None
         what = f"TOP {top.name}"
-        tilings = _whole(None, f"{what}: tilings", own.get("tilings", tilings), span)
-        memory = _whole(None, f"{what}: memory", own.get("memory", memory), span)
+        tilings = _whole(None, "tilings", own.get("tilings", tilings), span, f"{what}: ")
+        memory = _whole(None, "memory", own.get("memory", memory), span, f"{what}: ")
         if "resolution" in own:  # "8, 8": one size per feature it sees, in order
             mine = [features[c] for c in cols]
             chosen.update(parse_resolution(own["resolution"], mine, None, what, span))
@@ -290,11 +293,10 @@ def coding_arrays(
 
 @dataclass(frozen=True)
 class _Episode:
-    """One greedy (ε = 0, no learning) episode: its length, whether it reached the goal, TOPs run."""
+    """One greedy (ε = 0, no learning) episode: its length and whether it reached the goal."""
 
     steps: int
     reached: bool
-    tops: tuple[str, ...]
     observation: Any = None
     """Where the episode ended."""
 
@@ -745,7 +747,7 @@ class ContinuousExecutor(Executor):
         )  # fmt: skip
         batch = self._batch(rows)
         record = batch.records()[0]
-        return _Episode(record.steps, not record.capped, record.tops_used, self._holder[0])
+        return _Episode(record.steps, not record.capped, self._holder[0])
 
 
 @dataclass(frozen=True)

@@ -117,21 +117,13 @@ class ExecutorConfig:
     engine: Engine = _field("engine")
 
     def __post_init__(self) -> None:
-        kinds: dict[str, type[enum.StrEnum]] = {
-            "learner": LearnerName,
-            "starts": Starts,
-            "reselect": Reselect,
-            "mode": TreeMode,
-            "monolithic_reward": MonolithicReward,
-            "engine": Engine,
-        }
         for s in LEARNING:
             value = getattr(self, s.name)
-            if s.kind == "choice" and isinstance(value, enum.Enum):
+            if isinstance(value, enum.Enum):
                 value = str(value.value)
             checked = s.check(value)
-            if s.name in kinds:
-                checked = kinds[s.name](checked)
+            if s.enum_type is not None:  # the member, not its text
+                checked = s.enum_type(checked)
             object.__setattr__(self, s.name, checked)
         self._check_rules()
 

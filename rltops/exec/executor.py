@@ -74,7 +74,6 @@ __all__ = [
     "DEFAULT_STEP_CAP",
     "Engine",
     "Executor",
-    "ExecutorBase",
     "ExecutorConfig",
     "GreedyPath",
     "LearnerName",
@@ -206,10 +205,6 @@ def _learner_settings(cfg: ExecutorConfig) -> tuple[LearnerSpec, dict[str, Any]]
     if found is None:
         found = _LEARNER_SETTINGS[key] = learner_settings(cfg.learner, **kwargs)
     return found[0], dict(found[1])
-
-
-ExecutorBase = Executor
-"""The executors' shared base under its earlier name (the contract, :class:`Executor`)."""
 
 
 def _refuse_linear_only(cfg: ExecutorConfig) -> None:

@@ -152,8 +152,14 @@ class Setting:
     high: float | None = None
     low_open: bool = False
     high_open: bool = False
-    choices: tuple[str, ...] = ()
+    enum_type: type[enum.StrEnum] | None = None
+    """A choice setting's enum: its values are the choices, and a config holds its members."""
     fingerprint: Fingerprint = Fingerprint.ALWAYS
+
+    @property
+    def choices(self) -> tuple[str, ...]:
+        """A choice setting's values, in the enum's order (none for other kinds)."""
+        return () if self.enum_type is None else tuple(m.value for m in self.enum_type)
 
     @property
     def key(self) -> str:
@@ -242,15 +248,11 @@ def check_params(value: Any, where: str = "params") -> tuple[tuple[str, ParamVal
     return tuple(out)
 
 
-def _choices(kind: type[enum.StrEnum]) -> tuple[str, ...]:
-    return tuple(m.value for m in kind)
-
-
 _A = Fingerprint.ALWAYS
 LEARNING: tuple[Setting, ...] = (
     # the order is the fingerprinted definition's (keep it: resumable folders depend on it)
     Setting("learner", "choice", str(LearnerName.C_TRACE),
-            "the learner of every module (the paper's C-Trace)", choices=_choices(LearnerName)),
+            "the learner of every module (the paper's C-Trace)", enum_type=LearnerName),
     Setting("learner_params", "params", (),
             "the learner's own parameters, e.g. lam = 0.5 or every_visit = true"),
     Setting("monolithic", "bool", False,
@@ -268,22 +270,22 @@ LEARNING: tuple[Setting, ...] = (
             low=1, high=MAX_STEP_CAP),
     Setting("starts", "choice", str(Starts.OUTSIDE_GOAL),
             "trial starts: uniform outside the goal, or anywhere (the paper's)",
-            choices=_choices(Starts)),
+            enum_type=Starts),
     Setting("reselect", "choice", str(Reselect.EVERY_STEP),
             "re-read the tree every step (the paper's) or only when the running TOP ends",
-            choices=_choices(Reselect)),
+            enum_type=Reselect),
     Setting("mode", "choice", str(TreeMode.LAZY),
             "TR-tree growth: as far as the states met need, or every node up front",
-            choices=_choices(TreeMode)),
+            enum_type=TreeMode),
     Setting("monolithic_reward", "choice", str(MonolithicReward.GOAL),
             "the monolithic baseline's reward: +1 at the goal (the paper's) or -1 per step",
-            choices=_choices(MonolithicReward), fingerprint=Fingerprint.CHANGED),
+            enum_type=MonolithicReward, fingerprint=Fingerprint.CHANGED),
     Setting("initial_q", "float", 0.0,
             "where fresh modules' Q-values start (0, the paper's; 1 is optimism)",
             fingerprint=Fingerprint.CHANGED),
     Setting("engine", "choice", str(Engine.AUTO),
             "the trial loop's engine: compiled (numba) where it can run, or python; "
-            "identical results", choices=_choices(Engine), fingerprint=Fingerprint.NEVER),
+            "identical results", enum_type=Engine, fingerprint=Fingerprint.NEVER),
 )  # fmt: skip
 """The learning settings: one per :class:`~rltops.exec.ExecutorConfig` field, in this order."""
 

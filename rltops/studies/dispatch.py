@@ -12,10 +12,16 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
-__all__ = ["DEFAULT_BACKEND", "Backend", "Dispatch", "Tick", "default_jobs"]
+__all__ = ["DEFAULT_BACKEND", "Backend", "Dispatch", "Tick", "default_jobs", "no_tick"]
 
 Tick = Callable[[], None]
 """What a job calls after each unit of work (a trial); live only in this process."""
+
+
+def no_tick() -> None:
+    """The tick of a job nobody watches (a worker's, a Ray task's): such a job may run each
+    phase in one call."""
+    return None
 
 
 class Backend(StrEnum):

@@ -33,7 +33,8 @@ from rltops.exec.core import TrialRecord
 from rltops.exec.executor import ExecutorConfig
 from rltops.exec.factory import make_executor
 from rltops.learning import QLibrary
-from rltops.studies.jobs import DomainText, Tick, keyed_seed, no_tick
+from rltops.studies.dispatch import Tick, no_tick
+from rltops.studies.jobs import DomainText, keyed_seed
 from rltops.studies.metrics import HELD_OUT, greedy_summary
 from rltops.studies.records import PhaseRecord, RunRecord
 
@@ -44,7 +45,7 @@ LEARN = "learn"
 
 TRIAL_CHUNK = 50
 """Trials run per call to the loop while someone watches the progress (results do not depend
-on it; progress moves per chunk); a job nobody watches (:func:`rltops.studies.jobs.no_tick`)
+on it; progress moves per chunk); a job nobody watches (:func:`rltops.studies.dispatch.no_tick`: local workers and Ray tasks)
 runs each phase in one call, which saves the loop's set-up per call."""
 
 
@@ -74,6 +75,9 @@ class Job:
     """Evaluate greedily at the end of each recorded phase (:mod:`rltops.studies.metrics`)."""
     details: bool = False
     """Return every recorded trial's :class:`TrialRecord` (TOPs used, rewards), not only steps."""
+    keep_library: bool = True
+    """Send the final library back (``False``: an empty one, when the driver neither keeps
+    nor saves it, so a worker does not ship tables nobody reads)."""
     folder: int = 0
     """Which of the results folders run together (a sweep's points) the run belongs to."""
     fingerprint: str = ""
@@ -129,4 +133,5 @@ def run_job(job: Job, tick: Tick) -> JobResult:
         )
     seconds = time.perf_counter() - start
     record = RunRecord(job.name, job.run, seconds, tuple(phases), job.fingerprint)
-    return JobResult(job.folder, record, library, tuple(details))
+    kept = library if job.keep_library else QLibrary()
+    return JobResult(job.folder, record, kept, tuple(details))

@@ -45,7 +45,14 @@ import numpy as np
 from tqdm import tqdm
 
 from rltops.fileio import libc_function
-from rltops.studies.dispatch import DEFAULT_BACKEND, Backend, Dispatch, Tick, default_jobs
+from rltops.studies.dispatch import (
+    DEFAULT_BACKEND,
+    Backend,
+    Dispatch,
+    Tick,
+    default_jobs,
+    no_tick,
+)
 
 if TYPE_CHECKING:
     from rltops.model import Domain
@@ -62,7 +69,6 @@ __all__ = [
     "die_with_parent",
     "interrupts_deferred",
     "keyed_seed",
-    "no_tick",
     "progress_bar",
     "run_jobs",
     "sigterm_as_interrupt",
@@ -256,11 +262,6 @@ def stop_pool(pool: ProcessPoolExecutor) -> None:
     writer = getattr(results, "_writer", None)
     if writer is not None:
         writer.close()
-
-
-def no_tick() -> None:
-    """The tick of a job nobody watches: a job may then run each phase in one call."""
-    return None
 
 
 def _call(fn: Callable[[J, Tick], R], job: J) -> R:

@@ -225,10 +225,12 @@ def learn(
     sent = DomainText.of(domain)
     phases = (PhaseSpec(goal_name, trials, cfg),)
     evaluate = options.get("evaluate", True)
+    wanted = keep or save is not None
     todo = [
-        Job(sent, LEARN, phases, r, seed, _start(load, r), evaluate=evaluate, details=True)
+        Job(sent, LEARN, phases, r, seed, _start(load, r), evaluate=evaluate, details=True,
+            keep_library=wanted)
         for r in range(runs)
-    ]
+    ]  # fmt: skip
     start = time.perf_counter()
     label = f"{domain.name}:{goal_name}"
     with progress_bar(label, runs * trials, options.get("progress"), unit="trial") as bar:

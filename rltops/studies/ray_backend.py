@@ -26,7 +26,7 @@ from types import ModuleType
 from typing import Any, Generic, TypeVar
 
 from rltops.errors import RltopsError, UsageError
-from rltops.studies.dispatch import Dispatch, Tick
+from rltops.studies.dispatch import Dispatch, Tick, no_tick
 
 __all__ = ["INSTALL", "MAX_RETRIES", "RayPool", "require_ray"]
 
@@ -70,13 +70,9 @@ def _probe(address: str) -> None:
         ) from None
 
 
-def _no_tick() -> None:
-    return None
-
-
 def _task(fn: Callable[[J, Tick], R], job: J) -> R:
     """One job in a Ray worker (progress ticks stay in the driver)."""
-    return fn(job, _no_tick)
+    return fn(job, no_tick)
 
 
 class RayPool(Generic[J, R]):
