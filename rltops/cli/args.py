@@ -18,16 +18,18 @@ __all__ = [
     "BACKENDS",
     "add_backend_options",
     "add_folder_options",
+    "add_setting_flag",
+    "add_setting_flags",
     "available_memory",
     "backend_options",
     "check_size",
     "finish_study",
+    "given_settings",
     "goal_name",
     "learner_param",
     "natural",
     "positive",
     "seconds",
-    "step_cap",
     "study_folder",
     "study_size",
 ]
@@ -52,16 +54,6 @@ def positive(text: str) -> int:
     value = natural(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def step_cap(text: str) -> int:
-    """A step cap: a whole number from 1 to the trial loop's largest."""
-    from rltops.studies.experiment import MAX_STEP_CAP
-
-    value = positive(text)
-    if value > MAX_STEP_CAP:
-        raise argparse.ArgumentTypeError(f"expected at most {MAX_STEP_CAP:,}, got {text!r}")
     return value
 
 
@@ -232,3 +224,44 @@ def add_ground_limit(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help=f"stop grounding past N ground TOPs, with an error at the TOP (default {MAX_GROUND_TOPS:,})",
     )
+
+
+def add_setting_flag(g: argparse._ActionsContainer, s: Any) -> None:
+    """The flag of one setting of the table (:mod:`rltops.exec.settings`): its kind, choices and
+    help from there; no default here (``None``: not given), so the table's stays the one."""
+
+    shown = f" (default {s.default})" if s.kind not in ("bool", "params") else ""
+    if s.kind == "bool":
+        g.add_argument(s.flag, action="store_true", default=None, help=s.help)
+    elif s.kind == "params":
+        g.add_argument(
+            s.flag, action="append", type=learner_param, default=None, metavar="KEY=VALUE",
+            dest=s.name, help=s.help + " (repeatable)",
+        )  # fmt: skip
+    elif s.kind == "choice":
+        g.add_argument(s.flag, choices=s.choices, default=None, help=s.help + shown)
+    else:
+        kind = int if s.kind == "int" else float
+        metavar = s.name.upper().replace("_", "-")
+        g.add_argument(s.flag, type=kind, default=None, metavar=metavar, help=s.help + shown)
+
+
+def add_setting_flags(p: argparse.ArgumentParser, title: str, table: str) -> None:
+    """A flag per setting of ``table`` (``"LEARNING"`` or ``"SETTINGS"`` of
+    :mod:`rltops.exec.settings`), in one group headed ``title``."""
+    from rltops.exec import settings
+
+    g = p.add_argument_group(f"{title} (docs/settings.md: the settings table)")
+    for s in getattr(settings, table):
+        add_setting_flag(g, s)
+
+
+def given_settings(args: argparse.Namespace, table: Any) -> dict[str, Any]:
+    """The settings of ``table`` given on the command line, each checked by the table's one
+    validator (the error names the flag: ``--beta must be a number in (0, 1], got 1.5``)."""
+    out: dict[str, Any] = {}
+    for s in table:
+        value = getattr(args, s.name, None)
+        if value is not None:
+            out[s.name] = s.check(tuple(value) if s.kind == "params" else value, s.flag)
+    return out

@@ -7,24 +7,15 @@ import argparse
 from rltops.cli.args import (
     add_backend_options,
     add_folder_options,
+    add_setting_flags,
     backend_options,
     check_size,
     finish_study,
+    given_settings,
     study_folder,
     study_size,
 )
-from rltops.cli.learn_cmd import add_setting_flag, given_settings
 from rltops.errors import UsageError
-
-
-def add_override_flags(p: argparse.ArgumentParser, whose: str) -> None:
-    """A flag per setting of the table (:mod:`rltops.exec.settings`), each overriding
-    ``whose`` value in every phase (the study settings: runs, trials, seed)."""
-    from rltops.exec.settings import SETTINGS
-
-    g = p.add_argument_group(f"overrides of {whose} settings (docs/settings.md)")
-    for s in SETTINGS:
-        add_setting_flag(g, s)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -42,7 +33,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="NAME|FILE.toml",
         help="a shipped definition (paper, hexapod, hexapod_two_beacons) or an experiment file",
     )
-    add_override_flags(p, "the definition's")
+    add_setting_flags(p, "overrides of the definition's settings", "SETTINGS")
     add_backend_options(p)
     p.add_argument(
         "--only", metavar="NAMES", help="comma-separated configurations to run (e.g. 1a,1b,2)"

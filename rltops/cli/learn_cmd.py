@@ -9,60 +9,16 @@ from typing import Any
 
 from rltops.cli.args import (
     add_backend_options,
+    add_setting_flag,
+    add_setting_flags,
     backend_options,
     check_size,
+    given_settings,
     goal_name,
-    learner_param,
     natural,
     positive,
 )
 from rltops.errors import UsageError
-
-
-def add_engine_option(g: argparse._ActionsContainer) -> None:
-    """``--engine``, from the settings table: shared by ``learn``, ``experiment`` and ``sweep``."""
-    from rltops.exec.settings import setting
-
-    add_setting_flag(g, setting("engine"))
-
-
-def add_setting_flag(g: argparse._ActionsContainer, s: Any) -> None:
-    """The flag of one setting of the table (:mod:`rltops.exec.settings`): its kind, choices and
-    help from there; no default here (``None``: not given), so the table's stays the one."""
-
-    shown = f" (default {s.default})" if s.kind not in ("bool", "params") else ""
-    if s.kind == "bool":
-        g.add_argument(s.flag, action="store_true", default=None, help=s.help)
-    elif s.kind == "params":
-        g.add_argument(
-            s.flag, action="append", type=learner_param, default=None, metavar="KEY=VALUE",
-            dest=s.name, help=s.help + " (repeatable)",
-        )  # fmt: skip
-    elif s.kind == "choice":
-        g.add_argument(s.flag, choices=s.choices, default=None, help=s.help + shown)
-    else:
-        kind = int if s.kind == "int" else float
-        metavar = s.name.upper().replace("_", "-")
-        g.add_argument(s.flag, type=kind, default=None, metavar=metavar, help=s.help + shown)
-
-
-def _add_learning_options(p: argparse.ArgumentParser) -> None:
-    from rltops.exec.settings import LEARNING
-
-    g = p.add_argument_group("learning (docs/settings.md: the settings table)")
-    for s in LEARNING:
-        add_setting_flag(g, s)
-
-
-def given_settings(args: argparse.Namespace, table: Any) -> dict[str, Any]:
-    """The settings of ``table`` given on the command line, each checked by the table's one
-    validator (the error names the flag: ``--beta must be a number in (0, 1], got 1.5``)."""
-    out: dict[str, Any] = {}
-    for s in table:
-        value = getattr(args, s.name, None)
-        if value is not None:
-            out[s.name] = s.check(tuple(value) if s.kind == "params" else value, s.flag)
-    return out
 
 
 def _config(args: argparse.Namespace) -> Any:
@@ -81,7 +37,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("file", metavar="FILE", help="a .tops domain with an environment line")
     p.add_argument("--goal", help="goal name (optional when the domain has one goal)")
-    _add_learning_options(p)
+    add_setting_flags(p, "learning", "LEARNING")
     g = p.add_argument_group("runs and files")
     from rltops.exec.settings import STUDY
 

@@ -7,14 +7,14 @@ import argparse
 from rltops.cli.args import (
     add_backend_options,
     add_folder_options,
+    add_setting_flags,
     backend_options,
     check_size,
     finish_study,
+    given_settings,
     study_folder,
     study_size,
 )
-from rltops.cli.experiment_cmd import add_override_flags
-from rltops.cli.learn_cmd import given_settings
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -29,7 +29,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         ),
     )
     p.add_argument("definition", metavar="FILE.toml", help="a sweep file (docs/sweeps.md)")
-    add_override_flags(p, "every point's (a point's own settings win)")
+    add_setting_flags(p, "overrides of every point's settings (a point's own win)", "SETTINGS")
     add_backend_options(p)
     add_folder_options(p, "sweep")
     p.set_defaults(func=run)

@@ -50,7 +50,6 @@ from typing import Any, cast
 import numpy as np
 
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.core import Engine
 from rltops.exec.settings import LEARNING, SettingError, check_params
 from rltops.exec.settings import SETTINGS as TABLE
 from rltops.exec.settings import setting as table_setting
@@ -347,14 +346,10 @@ def _point_spec(
     where = f"point {index:03d} ({_label(point)})"
     spec = sweep.base
     try:
-        spec = with_overrides(
-            spec,
-            runs=_int(settings.get("runs"), where, "runs"),
-            trials=_int(settings.get("trials"), where, "trials"),
-            seed=_int(settings.get("seed"), where, "seed", minimum=0),
-            learner=None if "learner" not in settings else str(settings["learner"]),
-            engine=None if "engine" not in settings else Engine(str(settings["engine"])),
-        )
+        # checked by the table as the file was read, and again by with_overrides
+        whole = ("runs", "trials", "seed", "learner", "engine")
+        given: dict[str, Any] = {k: settings[k] for k in whole if k in settings}
+        spec = with_overrides(spec, **given)
         if "learner" in settings:  # the base's parameters stay where they still apply
             spec = _merge_params(spec, sweep.base)
         params = tuple(
@@ -377,14 +372,6 @@ def _point_spec(
             domain_path=str(_with_layout(spec.domain_path, str(settings["layout"]), sweep, folder)),
         )
     return spec
-
-
-def _int(value: Value | None, where: str, name: str, minimum: int = 1) -> int | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise UsageError(f"{where}: {name} must be a whole number ≥ {minimum}, not {value!r}")
-    return value
 
 
 def _merge_params(spec: ExperimentSpec, base: ExperimentSpec) -> ExperimentSpec:
