@@ -9,6 +9,11 @@ cd "$(dirname "$0")"
 VENV="${RLTOPS_VENV:-.venv}"
 PYTHON="${PYTHON:-python3}"
 
+torch_requirement() {
+    # the deep extra's pin, read from pyproject.toml (one place says which torch)
+    grep -o '"torch==[^"]*"' pyproject.toml | head -n 1 | tr -d '"'
+}
+
 setup() {
     if [ ! -x "$VENV/bin/python" ]; then
         echo "dev.sh: creating $VENV" >&2
@@ -22,6 +27,9 @@ setup() {
     if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
         echo "dev.sh: installing rltops[all,dev] into $VENV" >&2
         "$VENV/bin/python" -m pip install --quiet --upgrade pip >/dev/null 2>&1 || true
+        # torch first, pinned: the CPU build on disk. Installed after (or beside) a package that
+        # asks for torch without the pin, pip would fetch a CUDA build of several GB instead.
+        "$VENV/bin/python" -m pip install --quiet "$(torch_requirement)"
         "$VENV/bin/python" -m pip install --quiet -e '.[all,dev]'
         touch "$stamp"
     fi
