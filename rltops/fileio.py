@@ -1,4 +1,6 @@
-"""Atomic file writes: a crash or Ctrl-C never leaves a half-written file behind."""
+"""Files rltops writes and reads back: atomic writes (a crash or Ctrl-C never leaves a
+half-written file behind), bounded reads of regular files only, and the folder lock that keeps
+a second writer out of a results folder."""
 
 from __future__ import annotations
 
@@ -7,12 +9,13 @@ import ctypes
 import ctypes.util
 import functools
 import os
+import re
 import shutil
 import stat
 import sys
 import tempfile
 import threading
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -211,3 +214,150 @@ def writable_file(path: str | os.PathLike[str], what: str) -> Path:
         reason = str(exc).split(": ", 1)[-1]
         raise UsageError(f"{what} {target}: its folder {target.parent}: {reason}") from None
     return target
+
+
+MAX_RECORD_BYTES = 256 * 1024 * 1024
+"""The largest record rltops reads back (a run file, a manifest): 256 MiB; larger is refused."""
+
+MAX_SMALL_RECORD_BYTES = 4 * 1024 * 1024
+"""The largest small record read back (``fingerprint.json``, ``timing.json``, a marker)."""
+
+
+class FileRefused(OSError):
+    """A file that is not read: not a regular file (a FIFO, a device, a folder) or too large.
+
+    Its text is one line naming the file, so callers show it as it is."""
+
+
+def _refuse(path: str | os.PathLike[str], mode: int) -> FileRefused:
+    kind = (
+        "a folder"
+        if stat.S_ISDIR(mode)
+        else "a FIFO"
+        if stat.S_ISFIFO(mode)
+        else "a device"
+        if stat.S_ISCHR(mode) or stat.S_ISBLK(mode)
+        else "a socket"
+        if stat.S_ISSOCK(mode)
+        else "not a regular file"
+    )
+    return FileRefused(f"{os.fspath(path)}: {kind}, not a regular file: it is not read")
+
+
+def read_regular(path: str | os.PathLike[str], limit: int = MAX_RECORD_BYTES) -> bytes:
+    """The bytes of ``path`` if it is a regular file (a link to one is followed) of at most
+    ``limit`` bytes; else :class:`FileRefused`, before a byte is read: a FIFO never blocks
+    and ``/dev/zero`` never fills the memory.  The one reader of rltops's records."""
+    mode = os.stat(path).st_mode
+    if not stat.S_ISREG(mode):  # checked before opening: opening a FIFO would block
+        raise _refuse(path, mode)
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
+    with os.fdopen(fd, "rb") as handle:
+        info = os.fstat(handle.fileno())  # it may have been swapped since the stat
+        if not stat.S_ISREG(info.st_mode):
+            raise _refuse(path, info.st_mode)
+        if info.st_size > limit:
+            raise FileRefused(
+                f"{os.fspath(path)}: {info.st_size:,} bytes, more than the {limit:,} it may have"
+            )
+        data = handle.read(limit + 1)
+    if len(data) > limit:  # it grew while it was read
+        raise FileRefused(f"{os.fspath(path)}: more than the {limit:,} bytes it may have")
+    return data
+
+
+def read_regular_text(path: str | os.PathLike[str], limit: int = MAX_RECORD_BYTES) -> str:
+    """:func:`read_regular`, decoded as UTF-8 (a :class:`UnicodeDecodeError` if it is not)."""
+    return read_regular(path, limit).decode("utf-8")
+
+
+def is_regular(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is a regular file (after links), without opening it."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
+LOCK_NAME = ".rltops.lock"
+"""The lock file a writer holds in a results or library folder (never removed: see
+:func:`folder_lock`); every check of what a folder holds passes it over."""
+
+_HELD: dict[str, tuple[int, int]] = {}
+"""Locks this process holds: real path of the folder → (file descriptor, holders)."""
+_HELD_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | os.PathLike[str], what: str = "--out") -> Iterator[Path]:
+    """Hold an exclusive ``flock`` on ``folder``'s :data:`LOCK_NAME` for the block: a second
+    writer (another process) is refused with a :class:`~rltops.errors.UsageError` naming the
+    holder's pid.  The kernel drops the lock when the holder exits, however it ends (a crash,
+    SIGKILL), so a stale lock file never blocks anyone.  Re-entrant within one process."""
+    import fcntl
+
+    from rltops.errors import UsageError
+
+    key = os.path.realpath(folder)
+    with _HELD_LOCK:
+        held = _HELD.get(key)
+        if held is not None:
+            _HELD[key] = (held[0], held[1] + 1)
+    if held is None:
+        path = Path(folder) / LOCK_NAME
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+        except OSError as exc:
+            raise UsageError(f"{what} {folder}: cannot lock it ({exc.strerror or exc})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            raise UsageError(
+                f"{what} {folder} is in use by another rltops (pid {holder}), which is writing "
+                f"there; wait for it to finish or use another {what}"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        with _HELD_LOCK:
+            _HELD[key] = (fd, 1)
+    try:
+        yield Path(folder)
+    finally:
+        with _HELD_LOCK:
+            fd, count = _HELD[key]
+            if count > 1:
+                _HELD[key] = (fd, count - 1)
+            else:
+                del _HELD[key]
+                os.close(fd)  # the lock goes with the last descriptor
+
+
+_LEFTOVER = re.compile(
+    r"\.(?P<name>.+?)\.(?:old\.)?[a-z0-9_]{8}(?:\.tmp)?|\.rltops-check\.[a-z0-9_]{8}"
+)
+"""Names of the temporary entries :func:`atomic_write_bytes`, :func:`atomic_write_folder` and
+:func:`writable_folder` make beside their targets (``.NAME.XXXXXXXX.tmp``, ``.NAME.XXXXXXXX``,
+``.NAME.old.XXXXXXXX``)."""
+
+
+def remove_leftovers(folder: str | os.PathLike[str]) -> list[Path]:
+    """Remove, anywhere under ``folder``, the temporary files and folders an atomic write left
+    when its process was killed (SIGKILL) mid-write; the removed paths.  Call it only while
+    holding :func:`folder_lock`, so no live writer's temporary is taken."""
+    removed: list[Path] = []
+    for root, dirs, files in os.walk(folder):
+        here = Path(root)
+        for name in [*files, *dirs]:
+            if name == LOCK_NAME or not _LEFTOVER.fullmatch(name):
+                continue
+            path = here / name
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+                dirs.remove(name)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    path.unlink()
+            removed.append(path)
+    return removed

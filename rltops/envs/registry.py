@@ -21,6 +21,8 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import inspect
+import keyword
+import types
 from collections.abc import Callable
 from importlib import metadata
 from typing import Any, cast
@@ -38,6 +40,7 @@ __all__ = [
     "available_environments",
     "binding_error",
     "environment_factory",
+    "load_plugin",
     "make_environment",
     "register_environment",
     "unregister_environment",
@@ -95,21 +98,56 @@ def _entry_point_value(name: str) -> str | None:
     return BUILTIN_ENVIRONMENTS.get(name)
 
 
+def load_plugin(spec: str, what: str) -> Callable[..., Any]:
+    """The callable a ``"module:name"`` string names (an environment's entry point, a
+    labeller), by the one rule every plug-in string follows: ``name`` is a plain public name
+    (no dotted walk into another module, no ``_private`` or dunder name) *defined* in
+    ``module`` itself or one of its submodules (its ``__module__`` says so: a package may
+    re-export its own submodules' functions, never another package's or a builtin), and it is
+    a callable, not a module.  ``what`` quotes where the string was written; every refusal
+    is a one-line :class:`~rltops.errors.UsageError` (an import that fails raises as it is)."""
+    module_name, sep, attr = spec.partition(":")
+    module_name, attr = module_name.strip(), attr.strip()
+    attr = attr.partition("[")[0].strip()  # an entry point's [extras]
+    if not sep or not module_name or not attr:
+        raise UsageError(f"{what}: {spec!r} is not of the form 'package.module:function'")
+    if not attr.isidentifier() or keyword.iskeyword(attr) or attr.startswith("_"):
+        raise UsageError(
+            f"{what}: {attr!r} is not a plain public name of {module_name} (no dots, no "
+            "leading _: a callable defined in that module itself)"
+        )
+    module = importlib.import_module(module_name)  # its failure is the caller's to word
+    if attr not in vars(module):  # never a module's __getattr__, never a builtin
+        raise UsageError(f"{what}: {module_name} has no {attr!r}")
+    obj = vars(module)[attr]
+    if isinstance(obj, types.ModuleType):
+        raise UsageError(f"{what}: {module_name}.{attr} is a module, not a function")
+    if not callable(obj):
+        raise UsageError(f"{what}: {module_name}.{attr} is not callable")
+    owner = getattr(obj, "__module__", None)
+    names = {module_name, module.__name__}  # os.path is posixpath
+    if not isinstance(owner, str) or not any(
+        owner == name or owner.startswith(name + ".") for name in names
+    ):
+        raise UsageError(
+            f"{what}: {module_name}.{attr} is not defined in {module_name} (it comes from "
+            f"{owner or 'nowhere known'}): only a callable defined in the named module is used"
+        )
+    return cast(Callable[..., Any], obj)
+
+
 def _load(name: str, value: str) -> EnvironmentFactory:
     """Import ``module:factory`` (an extra the world needs is checked first, with its hint)."""
     needs = REQUIRES.get(name)
     if needs is not None and importlib.util.find_spec(needs[0]) is None:
         raise UsageError(f"environment {name} needs {needs[0]}: {needs[1]}")
+    what = f"environment {name!r} from entry point {value!r} ({ENTRY_POINT_GROUP})"
     try:
-        loaded: Any = metadata.EntryPoint(name, value, ENTRY_POINT_GROUP).load()
-    except Exception as exc:
-        raise UsageError(
-            f"environment {name!r} from entry point {value!r} "
-            f"({ENTRY_POINT_GROUP}) failed to load: {type(exc).__name__}: {exc}"
-        ) from exc
-    if not callable(loaded):
-        raise UsageError(f"entry point {value!r} for environment {name!r} is not callable")
-    return cast(EnvironmentFactory, loaded)
+        return cast(EnvironmentFactory, load_plugin(value, what))
+    except UsageError:
+        raise
+    except Exception as exc:  # the module itself failed to import
+        raise UsageError(f"{what} failed to load: {type(exc).__name__}: {exc}") from exc
 
 
 def environment_factory(name: str) -> EnvironmentFactory | None:

@@ -59,6 +59,7 @@ from rltops.gym.labelling import (
     AtomReader,
     Labeller,
     import_labeller,
+    labeller_items,
     parse_label_table,
     require_allowed,
 )
@@ -383,7 +384,7 @@ class GymnasiumEnv(Episodic):
         if self._reader is not None:
             atoms = self._reader.atoms(out, where)
         else:
-            items = (out,) if isinstance(out, Atom | str) else tuple(out)
+            items = tuple(labeller_items(out, where))
             if not all(isinstance(a, Atom) for a in items):
                 raise UsageError(f"{where}: without a domain a labeller must return Atoms")
             atoms = frozenset(a for a in items if isinstance(a, Atom))

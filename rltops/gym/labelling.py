@@ -3,11 +3,12 @@
 Two ways to give one in a ``.tops`` file:
 
 * ``labeller = "package.module:function"`` names a Python callable, found by
-  :func:`importlib.import_module` and attribute look-up (never ``eval``).  A
-  domain file is data, so only allowed modules are imported
+  :func:`importlib.import_module` and one plain name (never ``eval``, never a dotted
+  walk).  A domain file is data, so only allowed modules are imported
   (:func:`allowed_modules`): rltops's own (``rltops.gym``), those of the ``rltops.labellers``
   entry-point group, and those the user names (``--allow-module``, or
-  :data:`ALLOW_ENV`); any other is refused before it is imported.  It is
+  :data:`ALLOW_ENV`); any other is refused before it is imported, and the name must be a
+  callable defined in that module itself (:func:`import_labeller`).  It is
   called with one observation — an ``int`` for a ``Discrete`` space, a cell's
   centre (a numpy array) for a discretised ``Box`` — and returns an iterable
   of :class:`~rltops.model.Atom` or atom text such as ``"taxi_at(R)"``.  If it
@@ -22,15 +23,15 @@ Two ways to give one in a ``.tops`` file:
 
 from __future__ import annotations
 
-import importlib
 import os
 import re
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from importlib import metadata
-from typing import Any
+from typing import Any, cast
 
-from rltops.errors import SourceError, UsageError
+from rltops.envs.registry import load_plugin
+from rltops.errors import RltopsError, SourceError, UsageError
 from rltops.model import Atom, Domain
 
 __all__ = [
@@ -42,6 +43,7 @@ __all__ = [
     "allow_modules",
     "allowed_modules",
     "import_labeller",
+    "labeller_items",
     "parse_label_table",
     "require_allowed",
 ]
@@ -106,28 +108,46 @@ def require_allowed(module: str, what: str) -> None:
 
 
 def import_labeller(spec: str) -> Labeller:
-    """The callable a ``module:attribute`` string names (``attribute`` may be dotted)."""
+    """The callable a ``module:function`` string names, from an allowed module only
+    (:func:`require_allowed`, checked before the import) and by the plug-in rule of
+    :func:`rltops.envs.registry.load_plugin`: a plain public name defined in that module
+    itself (or re-exported from its own submodules), callable — never a dotted walk into
+    another module (``rltops.gym.labelling:os._exit``), a builtin or an import from elsewhere."""
     module_name, sep, attr = spec.partition(":")
-    if not sep or not module_name or not attr:
+    if not sep or not module_name.strip() or not attr.strip():
         raise UsageError(
             f"labeller {spec!r} is not of the form 'package.module:function' "
             "(it is imported, never evaluated)"
         )
-    require_allowed(module_name, f"labeller {spec!r}")
+    require_allowed(module_name.strip(), f"labeller {spec!r}")
     try:
-        obj: Any = importlib.import_module(module_name)
+        return cast(Labeller, load_plugin(spec, f"labeller {spec!r}"))
     except ImportError as exc:
         raise UsageError(f"labeller {spec!r}: cannot import {module_name!r}: {exc}") from None
-    for part in attr.split("."):
-        if not part.isidentifier():
-            raise UsageError(f"labeller {spec!r}: {attr!r} is not an attribute path")
+
+
+def labeller_items(out: object, where: object) -> Iterable[Atom | str]:
+    """What a labeller returned, as its items: one Atom or atom text, or an iterable of them
+    (a set, a list, a generator); anything else (an ``int``, ``None``, a mapping, bytes) is a
+    one-line :class:`~rltops.errors.UsageError` naming the labeller and what it returned."""
+    kind = type(out)
+    if kind is frozenset or kind is set or kind is tuple or kind is list:  # the usual, fast
+        return out  # type: ignore[return-value]
+    if isinstance(out, str | Atom):
+        return (out,)
+    if isinstance(out, Iterable) and not isinstance(out, bytes | bytearray | Mapping):
         try:
-            obj = getattr(obj, part)
-        except AttributeError:
-            raise UsageError(f"labeller {spec!r}: {module_name} has no {attr!r}") from None
-    if not callable(obj):
-        raise UsageError(f"labeller {spec!r} is not callable")
-    return obj  # type: ignore[no-any-return]
+            return tuple(out)
+        except RltopsError:
+            raise
+        except Exception as exc:
+            raise UsageError(f"{where}: iterating what it returned failed: {exc}") from None
+    shown = repr(out)
+    shown = shown if len(shown) <= 60 else shown[:57] + "..."
+    raise UsageError(
+        f"{where} returned {type(out).__name__} {shown}, not the atoms that hold "
+        "(a set of Atoms or atom text such as 'taxi_at(R)')"
+    )
 
 
 class AtomReader:
@@ -153,11 +173,10 @@ class AtomReader:
             self._checked.add(item)
         return item
 
-    def atoms(self, items: Iterable[Atom | str], where: object) -> frozenset[Atom]:
-        """Every item checked as :meth:`atom` does; one item alone is accepted too."""
-        if isinstance(items, str | Atom):
-            items = (items,)
-        return frozenset(self.atom(x, where) for x in items)
+    def atoms(self, items: object, where: object) -> frozenset[Atom]:
+        """Every item checked as :meth:`atom` does; one item alone is accepted too, and what
+        is neither is an error naming it (:func:`labeller_items`)."""
+        return frozenset(self.atom(x, where) for x in labeller_items(items, where))
 
     def _parse(self, text: str, where: object) -> Atom:
         from rltops.lang import parse_condition

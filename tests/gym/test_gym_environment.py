@@ -210,7 +210,7 @@ def test_labeller_by_import_string_never_eval(monkeypatch: pytest.MonkeyPatch) -
         ("no_such_module_xyz:f", "cannot import 'no_such_module_xyz'"),
         ("rltops.gym.taxi:nothing", "has no 'nothing'"),
         ("rltops.gym.taxi:LANDMARKS", "is not callable"),
-        ("os.path:system('x')", "is not an attribute path"),
+        ("os.path:system('x')", "is not a plain public name"),
     ]:
         with pytest.raises(UsageError, match=re.escape(message)):
             import_labeller(bad)
