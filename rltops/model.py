@@ -23,7 +23,7 @@ from functools import cached_property
 from typing import Literal as TypingLiteral
 from typing import TypeVar
 
-from rltops.errors import Span, UsageError
+from rltops.errors import Diagnostic, Span, UsageError
 
 __all__ = [
     "TILE_MINIMUM",
@@ -282,6 +282,8 @@ class Domain:
     environment: Environment | None = None
     path: str = field(default="<string>", compare=False)
     inits: tuple[Init, ...] = ()
+    warnings: tuple[Diagnostic, ...] = field(default=(), compare=False)
+    """What the resolver accepted but doubts (``path:line:col: warning: …``): a command shows them."""
 
     @cached_property
     def _predicates(self) -> dict[str, Predicate]:

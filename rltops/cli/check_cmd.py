@@ -7,7 +7,7 @@ import sys
 from typing import TYPE_CHECKING
 
 from rltops.cli.args import add_ground_limit
-from rltops.errors import RltopsError
+from rltops.errors import RltopsError, error_at
 
 if TYPE_CHECKING:
     from rltops.model import Domain
@@ -43,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
             print(str(exc), file=sys.stderr)
             failed = True
             continue
+        for warning in domain.warnings:  # accepted, but doubtful: path:line:col: warning: …
+            print(warning.render(), file=sys.stderr)
         counts = ", ".join(
             _count(n, word)
             for n, word in (
@@ -89,16 +91,60 @@ def _environment(domain: Domain) -> str:
                 f"environment {domain.environment.name}: {len(env.actions)} actions, "
                 f"continuous features {shown}, {'/'.join(map(str, tilings))} tilings"
             )
+        from rltops.envs import is_array_env
+
+        if is_array_env(env):
+            shape = "×".join(map(str, env.observation_shape))
+            return (
+                f"environment {domain.environment.name}: {len(env.actions)} actions, "
+                f"{shape} {env.observation_dtype} observations (no state index)"
+            )
         n_states = getattr(env, "n_states", None)
         size = f", {n_states:,} states" if isinstance(n_states, int) else ""
         features = env.features if describes_features(env) else ()
         named = f", features {', '.join(map(str, features))}" if features else ""
         abstraction(domain.tops, env, domain)  # every `sees` names a feature of the world
+        _check_reach(domain, env)
         return f"environment {domain.environment.name}: {len(env.actions)} actions{size}{named}"
     finally:
         close = getattr(env, "close", None)
         if callable(close):
             close()
+
+
+def _check_reach(domain: Domain, env: object) -> None:
+    """The layout against the domain's goals, where the world can tell (a gridworld, a tabular
+    Gymnasium world): a goal that holds in no state, or that no start state can reach, is an
+    error at the environment line; one some start states cannot reach is a warning."""
+    from rltops.envs.base import goal_reach
+    from rltops.model import format_condition
+
+    assert domain.environment is not None
+    span = domain.environment.span
+    for goal in domain.goals:
+        found = goal_reach(env, goal.condition, domain.facts)
+        if found is None:
+            return
+        held, starts, stuck = found
+        what = f"goal {goal.name} ({format_condition(goal.condition)})"
+        world = f"the world of environment {domain.environment.name}"
+        if not held:
+            raise error_at(
+                span, f"{what} holds in no state of {world}: the layout and the domain disagree"
+            )
+        if stuck == starts:
+            raise error_at(
+                span,
+                f"{what} is unreachable: none of the {starts:,} start states of {world} can "
+                "reach a state where it holds (is its room sealed off in the layout?); every "
+                "trial would run to the step cap",
+            )
+        if stuck:
+            print(
+                f"rltops: warning: {what}: {stuck:,} of the {starts:,} start states of {world} "
+                "cannot reach it; trials that start there run to the step cap",
+                file=sys.stderr,
+            )
 
 
 def _count(n: int, word: str) -> str:

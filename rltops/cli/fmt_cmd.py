@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     for path in args.files:
         try:
             try:
-                text = read_source(path)
+                text = read_source(path, keep_newlines=True)  # \r\n and \r become \n
             except OSError as exc:
                 raise UsageError(f"cannot read {path}: {exc.strerror or exc}") from None
             formatted = format_file(parse_file_text(text, path))

@@ -33,6 +33,7 @@ __all__ = [
     "bfs_distances",
     "condition_holds",
     "describes_features",
+    "goal_reach",
     "indexes_high_level",
     "is_continuous",
     "is_episodic",
@@ -320,3 +321,26 @@ def bfs_distances(
                 dist[s] = dist[t] + 1
                 queue.append(s)
     return dist
+
+
+MAX_REACH_STATES = 2_000_000
+""":func:`goal_reach` answers only for worlds of at most this many states (a BFS over each)."""
+
+
+def goal_reach(
+    env: object, condition: Sequence[Literal], facts: frozenset[Atom] = frozenset()
+) -> tuple[int, int, int] | None:
+    """How a tabular world that knows its distances serves a goal: ``(states where it holds,
+    start states, start states that cannot reach one of them)``; None where the world cannot
+    say (not tabular, no distances, or more than :data:`MAX_REACH_STATES` states).
+
+    ``check --env`` reads it against the domain: a layout whose goal room is sealed off (no
+    start reaches it) would cap every trial at the step cap."""
+    if not (is_tabular(env) and knows_distances(env)) or env.n_states > MAX_REACH_STATES:
+        return None
+    goal = [s for s in range(env.n_states) if condition_holds(condition, env.state_atoms(s), facts)]
+    if not goal:
+        return 0, 0, 0
+    starts = env.start_states(avoid=condition)
+    distances = env.distances_to(goal)
+    return len(goal), len(starts), sum(1 for s in starts if distances[s] < 0)

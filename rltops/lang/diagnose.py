@@ -11,6 +11,7 @@ from collections.abc import Iterable
 from typing import Protocol
 
 from rltops.errors import Diagnostic, Span
+from rltops.lang.source import normalise_newlines
 
 __all__ = ["Unit", "plural", "suggest"]
 
@@ -36,7 +37,7 @@ class Unit:
 
     def __init__(self, path: str, text: str) -> None:
         self.path = path
-        self.text = text
+        self.text = text = normalise_newlines(text)  # a lone \r ends a line too
         self.lines = text.split("\n")
 
     def line(self, n: int) -> str:

@@ -40,6 +40,7 @@ from rltops.lang.ast import (
     TypeDecl,
     ValueNode,
 )
+from rltops.lang.source import normalise_newlines
 from rltops.strips.gcpause import paused_gc
 
 __all__ = ["KEYWORDS", "parse_condition_text", "parse_file_text", "unescape_string"]
@@ -622,7 +623,9 @@ def _collect_syntax_errors(first: UnexpectedInput, path: str, text: str) -> list
 
 
 def parse_file_text(text: str, path: str) -> FileNode:
-    """Parse ``.tops`` source into a :class:`FileNode`, or raise :class:`SourceError`."""
+    """Parse ``.tops`` source into a :class:`FileNode`, or raise :class:`SourceError`
+    (``\\r\\n`` and a lone ``\\r`` end lines as ``\\n`` does)."""
+    text = normalise_newlines(text)
     try:
         with paused_gc():
             decls: Any = _parser().parse(text, start="start")
@@ -633,6 +636,7 @@ def parse_file_text(text: str, path: str) -> FileNode:
 
 def parse_condition_text(text: str, path: str) -> ConditionNode:
     """Parse a lone condition (``room(0)``, ``on(a, b) and not clear(a)``), e.g. from a CLI."""
+    text = normalise_newlines(text)
     try:
         node: Any = _parser().parse(text, start="condition")
         assert isinstance(node, ConditionNode)

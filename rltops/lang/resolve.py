@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 from rltops.errors import Diagnostic, SourceError
@@ -54,6 +54,7 @@ from rltops.model import (
     Top,
     TopSchema,
     TypeDef,
+    format_condition,
 )
 from rltops.strips.gcpause import paused_gc
 from rltops.strips.grounding import (
@@ -122,6 +123,9 @@ class _Resolver:
         self.env_where: tuple[_Unit, Loc] | None = None
         self.domain_name: str | None = None
         self.domain_where: tuple[_Unit, Loc] | None = None
+        self.warnings: list[Diagnostic] = []
+        self.idle_warned: list[tuple[str, Loc]] = []
+        """Schemas whose every grounding achieves nothing (warned at the declaration)."""
 
     # -- reporting ---------------------------------------------------------
     def error(self, unit: _Unit, loc: Loc, message: str) -> None:
@@ -172,6 +176,7 @@ class _Resolver:
                 self.limit_reached(exc)
         if self.diags:
             raise SourceError(self.diags)
+        self.warn_idle_groundings(tops)
         return Domain(
             name=self.domain_name or "",
             types=tuple(t for t, _, _ in self.types.values()),
@@ -183,7 +188,40 @@ class _Resolver:
             environment=self.environment,
             path=root.node.path,
             inits=tuple(self.inits),
+            warnings=tuple(self.warnings),
         )
+
+    def warn_idle_groundings(self, tops: Sequence[Top]) -> None:
+        """A warning at each schema with a grounding whose post-condition its pre-image already
+        gives (``go(a, b)`` at ``a = b``): that TOP achieves nothing (the first grounding named)."""
+        warned = {name for name, _ in self.idle_warned}
+        could = {  # schemas where each post literal meets a pre literal of its predicate and sign
+            s.name
+            for s in self.schemas
+            if s.params
+            and all(
+                any(
+                    p.positive == q.positive and p.atom.predicate == q.atom.predicate for p in s.pre
+                )
+                for q in s.post
+            )
+        }
+        for top in tops:
+            if top.schema in warned or top.schema not in could:
+                continue
+            pre = set(top.pre)
+            if all(lit in pre for lit in top.post):
+                warned.add(top.schema)
+                unit, loc = self.schema_where[top.schema]
+                self.warnings.append(
+                    unit.at(
+                        loc,
+                        f"TOP '{top.schema}' at {top.name}: its post-condition "
+                        f"{format_condition(top.post)} already holds in its pre-image, so it achieves "
+                        "nothing there (add a `where` to leave that grounding out)",
+                        "warning",
+                    )
+                )
 
     # -- declarations ------------------------------------------------------
     def missing_domain(self, root: _Unit) -> None:
@@ -576,6 +614,17 @@ class _Resolver:
         if pre is None or post is None or effects is None or not ok:
             return
         post_set = set(post)
+        if post_set <= set(pre):
+            self.idle_warned.append((name, decl.post.loc))
+            self.warnings.append(
+                unit.at(
+                    decl.post.loc,
+                    f"the post-condition of {owner} already holds in its pre-image: "
+                    "the TOP achieves nothing (its pre-image should say where it starts, "
+                    "its post-condition what it makes true)",
+                    "warning",
+                )
+            )
         for lit, node in zip(effects, decl.effects, strict=True):
             if lit.negate() in post_set:
                 self.error(

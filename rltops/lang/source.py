@@ -5,16 +5,26 @@ from __future__ import annotations
 import os
 import stat
 
-__all__ = ["MAX_SOURCE_BYTES", "read_source"]
+__all__ = ["MAX_SOURCE_BYTES", "normalise_newlines", "read_source"]
 
 MAX_SOURCE_BYTES = 64 * 1024 * 1024
 """The largest source file read (64 MiB: a 10,000-TOP domain is 0.5 MB); larger ones are refused."""
 
 
-def read_source(path: str) -> str:
+def normalise_newlines(text: str) -> str:
+    """``text`` with every line end as ``\\n``: a Windows ``\\r\\n`` and a lone ``\\r`` (old Mac
+    OS, some editors) both end a line, so a comment never runs on into the next line."""
+    if "\r" not in text:
+        return text
+    return text.replace("\r\n", "\n").replace("\r", "\n")
+
+
+def read_source(path: str, *, keep_newlines: bool = False) -> str:
     """The text of a source file: a regular file, at most :data:`MAX_SOURCE_BYTES`, UTF-8 (a
-    byte-order mark is dropped); anything else raises :class:`OSError` with the reason, so a
-    FIFO, a device or ``/dev/zero`` is refused before a byte is read."""
+    byte-order mark is dropped), line ends made ``\\n`` (:func:`normalise_newlines`; kept as
+    they are with ``keep_newlines``, for ``fmt`` to see what it rewrites); anything else raises
+    :class:`OSError` with the reason, so a FIFO, a device or ``/dev/zero`` is refused before a
+    byte is read."""
     mode = os.stat(path).st_mode
     if stat.S_ISDIR(mode):
         raise IsADirectoryError(21, "Is a directory")
@@ -32,6 +42,7 @@ def read_source(path: str) -> str:
     if len(data) > MAX_SOURCE_BYTES:
         raise OSError(f"more than the {MAX_SOURCE_BYTES:,} bytes a source may have")
     try:
-        return data.decode("utf-8-sig")
+        text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise OSError(f"not UTF-8 text ({exc.reason})") from None
+    return text if keep_newlines else normalise_newlines(text)

@@ -152,10 +152,14 @@ class Outcomes:
         return f"goal {self._goal_name} ({condition})"
 
     def unachieved(self) -> tuple[Literal, ...]:
-        """Goal literals no TOP makes true (sorted), for error messages."""
+        """Goal literals no TOP makes true (sorted; static ones, which no TOP changes, left
+        out), for error messages and the universal tree's verdict."""
         if self._index is None:
             self._index = TopIndex(self._domain)
-        return self._index.unachieved(self._goal)
+        static = {p.name for p in self._domain.predicates if p.static}
+        return tuple(
+            lit for lit in self._index.unachieved(self._goal) if lit.atom.predicate not in static
+        )
 
     def nothing_planned(self) -> BuildResult:
         """The placeholder result of a tree not built yet."""
@@ -234,6 +238,16 @@ class Outcomes:
             return self.unreachable_goal()
         if limit_hit:
             return self.limit(limits, explored)
+        missing = self.unachieved()
+        if missing:  # every node needs it: only a state where it already holds gets there
+            names = ", ".join(str(lit) for lit in missing)
+            held = "it already holds" if len(missing) == 1 else "they already hold"
+            return self.result(
+                Status.UNREACHABLE,
+                f"{self.goal_text()} is unreachable: no TOP achieves {names} (the tree covers "
+                f"only states where {held})",
+                missing,
+            )
         stats = self._stats()
         return self.result(Status.SOLVED, f"{stats.nodes} nodes, depth {stats.depth}")
 

@@ -305,9 +305,14 @@ def test_unreachable_goal_names_the_literal() -> None:
     with pytest.raises(UnreachableGoalError) as info:
         tree.result.check()
     assert [str(x) for x in info.value.literals] == ["room(2)"]
-    # reachable only from states that already have the key
+    # reachable only from states that already have the key: said, not "solved"
     keyed = build_tree(d, "keyed")
-    assert keyed.result.status is Status.SOLVED
+    assert keyed.result.status is Status.UNREACHABLE
+    assert keyed.result.message.startswith(
+        "goal keyed (key and room(1)) is unreachable: no TOP achieves key (the tree covers"
+    )
+    assert len(keyed) > 1  # the tree is still there, for the states that have the key
+    assert build_tree(d, "keyed", initial=atoms("room(0)", "key")).result.ok
     from_start = build_tree(d, "keyed", initial=atoms("room(0)"))
     assert from_start.result.status is Status.UNREACHABLE
     assert "from room(0): no TOP achieves key" in from_start.result.message
