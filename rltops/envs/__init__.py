@@ -2,11 +2,13 @@
 
 :func:`make_environment` builds the world a domain's ``environment`` line names,
 through a registry third-party packages extend with the ``rltops.environments``
-entry point.  :class:`Gridworld` is the paper's five-room world.
+entry point.  :class:`Gridworld` is the paper's five-room world; :class:`LocalView` the same
+world seen through a k × k window around the agent (an :class:`ArrayEnv`).
 """
 
 from __future__ import annotations
 
+from rltops.envs.arrays import ArrayEnv, LabelsOwnState, is_array_env, labels_own_state
 from rltops.envs.base import (
     ContinuousEnv,
     Env,
@@ -30,6 +32,7 @@ from rltops.envs.base import (
 from rltops.envs.binding import binding_error
 from rltops.envs.gridworld import ACTIONS, Gridworld
 from rltops.envs.layout import Layout, LayoutError, load_layout, packaged_layouts, parse_layout
+from rltops.envs.local_view import LocalView, greedy_reach_fraction, policy_episode
 from rltops.envs.registry import (
     ENTRY_POINT_GROUP,
     EnvironmentFactory,
@@ -43,6 +46,7 @@ from rltops.envs.registry import (
 __all__ = [
     "ACTIONS",
     "ENTRY_POINT_GROUP",
+    "ArrayEnv",
     "ContinuousEnv",
     "Env",
     "EnvironmentFactory",
@@ -50,8 +54,10 @@ __all__ = [
     "Gridworld",
     "IndexesHighLevel",
     "KnowsDistances",
+    "LabelsOwnState",
     "Layout",
     "LayoutError",
+    "LocalView",
     "SamplesStarts",
     "Seed",
     "SettableState",
@@ -61,15 +67,19 @@ __all__ = [
     "binding_error",
     "condition_holds",
     "environment_factory",
+    "greedy_reach_fraction",
     "indexes_high_level",
+    "is_array_env",
     "is_continuous",
     "is_episodic",
     "is_tabular",
     "knows_distances",
+    "labels_own_state",
     "load_layout",
     "make_environment",
     "packaged_layouts",
     "parse_layout",
+    "policy_episode",
     "register_environment",
     "samples_starts",
     "settable",

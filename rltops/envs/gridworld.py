@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,6 +30,9 @@ from rltops.envs.features import DescribesFeatures, Feature
 from rltops.envs.layout import Layout, LayoutError, load_layout
 from rltops.errors import UsageError
 from rltops.model import Atom, Domain, Environment, Literal
+
+if TYPE_CHECKING:
+    from rltops.envs.local_view import LocalView
 
 __all__ = ["ACTIONS", "Gridworld", "from_binding"]
 
@@ -312,11 +316,30 @@ class Gridworld(
         )
 
 
-def from_binding(binding: Environment, domain: Domain) -> Gridworld:
-    """``environment gridworld(layout = "five_rooms" | "path/to/file.txt")``."""
+def from_binding(binding: Environment, domain: Domain) -> Gridworld | LocalView:
+    """``environment gridworld(layout = "five_rooms" | "path/to/file.txt", view = k)``: with
+    ``view``, the world observed through the k × k window around the agent (a
+    :class:`~rltops.envs.local_view.LocalView`)."""
     for key, _ in binding.params:
-        if key != "layout":
-            raise binding_error(binding, f"gridworld has no parameter {key!r} (parameters: layout)")
+        if key not in ("layout", "view"):
+            raise binding_error(
+                binding, f"gridworld has no parameter {key!r} (parameters: layout, view)"
+            )
+    env = _grid_from_binding(binding, domain)
+    view = binding.get("view")
+    if view is None:
+        return env
+    from rltops.envs.local_view import LocalView, check_view
+
+    try:
+        side = check_view(view)
+    except UsageError as exc:
+        raise binding_error(binding, f"gridworld {exc}") from None
+    return LocalView(env, view=side, facts=domain.facts)
+
+
+def _grid_from_binding(binding: Environment, domain: Domain) -> Gridworld:
+    """The gridworld of the line's layout, checked against the domain's ``room`` predicate."""
     spec = binding.get("layout", "five_rooms")
     if not isinstance(spec, str) or not spec:
         raise binding_error(

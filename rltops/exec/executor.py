@@ -29,6 +29,7 @@ from rltops.envs import (
     samples_starts,
     settable,
 )
+from rltops.envs.arrays import is_array_env
 from rltops.envs.base import describes_features
 from rltops.envs.features import Feature, projection
 from rltops.errors import AbstractionWarning, UsageError, error_at
@@ -207,6 +208,18 @@ def _learner_settings(cfg: ExecutorConfig) -> tuple[LearnerSpec, dict[str, Any]]
     return found[0], dict(found[1])
 
 
+def refuse_array_world(env: Any) -> None:
+    """A world observed as arrays (a local view, an image) has no state index for a table's
+    rows: refused with the learner that can (a network)."""
+    if is_array_env(env):
+        shape = "×".join(map(str, env.observation_shape))
+        raise UsageError(
+            f"{type(env).__name__} gives {shape} {env.observation_dtype} observations and no "
+            "state index, so neither a table nor a tile coding can learn it: learn it with a "
+            "network, --learner dqn (pip install 'rltops[deep]'; docs/deep.md)"
+        )
+
+
 def _refuse_linear_only(cfg: ExecutorConfig) -> None:
     """The settings only the linear executor runs, refused on a table."""
     if dict(cfg.learner_params).get("replacing", True) is False:
@@ -247,6 +260,7 @@ class PlanExecutor(Executor):
         tree: TRTree | None = None,
     ) -> None:
         cfg = config or ExecutorConfig()
+        refuse_array_world(env)
         _refuse_linear_only(cfg)
         super().__init__(domain, goal, env, cfg, rng, tree)
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
@@ -314,8 +328,9 @@ class PlanExecutor(Executor):
 
     @classmethod
     def runs(cls, env: Any) -> bool:
-        """Every world but a continuous one (tabular, or stepped with state indices)."""
-        return not is_continuous(env)
+        """Every world but a continuous one or one observed as arrays (tabular, or stepped
+        with state indices)."""
+        return not is_continuous(env) and not is_array_env(env)
 
     @property
     def capabilities(self) -> Capabilities:

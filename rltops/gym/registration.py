@@ -10,6 +10,13 @@
     :class:`~rltops.gym.TopEnv`; ``layout=`` another layout.  Episodes are
     truncated after 1,000 steps (``max_episode_steps`` to change it).
 
+``rltops/FiveRoomsView-v0``
+    the same world observed through the 7 × 7 window around the agent
+    (``domains/five_rooms_view.tops``: observations ``Box(0, 1, (7, 7, 6), uint8)``,
+    a :class:`~rltops.envs.LocalView`), the room atoms read from the agent's true
+    cell: ``view=`` another odd window, ``goal=``/``top=``/``layout=`` as above, the
+    same 1,000-step limit.  The flat agents of ``benchmarks/deep.py`` learn here.
+
 ``rltops/Hexapod-v0``
     the PyBullet hexapod walking to a beacon (``domains/hexapod.tops``, the
     ``hexapod`` extra): the goal ``at_beacon`` by default, ``goal=``/``top=`` as
@@ -23,7 +30,7 @@ from typing import Any
 
 import gymnasium
 
-from rltops.envs import Gridworld
+from rltops.envs import Gridworld, LocalView
 from rltops.errors import UsageError
 from rltops.gym.top_env import GoalEnv, TopEnv
 from rltops.model import Domain
@@ -34,6 +41,7 @@ __all__ = [
     "FIVE_ROOMS_TOPS",
     "five_rooms_domain",
     "make_five_rooms",
+    "make_five_rooms_view",
     "make_hexapod",
     "register_envs",
 ]
@@ -56,7 +64,7 @@ environment gridworld(layout = "five_rooms")
 """
 """``domains/five_rooms.tops`` (Table 1 of the paper), kept in the package."""
 
-ENV_IDS: tuple[str, ...] = ("rltops/FiveRooms-v0", "rltops/Hexapod-v0")
+ENV_IDS: tuple[str, ...] = ("rltops/FiveRooms-v0", "rltops/FiveRoomsView-v0", "rltops/Hexapod-v0")
 """The ids :func:`register_envs` registers (the hexapod's needs pybullet when it is made:
 ``gymnasium.make`` then says so, with the install command)."""
 
@@ -77,6 +85,23 @@ def make_five_rooms(
     """The entry point of ``rltops/FiveRooms-v0``: a goal (default ``room4``) or one TOP."""
     domain = five_rooms_domain()
     env = Gridworld(layout)
+    if top is not None:
+        if goal is not None:
+            raise UsageError("give a goal or a top, not both")
+        return TopEnv(domain, top, env, render_mode=render_mode)
+    return GoalEnv(domain, goal or "room4", env, render_mode=render_mode)
+
+
+def make_five_rooms_view(
+    goal: str | None = None,
+    top: str | None = None,
+    layout: str = "five_rooms",
+    view: int = 7,
+    render_mode: str | None = None,
+) -> GoalEnv | TopEnv:
+    """The entry point of ``rltops/FiveRoomsView-v0``: the local view's goal or one TOP."""
+    domain = five_rooms_domain()
+    env: Any = LocalView(layout, view=view)
     if top is not None:
         if goal is not None:
             raise UsageError("give a goal or a top, not both")
@@ -113,6 +138,12 @@ def register_envs() -> None:
         gymnasium.register(
             id="rltops/FiveRooms-v0",
             entry_point="rltops.gym.registration:make_five_rooms",
+            max_episode_steps=1000,
+        )
+    if "rltops/FiveRoomsView-v0" not in registry:
+        gymnasium.register(
+            id="rltops/FiveRoomsView-v0",
+            entry_point="rltops.gym.registration:make_five_rooms_view",
             max_episode_steps=1000,
         )
     if "rltops/Hexapod-v0" not in registry:

@@ -11,7 +11,11 @@ whole goal the same way (the monolithic task): starts outside the goal,
 Observations are the low-level state index (``Discrete(n_states)``), actions
 the environment's primitive actions (``Discrete(len(actions))``), so a policy
 learnt here is a :class:`rltops.learning.policy.Policy` and plugs back into a
-plan with ``PlanExecutor.use_policy``.  A time limit is Gymnasium's business:
+plan with ``PlanExecutor.use_policy``.  On a world observed as arrays
+(:class:`~rltops.envs.arrays.ArrayEnv`, e.g. the gridworld's local view) the
+observations are those arrays (a ``Box`` of their shape and dtype), the labels
+still the world's own, so a flat deep agent (Stable-Baselines3's DQN, PPO) learns
+the same task from the same view as rltops's neural modules.  A time limit is Gymnasium's business:
 ``gymnasium.wrappers.TimeLimit``, or ``max_episode_steps`` of a registration.
 """
 
@@ -24,7 +28,7 @@ from typing import Any, cast
 import gymnasium
 from gymnasium import spaces
 
-from rltops.envs import Env, Episodic, TabularEnv, is_continuous, make_environment
+from rltops.envs import Env, Episodic, TabularEnv, is_array_env, is_continuous, make_environment
 from rltops.errors import UsageError
 from rltops.learning.schema import StateTables, condition_holds
 from rltops.model import Domain, Literal, Top, format_condition
@@ -42,7 +46,7 @@ def _domain(domain: Domain | str) -> Domain:
     return load(domain)
 
 
-class _SchemaEnv(gymnasium.Env[int, int]):
+class _SchemaEnv(gymnasium.Env[Any, int]):
     """The shared machinery: a condition to start in, a post-condition to reach."""
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's own annotation
@@ -69,6 +73,7 @@ class _SchemaEnv(gymnasium.Env[int, int]):
                 "continuous world (learn it with rltops learn, tile-coded)"
             )
         self.rltops_env: Env[Any] = made
+        self._arrays = is_array_env(made)
         self.name = name
         self.pre = tuple(pre)
         self.post = tuple(post)
@@ -89,18 +94,25 @@ class _SchemaEnv(gymnasium.Env[int, int]):
             self._terminal = getattr(self.rltops_env, "terminal", None) or [False] * (
                 self.rltops_env.n_states
             )
+        n = 0 if self._arrays else self.rltops_env.n_states
         # per state index, once known: (atoms, reward, terminated by the schema)
-        self._outcome: list[tuple[frozenset[Any], float, bool] | None] = [None] * (
-            self.rltops_env.n_states
-        )
-        n = self.rltops_env.n_states
+        self._outcome: list[tuple[frozenset[Any], float, bool] | None] = [None] * n
         self._n_actions = len(self.rltops_env.actions)
-        # Discrete samples are numpy ints; the environment itself returns plain ints
-        self.observation_space = cast(spaces.Space[int], spaces.Discrete(n))
+        self.observation_space = self._observation_space(n)
         self.action_space = cast(spaces.Space[int], spaces.Discrete(len(self.rltops_env.actions)))
         self._starts: tuple[int, ...] | None = None
         self._s = -1
         self._ended = True
+
+    def _observation_space(self, n: int) -> spaces.Space[Any]:
+        """``Discrete(n_states)``, or a world's arrays as a ``Box`` of their shape and dtype."""
+        env: Any = self.rltops_env
+        if self._arrays:
+            return spaces.Box(
+                0, env.observation_high, env.observation_shape, dtype=env.observation_dtype
+            )
+        # Discrete samples are numpy ints; the environment itself returns plain ints
+        return cast(spaces.Space[Any], spaces.Discrete(n))
 
     # -- the schema ---------------------------------------------------------------------------
 
@@ -116,7 +128,12 @@ class _SchemaEnv(gymnasium.Env[int, int]):
     def _arrive(
         self, s: int, atoms: frozenset[Any] | None = None
     ) -> tuple[frozenset[Any], float, bool]:
-        """The schema's verdict on arriving in state ``s`` (a function of the state: cached)."""
+        """The schema's verdict on arriving in state ``s`` (a function of the state: cached;
+        ``s = -1``: a world without state indices, judged by ``atoms`` afresh)."""
+        if s < 0:
+            assert atoms is not None
+            r = self._schema.reward(atoms, 0)
+            return atoms, float(r), r != 0
         got = self._outcome[s]
         if got is None:
             if atoms is None:
@@ -167,8 +184,9 @@ class _SchemaEnv(gymnasium.Env[int, int]):
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[int, dict[str, Any]]:
-        """Start in a state of :meth:`start_states` (``options={"state": s}`` picks one)."""
+    ) -> tuple[Any, dict[str, Any]]:
+        """Start in a state of :meth:`start_states` (``options={"state": s}`` picks one; on
+        a world observed as arrays, a cell it can be put on, where the pre-image holds)."""
         super().reset(seed=seed)
         rng = self.np_random
         env = self.rltops_env
@@ -184,19 +202,38 @@ class _SchemaEnv(gymnasium.Env[int, int]):
             self._s = s
             return s, {"atoms": self._state_atoms(s)}
         if options and "state" in options:
-            raise UsageError(f"{self.name}: a chosen start state needs a tabular environment")
+            return self._chosen_start(int(options["state"]))
         for _ in range(_MAX_RESETS):
             obs = env.reset(rng, avoid=self.post)
             atoms = env.atoms(obs)
             if self.pre_holds(atoms):
-                self._s = env.state_index(obs)
-                return self._s, {"atoms": atoms}
+                return self._arrived(obs), {"atoms": atoms}
         raise UsageError(
             f"{self.name}: the pre-image {format_condition(self.pre)} held at none of "
             f"{_MAX_RESETS:,} starts of the environment"
         )
 
-    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+    def _arrived(self, obs: Any) -> Any:
+        """What the agent observes: the state index (kept as ``_s``), or a copy of the
+        world's array (Gymnasium's users keep what they are given)."""
+        if self._arrays:
+            self._s = -1
+            return obs.copy()
+        self._s = self.rltops_env.state_index(obs)
+        return self._s
+
+    def _chosen_start(self, state: int) -> tuple[Any, dict[str, Any]]:
+        """``reset(options={"state": s})`` on a world observed as arrays that can be put there."""
+        env: Any = self.rltops_env
+        if not (self._arrays and callable(getattr(env, "set_state", None))):
+            raise UsageError(f"{self.name}: a chosen start state needs a tabular environment")
+        obs = env.set_state(state)
+        atoms = env.atoms(obs)
+        if not self.pre_holds(atoms) or self.post_holds(atoms):
+            raise UsageError(f"{self.name}: state {state} is not a start state")
+        return self._arrived(obs), {"atoms": atoms}
+
+    def step(self, action: int) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         if self._ended:
             raise UsageError(f"{self.name}: the episode is over (or never began); reset first")
         a = int(action)
@@ -212,7 +249,7 @@ class _SchemaEnv(gymnasium.Env[int, int]):
             inner_terminal = self._terminal[s2]
         else:
             obs = env.step(a)
-            s2 = env.state_index(obs)
+            s2 = -1 if self._arrays else env.state_index(obs)
             atoms, r, schema_end = self._arrive(s2, env.atoms(obs))
             if isinstance(env, Episodic) and env.episode_over:
                 inner_terminal = bool(env.terminated)
@@ -221,7 +258,8 @@ class _SchemaEnv(gymnasium.Env[int, int]):
         truncated = inner_truncated and not terminated
         self._s = s2
         self._ended = terminated or truncated
-        return s2, r, terminated, truncated, {"atoms": atoms}
+        seen = obs.copy() if self._arrays else s2
+        return seen, r, terminated, truncated, {"atoms": atoms}
 
     def render(self) -> None:
         return None
