@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 __all__ = [
+    "COMMAND_LINE_EXIT",
+    "CommandLineError",
     "Diagnostic",
     "RltopsError",
     "SourceError",
@@ -76,9 +78,24 @@ MAX_SHOWN = 160
 class RltopsError(Exception):
     """Root of every error rltops raises on purpose; the CLI turns it into exit code 1."""
 
+    exit_code = 1
+    """The CLI's exit code for it: 1, except a malformed command line (:class:`CommandLineError`)."""
+
 
 class UsageError(RltopsError):
     """A request that cannot be honoured: unknown goal, bad option value, missing file."""
+
+
+COMMAND_LINE_EXIT = 2
+"""The exit code of a malformed command line, argparse's and Unix tools' convention for usage
+errors (every other refusal or failure exits 1)."""
+
+
+class CommandLineError(UsageError):
+    """A command line that is wrong in itself: an option's value outside its range, two options
+    that exclude each other (exit code 2, like argparse's own usage errors)."""
+
+    exit_code = COMMAND_LINE_EXIT
 
 
 class AbstractionWarning(UserWarning):

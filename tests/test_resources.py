@@ -15,9 +15,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_every_top_level_file_is_shipped() -> None:
     assert resources.shipped_domains() == sorted(p.stem for p in (ROOT / "domains").glob("*.tops"))
-    assert resources.shipped_experiments() == sorted(
-        p.stem for p in (ROOT / "experiments").glob("*.toml")
-    )
+    definitions = sorted(p.stem for p in (ROOT / "experiments").glob("*.toml"))
+    sweeps = [
+        n for n in definitions if "[grid]" in (ROOT / "experiments" / f"{n}.toml").read_text()
+    ]
+    assert sweeps and len(sweeps) < len(definitions)
+    assert resources.shipped_sweeps() == sweeps
+    assert resources.shipped_experiments() == [n for n in definitions if n not in sweeps]
     five = resources.shipped_domain("five_rooms")
     assert five.read_bytes() == (ROOT / "domains" / "five_rooms.tops").read_bytes()
     assert resources.shipped_domain("five_rooms.tops") == five

@@ -2,7 +2,9 @@
 
 Each sub-command module exposes ``register(subparsers)`` which adds its parser
 and sets ``func`` to a ``run(args) -> int`` function.  :func:`main` turns every
-:class:`~rltops.errors.RltopsError` into its message and exit code 1.
+:class:`~rltops.errors.RltopsError` into its message and exit code 1, except a
+malformed command line, exit code 2 (argparse's convention:
+:data:`rltops.errors.COMMAND_LINE_EXIT`); ``docs/reliability.md`` lists the codes.
 """
 
 from __future__ import annotations
@@ -16,6 +18,10 @@ from types import FrameType
 from typing import NoReturn
 
 from rltops import __version__
+
+COMMAND_LINE_EXIT = 2
+"""Exit code of a malformed command line (:data:`rltops.errors.COMMAND_LINE_EXIT`, stated here
+too so that ``rltops --version`` imports nothing but this module; a test checks they agree)."""
 
 _COMMANDS = (
     "check_cmd",
@@ -35,11 +41,22 @@ _VERSION = f"rltops {__version__}"
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a bad argument is one line on stderr and exit code 1, as every error."""
+    """argparse, but a bad argument is one line on stderr naming the sub-command's ``--help``."""
 
     def error(self, message: str) -> NoReturn:
-        """``rltops learn: --seed: expected a non-negative integer, got '-1' (see --help)``."""
-        self.exit(1, f"{self.prog}: {message} (see {self.prog} --help)\n")
+        """``rltops learn: --seed: expected a non-negative integer, got '-1' (see rltops learn
+        --help)``, exit code 2 (a usage error, as argparse and Unix tools have it)."""
+        self.exit(COMMAND_LINE_EXIT, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _chosen(parser: argparse.ArgumentParser, args: argparse.Namespace) -> argparse.ArgumentParser:
+    """The innermost sub-command's parser that ``args`` chose (``rltops hexapod measure``'s)."""
+    while True:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        name = getattr(args, subs[0].dest, None) if subs else None
+        if name is None or name not in subs[0].choices:
+            return parser
+        parser = subs[0].choices[name]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -72,7 +89,8 @@ def _interrupt(signum: int, frame: FrameType | None) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one sub-command: errors are one line (or diagnostics) and exit code 1; Ctrl-C or
+    """Run one sub-command: errors are one line (or diagnostics) and exit code 1 (a malformed
+    command line: 2); Ctrl-C or
     SIGTERM (what kill, systemd and container stops send) exit code 130.
 
     ``rltops --version`` alone answers before the parser is built (it imports no sub-command)."""
@@ -80,7 +98,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(_VERSION)  # what argparse's version action prints, without its parser
         return 0
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # argparse's parent would name `rltops --help`: the sub-command's help is the one
+        _chosen(parser, args).error(f"unrecognized arguments: {' '.join(unknown)}")
     main_thread = threading.current_thread() is threading.main_thread()
     old = signal.signal(signal.SIGTERM, _interrupt) if main_thread else None  # like Ctrl-C
     try:
@@ -101,7 +121,7 @@ def _run(args: argparse.Namespace) -> int:
         code: int = args.func(args)
     except RltopsError as exc:
         print(str(exc), file=sys.stderr)
-        return 1
+        return exc.exit_code
     except KeyboardInterrupt:
         print("rltops: interrupted", file=sys.stderr)
         return 130

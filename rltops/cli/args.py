@@ -8,7 +8,7 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from rltops.errors import UsageError
+from rltops.errors import CommandLineError, UsageError
 from rltops.model import Domain
 
 if TYPE_CHECKING:
@@ -172,10 +172,10 @@ def backend_options(args: argparse.Namespace) -> tuple[str, str | None]:
     backend: str = args.backend or DEFAULT_BACKEND.value
     address: str | None = args.address
     if address is not None and backend != "ray":
-        raise UsageError("--address is for --backend ray")
+        raise CommandLineError("--address is for --backend ray")
     most = MAX_WORKERS_PER_CORE * default_jobs()
     if backend == "local" and args.jobs is not None and args.jobs > most:
-        raise UsageError(
+        raise CommandLineError(
             f"--jobs {args.jobs:,}: more than {MAX_WORKERS_PER_CORE} worker processes per core "
             f"({most:,} here), each a copy of this one; the results do not depend on --jobs"
         )
@@ -196,7 +196,7 @@ def add_folder_options(p: argparse._ActionsContainer, what: str) -> None:
 def study_folder(args: argparse.Namespace, name: str) -> str:
     """The results folder: ``--resume``, ``--out`` or ``out/NAME`` (not two different ones)."""
     if args.resume and args.out and args.resume != args.out:
-        raise UsageError("give either --out or --resume (the folder to finish), not both")
+        raise CommandLineError("give either --out or --resume (the folder to finish), not both")
     folder: str = args.resume or args.out or f"out/{name}"
     return folder
 
@@ -258,10 +258,16 @@ def add_setting_flags(p: argparse.ArgumentParser, title: str, table: str) -> Non
 
 def given_settings(args: argparse.Namespace, table: Any) -> dict[str, Any]:
     """The settings of ``table`` given on the command line, each checked by the table's one
-    validator (the error names the flag: ``--beta must be a number in (0, 1], got 1.5``)."""
+    validator (the error names the flag: ``--beta must be a number in (0, 1], got 1.5``); a
+    value out of range is a command-line error (exit code 2)."""
     out: dict[str, Any] = {}
     for s in table:
         value = getattr(args, s.name, None)
         if value is not None:
-            out[s.name] = s.check(tuple(value) if s.kind == "params" else value, s.flag)
+            try:
+                out[s.name] = s.check(tuple(value) if s.kind == "params" else value, s.flag)
+            except CommandLineError:
+                raise
+            except UsageError as exc:
+                raise CommandLineError(str(exc)) from None
     return out

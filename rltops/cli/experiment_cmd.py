@@ -15,7 +15,8 @@ from rltops.cli.args import (
     study_folder,
     study_size,
 )
-from rltops.errors import UsageError
+from rltops.errors import CommandLineError
+from rltops.resources import shipped_experiments
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -31,7 +32,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "definition",
         metavar="NAME|FILE.toml",
-        help="a shipped definition (paper, hexapod, hexapod_two_beacons) or an experiment file",
+        help="an experiment file, experiments/NAME.toml in this folder, or a shipped "
+        f"definition: {', '.join(shipped_experiments())} (sweeps: rltops sweep)",
     )
     add_setting_flags(p, "overrides of the definition's settings", "SETTINGS")
     add_backend_options(p)
@@ -50,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     backend, address = backend_options(args)
     only = [n.strip() for n in args.only.split(",") if n.strip()] if args.only is not None else None
     if only is not None and not only:
-        raise UsageError(f"--only {args.only!r} names no configuration")
+        raise CommandLineError(f"--only {args.only!r} names no configuration")
     spec = load_experiment(args.definition)
     spec = with_overrides(spec, only=only, **given_settings(args, SETTINGS))
     runs, longest = study_size([spec])

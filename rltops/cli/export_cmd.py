@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from rltops.errors import UsageError
+from rltops.errors import CommandLineError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from rltops.planning import state_from_literals
 
     if args.init is not None and args.start is not None:
-        raise UsageError("give the initial state once: --init or --from")
+        raise CommandLineError("give the initial state once: --init or --from")
     from rltops.fileio import writable_folder
 
     out = writable_folder(args.pddl, "--pddl")  # before any work

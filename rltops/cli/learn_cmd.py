@@ -18,14 +18,19 @@ from rltops.cli.args import (
     natural,
     positive,
 )
-from rltops.errors import UsageError
+from rltops.errors import CommandLineError, UsageError
 
 
 def _config(args: argparse.Namespace) -> Any:
     from rltops.exec import ExecutorConfig
     from rltops.exec.settings import LEARNING
 
-    return ExecutorConfig(**given_settings(args, LEARNING))
+    try:
+        return ExecutorConfig(**given_settings(args, LEARNING))
+    except CommandLineError:
+        raise
+    except UsageError as exc:  # settings that do not go together (a learner's parameters)
+        raise CommandLineError(str(exc)) from None
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -281,12 +286,12 @@ def _start_state(env: Any, text: str) -> int:
         try:
             x, y = (int(v) for v in text.split(","))
         except ValueError:
-            raise UsageError(f"--start: expected x,y, not {text!r}") from None
+            raise CommandLineError(f"--start: expected x,y, not {text!r}") from None
         return int(state_at(x, y))
     try:
         s = int(text)
     except ValueError:
-        raise UsageError(f"--start: expected x,y or a state index, not {text!r}") from None
+        raise CommandLineError(f"--start: expected x,y or a state index, not {text!r}") from None
     if not 0 <= s < env.n_states:
         raise UsageError(f"--start: state {s} is outside 0..{env.n_states - 1}")
     return s

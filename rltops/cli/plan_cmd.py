@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rltops.cli.args import add_ground_limit, goal_name, natural, positive, seconds
-from rltops.errors import UsageError
+from rltops.errors import CommandLineError
 from rltops.model import Domain, format_condition
 from rltops.planning import (
     LimitReachedError,
@@ -190,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
     from rltops.render import FORMATS
 
     if args.render and Path(args.render).suffix.lower().lstrip(".") not in FORMATS:
-        raise UsageError(
+        raise CommandLineError(
             f"cannot render to {args.render}: use a .dot, .svg, .png or .pdf file name"
         )
     from rltops.fileio import writable_file
@@ -201,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
     if _is_task(args):
         return _run_task(args)
     if args.plan_out:
-        raise UsageError("--plan-out writes a task's plan: give a PDDL problem or --init")
+        raise CommandLineError("--plan-out writes a task's plan: give a PDDL problem or --init")
     domain = load(args.file, max_ground_tops=args.max_ground_tops, timeout=args.timeout)
     goal = goal_name(domain, args.goal)
     start = _state(domain, args.start) if args.start is not None else None
@@ -211,14 +211,14 @@ def run(args: argparse.Namespace) -> int:
         or args.mutexes
         or args.heuristic not in (None, "blind")
     ):
-        raise UsageError(
+        raise CommandLineError(
             f"--search {args.search or 'astar'}, --heuristic and --mutexes need a start state: "
             "give --from"
         )
     if args.search in ("heuristic", "gbfs") and mode != "lazy":
-        raise UsageError(f"--search {args.search} grows lazy trees only: add --mode lazy")
+        raise CommandLineError(f"--search {args.search} grows lazy trees only: add --mode lazy")
     if args.compare:
-        raise UsageError("--compare applies to tasks: give a PDDL problem or --init")
+        raise CommandLineError("--compare applies to tasks: give a PDDL problem or --init")
     tree = build_tree(
         domain,
         goal,
@@ -278,20 +278,25 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _is_pddl_task(args: argparse.Namespace) -> bool:
+    """Whether the task comes from PDDL files (else from a ``.tops`` file and ``--init``)."""
+    return args.problem is not None or str(args.file).lower().endswith(".pddl")
+
+
 def _load_task(args: argparse.Namespace) -> PddlTask:
     from rltops.lang import load
     from rltops.lang.pddl import load_pddl, task_from_domain
 
     if args.start is not None:
-        raise UsageError("a task starts from its initial state: --from does not apply")
-    if args.problem is not None or str(args.file).lower().endswith(".pddl"):
+        raise CommandLineError("a task starts from its initial state: --from does not apply")
+    if _is_pddl_task(args):
         if args.problem is None:
-            raise UsageError(
+            raise CommandLineError(
                 f"{args.file} is a PDDL domain: give its problem too "
                 "(rltops plan DOMAIN.pddl PROBLEM.pddl)"
             )
         if args.init is not None or args.goal is not None:
-            raise UsageError(
+            raise CommandLineError(
                 "--init and --goal apply to .tops files; a PDDL problem has one of each"
             )
         return load_pddl(
@@ -324,7 +329,7 @@ def _run_task(args: argparse.Namespace) -> int:
     mode: Mode = args.mode or "lazy"
     search = args.search or ("astar" if mode == "lazy" else "bfs")
     if search in ("heuristic", "gbfs") and mode != "lazy":
-        raise UsageError(f"--search {search} grows lazy trees only: drop --mode universal")
+        raise CommandLineError(f"--search {search} grows lazy trees only: drop --mode universal")
     heuristic = args.heuristic or DEFAULT_HEURISTIC[search]
     if mode == "universal" and search == "astar":
         heuristic = args.heuristic or "blind"
@@ -357,11 +362,12 @@ def _run_task(args: argparse.Namespace) -> int:
             f"{result.message} (status {result.status.value}); {hint}, or try --search gbfs"
         )
     plan = prescribed_plan(tree, task.initial, task.domain)
-    lines = plan_lines(plan)
+    lines = plan_lines(plan)  # --plan-out's lines: PDDL, for a plan validator
+    shown = lines if _is_pddl_task(args) else [top.name for top in plan]  # the file's own names
     stats = result.stats
     costs = has_costs(task.domain)
     total = sum(t.cost for t in plan)
-    out = [*lines]
+    out = [*shown]
     cost_text = f", cost {total}" if costs else ""
     out.append(
         f"; plan length {len(plan)}{cost_text}, status {result.status.value}: {result.message}"

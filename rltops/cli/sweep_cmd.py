@@ -15,6 +15,7 @@ from rltops.cli.args import (
     study_folder,
     study_size,
 )
+from rltops.resources import shipped_sweeps
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -28,7 +29,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "results.csv, summary.md and a plot of a metric against a setting."
         ),
     )
-    p.add_argument("definition", metavar="FILE.toml", help="a sweep file (docs/sweeps.md)")
+    p.add_argument(
+        "definition",
+        metavar="NAME|FILE.toml",
+        help=f"a sweep file (docs/sweeps.md) or a shipped sweep: {', '.join(shipped_sweeps())}",
+    )
     add_setting_flags(p, "overrides of every point's settings (a point's own win)", "SETTINGS")
     add_backend_options(p)
     add_folder_options(p, "sweep")

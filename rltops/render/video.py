@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from rltops.errors import RltopsError, UsageError
+from rltops.errors import CommandLineError, RltopsError, UsageError
 from rltops.fileio import atomic_write_bytes, file_mode, writable_file
 
 __all__ = ["Recorder", "side_by_side", "video_target", "write_video"]
@@ -34,7 +34,7 @@ def video_target(path: str | Path) -> Path:
     target = Path(path)
     suffix = target.suffix.lower()
     if suffix not in (".gif", ".mp4"):
-        raise UsageError(f"--video: write a .gif or an .mp4, not {target.name!r}")
+        raise CommandLineError(f"--video: write a .gif or an .mp4, not {target.name!r}")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise UsageError("--video: an .mp4 needs ffmpeg on the PATH; write a .gif instead")
     try:

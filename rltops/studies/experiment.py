@@ -73,7 +73,7 @@ from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue, learner_settings
 from rltops.model import Domain
 from rltops.render.plots import Painter, plot_graph, plot_steps
-from rltops.resources import shipped_experiment, shipped_experiments
+from rltops.resources import shipped_experiment, shipped_experiments, shipped_sweeps
 from rltops.studies import job as job_body
 from rltops.studies.job import Job, JobResult, PhaseSpec
 from rltops.studies.jobs import (
@@ -408,6 +408,10 @@ def parse_experiment(
 ) -> ExperimentSpec:
     """Read an experiment definition; every mistake is a one-line :class:`UsageError`."""
     data = _toml(path, text)
+    if "grid" in data and "experiment" in data:  # a sweep file given where an experiment goes
+        raise file_error(
+            path, f"a sweep file, not an experiment: run it with `rltops sweep {path}`"
+        )
     check_keys(path, "the experiment", data, _TOP_KEYS)
     for key in ("name", "domain", "configs"):
         if key not in data:
@@ -465,8 +469,8 @@ def find_definition(name: str) -> Path:
     local = Path.cwd() / "experiments" / f"{name}.toml"
     if local.is_file():
         return local
-    if name in shipped_experiments():
-        return shipped_experiment(name)
+    if name in shipped_experiments() or name in shipped_sweeps():
+        return shipped_experiment(name)  # a sweep's name: an error saying so
     raise UsageError(
         f"no experiment named {name!r}: no {local}, and the shipped ones are "
         f"{', '.join(shipped_experiments())}"

@@ -55,6 +55,7 @@ from rltops.exec.settings import SETTINGS as TABLE
 from rltops.exec.settings import setting as table_setting
 from rltops.fileio import atomic_write_text, writable_folder
 from rltops.learning.learners import ParamValue
+from rltops.resources import shipped_experiments, shipped_sweep, shipped_sweeps
 from rltops.studies.experiment import (
     ExperimentFolder,
     ExperimentResult,
@@ -316,10 +317,17 @@ def _points(data: Mapping[str, Any], path: str) -> tuple[tuple[tuple[str, Value]
 
 
 def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
-    """Read the sweep file at ``path``."""
+    """Read the sweep file at ``path``, or the shipped sweep of that name (``sweep_max_segment``)."""
     p = Path(path)
+    if not p.is_file() and p.suffix == "" and len(p.parts) == 1:
+        if p.name in shipped_sweeps():
+            p = shipped_sweep(p.name)
+        elif p.name in shipped_experiments():
+            raise UsageError(
+                f"{p.name} is an experiment, not a sweep: run it with `rltops experiment {p.name}`"
+            )
     if not p.is_file():
-        raise UsageError(f"no sweep file {p}")
+        raise UsageError(f"no sweep file {p} (shipped sweeps: {', '.join(shipped_sweeps())})")
     return parse_sweep(read_definition(p), str(p))
 
 

@@ -93,5 +93,5 @@ def test_run_errors_are_one_line(
 
 def test_on_policy_learners_refuse_concurrency(capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["learn", FIVE, "--goal", "room4", "--learner", "sarsa-lambda", "--concurrent"]
-    assert main([*argv, "--trials", "2"]) == 1
+    assert main([*argv, "--trials", "2"]) == 2  # two flags that do not go together: usage
     assert "is on-policy" in capsys.readouterr().err

@@ -102,7 +102,7 @@ def test_render_svg(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
 
 def test_render_bad_suffix(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     code, out, err = run(capsys, FIVE, "--goal", "room4", "--render", str(tmp_path / "t.gif"))
-    assert (code, out) == (1, "")
+    assert (code, out) == (2, "")  # a malformed command line: argparse's usage code
     assert "use a .dot, .svg, .png or .pdf" in err
 
 

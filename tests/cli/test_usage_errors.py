@@ -1,4 +1,5 @@
-"""Issue 18: the CLI refuses what cannot work before it starts, in one line with exit code 1."""
+"""Issue 18: the CLI refuses what cannot work before it starts, in one line: exit code 2 for a
+malformed command line (argparse's convention), 1 for everything else (issue 30)."""
 
 from __future__ import annotations
 
@@ -22,45 +23,94 @@ def one_line(capsys: pytest.CaptureFixture[str]) -> str:
     return err
 
 
+USAGE = 2
+"""A malformed command line (argparse's convention, docs/reliability.md): exit code 2."""
+REFUSED = 1
+"""A well-formed command the machine or the files refuse: exit code 1."""
+
+
 @pytest.mark.parametrize(
-    ("args", "message"),
+    ("args", "message", "expected"),
     [
-        ([*LEARN, "--seed", "-1"], "--seed must be a whole number ≥ 0, got -1"),
-        (["experiment", "paper", "--seed", "-1"], "--seed must be a whole number ≥ 0"),
-        (["sweep", "x.toml", "--seed", "-1"], "--seed must be a whole number ≥ 0"),
-        (["run", ROOMS, "--load", "x", "--seed", "-1"], "expected a non-negative integer"),
-        ([*LEARN, "--runs", "1000000000"], "--runs 1,000,000,000 × 2 trials would hold about"),
+        ([*LEARN, "--seed", "-1"], "--seed must be a whole number ≥ 0, got -1", USAGE),
+        (["experiment", "paper", "--seed", "-1"], "--seed must be a whole number ≥ 0", USAGE),
+        (["sweep", "x.toml", "--seed", "-1"], "--seed must be a whole number ≥ 0", USAGE),
+        (["run", ROOMS, "--load", "x", "--seed", "-1"], "expected a non-negative integer", USAGE),
+        (
+            [*LEARN, "--runs", "1000000000"],
+            "--runs 1,000,000,000 × 2 trials would hold about",
+            REFUSED,
+        ),
         (
             ["experiment", "paper", "--runs", "1000000000"],
             "1,000,000,000 runs of 4 configuration(s) of up to 800 trials would hold about",
+            REFUSED,
         ),
-        ([*LEARN, "--param", "lamda=0.5"], "learner c-trace has no parameter lamda"),
-        ([*LEARN, "--no-such-option"], "unrecognized arguments: --no-such-option"),
-        ([*LEARN, "--param", "max_segment=1e400"], "max_segment: expected a finite number"),
-        ([*LEARN, "--param", "lam=nan"], "lam: expected a finite number, not 'nan'"),
+        ([*LEARN, "--param", "lamda=0.5"], "learner c-trace has no parameter lamda", USAGE),
+        ([*LEARN, "--no-such-option"], "unrecognized arguments: --no-such-option", USAGE),
+        ([*LEARN, "--param", "max_segment=1e400"], "max_segment: expected a finite number", USAGE),
+        ([*LEARN, "--param", "lam=nan"], "lam: expected a finite number, not 'nan'", USAGE),
         (
             [*LEARN, "--step-cap", "99999999999999999999"],
             "--step-cap must be a whole number in [1, 2,147,483,647], got 99999999999999999999",
+            USAGE,
         ),
         (
             ["experiment", "paper", "--step-cap", "3000000000"],
             "in [1, 2,147,483,647], got 3000000000",
+            USAGE,
         ),
-        (["run", ROOMS, "--load", "x", "--run", "-1"], "--run: expected a non-negative integer"),
-        (["experiment", "paper", "--only", ","], "--only ',' names no configuration"),
-        (["hexapod", "measure", "--cycles", "0"], "--cycles: expected a positive integer"),
-        ([*LEARN, "--jobs", "100000"], "--jobs 100,000: more than 16 worker processes per core"),
+        (
+            ["run", ROOMS, "--load", "x", "--run", "-1"],
+            "--run: expected a non-negative integer",
+            USAGE,
+        ),
+        (["experiment", "paper", "--only", ","], "--only ',' names no configuration", USAGE),
+        (["hexapod", "measure", "--cycles", "0"], "--cycles: expected a positive integer", USAGE),
+        (
+            [*LEARN, "--jobs", "100000"],
+            "--jobs 100,000: more than 16 worker processes per core",
+            USAGE,
+        ),
+        (["experiment", "paper", "--out", "a", "--resume", "b"], "not both", USAGE),
+        ([*LEARN, "--address", "auto"], "--address is for --backend ray", USAGE),
+        ([*LEARN, "--goal", "nowhere"], "nowhere", REFUSED),  # the file decides: not usage
+        (["experiment", "no_such_definition"], "no experiment named", REFUSED),
     ],
 )
 def test_refused_before_starting(
-    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+    args: list[str], message: str, expected: int, capsys: pytest.CaptureFixture[str]
 ) -> None:
     try:
         code = main(args)
     except SystemExit as exc:
         code = int(exc.code or 0)
-    assert code == 1
+    assert code == expected
     assert message in one_line(capsys)
+
+
+def test_unknown_options_point_to_the_sub_commands_help(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    for args, prog in [
+        ([*LEARN, "--bogus"], "rltops learn"),
+        (["experiment", "paper", "--lerner", "q"], "rltops experiment"),
+        (["hexapod", "measure", "--bogus"], "rltops hexapod measure"),
+        (["plan", ROOMS, "-z"], "rltops plan"),
+    ]:
+        with pytest.raises(SystemExit) as done:
+            main(args)
+        assert done.value.code == USAGE
+        err = one_line(capsys)
+        assert err.startswith(f"{prog}: unrecognized arguments: ")
+        assert err.endswith(f"(see {prog} --help)")
+
+
+def test_the_two_exit_codes_agree() -> None:
+    from rltops import cli, errors
+
+    assert cli.COMMAND_LINE_EXIT == errors.COMMAND_LINE_EXIT == errors.CommandLineError.exit_code
+    assert errors.UsageError.exit_code == errors.RltopsError.exit_code == 1
 
 
 def test_unwritable_outputs_are_refused_before_learning(

@@ -74,10 +74,10 @@ def test_gridworld_without_dot_draws_the_tree_as_text(
 
 
 @pytest.mark.parametrize(
-    ("name", "message"),
+    ("name", "message", "code"),
     [
-        ("film.avi", "--video: write a .gif or an .mp4, not 'film.avi'"),
-        ("film.mp4", "--video: an .mp4 needs ffmpeg on the PATH; write a .gif instead"),
+        ("film.avi", "--video: write a .gif or an .mp4, not 'film.avi'", 2),  # usage
+        ("film.mp4", "--video: an .mp4 needs ffmpeg on the PATH; write a .gif instead", 1),
     ],
 )
 def test_video_errors_are_one_line(
@@ -85,11 +85,12 @@ def test_video_errors_are_one_line(
     tmp_path: Path,
     name: str,
     message: str,
+    code: int,
     monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     monkeypatch.setenv("PATH", str(tmp_path))  # no ffmpeg here
-    assert main(_run(library, "--video", str(tmp_path / name))) == 1
+    assert main(_run(library, "--video", str(tmp_path / name))) == code
     captured = capsys.readouterr()
     assert captured.err == message + "\n"
     assert "steps" not in captured.out and not (tmp_path / name).exists()  # refused before running

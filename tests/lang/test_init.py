@@ -65,7 +65,10 @@ def test_plan_from_an_init(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     path.write_text(SOURCE)
     assert main(["plan", str(path), "--init", "start"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("(go n__0 n__1)\n(go n__1 n__2)\n(switch)\n; plan length 3")
+    assert out.startswith("go(0,1)\ngo(1,2)\nswitch\n; plan length 3")  # the file's names
+    plan = tmp_path / "plan.txt"
+    assert main(["plan", str(path), "--init", "start", "--plan-out", str(plan)]) == 0
+    assert plan.read_text().startswith("(go n__0 n__1)\n(go n__1 n__2)\n(switch)\n")  # PDDL
     assert main(["plan", str(path), "--init"]) == 1
     assert "several initial states; choose one with --init: start, nowhere" in (
         capsys.readouterr().err

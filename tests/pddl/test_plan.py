@@ -136,12 +136,18 @@ def test_convert_output_plans_the_same(capsys: pytest.CaptureFixture[str], tmp_p
         assert main(["check", str(tops)]) == 0
         for extra in ([], ["--search", "heuristic"]):
             capsys.readouterr()
-            assert main(["plan", str(d), str(p), *extra]) == 0
+            plans = [tmp_path / "via_pddl.txt", tmp_path / "via_tops.txt"]
+            assert main(["plan", str(d), str(p), *extra, "--plan-out", str(plans[0])]) == 0
             via_pddl = capsys.readouterr().out.split("\n")
-            assert main(["plan", str(tops), "--init", *extra]) == 0
+            assert main(["plan", str(tops), "--init", *extra, "--plan-out", str(plans[1])]) == 0
             via_tops = capsys.readouterr().out.split("\n")
-            # the same plan and the same search; only the timings may differ
-            assert via_tops[:-2] == via_pddl[:-2]
+            # the same plan (printed in each file's own names) and the same search; only the
+            # timings may differ
+            assert plans[0].read_text() == plans[1].read_text()
+            assert len(via_tops) == len(via_pddl)
+            assert [x for x in via_tops[:-2] if x.startswith(";")] == [
+                x for x in via_pddl[:-2] if x.startswith(";")
+            ]
 
 
 def test_convert_to_stdout(capsys: pytest.CaptureFixture[str]) -> None:

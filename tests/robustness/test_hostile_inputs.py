@@ -1,6 +1,7 @@
 """The CLI on hostile inputs, as a subprocess under time and memory limits (issue 18).
 
-Every case must end with exit code 1 and one clear line on stderr (or a caret
+Every case must end with exit code 1 (2 for a malformed command line, :data:`USAGE`) and one
+clear line on stderr (or a caret
 diagnostic, for a source file), no traceback, nothing written outside the
 output folder, and no process left behind (:func:`robust_cli.run` checks that).
 """
@@ -212,6 +213,10 @@ CASES: list[tuple[str, Callable[[Path], str] | None, list[str], str]] = [
 ]
 
 
+USAGE = {"seed", "param"}
+"""The cases whose command line is malformed in itself: exit code 2, argparse's usage code."""
+
+
 @pytest.mark.slow  # a whole command in a child process per case: seconds each
 @pytest.mark.parametrize(
     ("setup", "args", "message"), [c[1:] for c in CASES], ids=[c[0] for c in CASES]
@@ -221,6 +226,7 @@ def test_hostile_input(
     setup: Callable[[Path], str] | None,
     args: list[str],
     message: str,
+    request: pytest.FixtureRequest,
 ) -> None:
     require_linux()
     here = tmp_path / "case"
@@ -230,7 +236,7 @@ def test_hostile_input(
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
     got = run([a.format(file=file, out=out) for a in args], cwd=here, timeout=60)
     err = got.err.rstrip("\n")
-    assert got.code == 1, (got.code, err)
+    assert got.code == (2 if request.node.callspec.id in USAGE else 1), (got.code, err)
     assert "Traceback" not in err
     assert message in err, err
     assert "\n" not in err or DIAGNOSTIC.match(err), err  # one line, or one caret diagnostic
