@@ -30,9 +30,9 @@ from rltops.envs.base import (
     settable,
 )
 from rltops.envs.binding import binding_error
-from rltops.envs.gridworld import ACTIONS, Gridworld
+from rltops.envs.gridworld import ACTIONS, Gridworld, LocalView
 from rltops.envs.layout import Layout, LayoutError, load_layout, packaged_layouts, parse_layout
-from rltops.envs.local_view import LocalView, greedy_reach_fraction, policy_episode
+from rltops.envs.reach import greedy_reach_fraction, policy_episode
 from rltops.envs.registry import (
     ENTRY_POINT_GROUP,
     EnvironmentFactory,

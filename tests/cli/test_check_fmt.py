@@ -28,6 +28,9 @@ SUMMARIES = {
     "five_rooms_shape.tops": (
         "domain five_rooms_shape: 1 type, 1 predicate, 8 ground TOPs, 2 goals"
     ),
+    "five_rooms_view.tops": (
+        "domain five_rooms_view: 1 type, 1 predicate, 8 ground TOPs, 2 goals"
+    ),
     "hexapod.tops": "domain hexapod: 1 type, 6 predicates, 4 ground TOPs, 1 goal",
     "hexapod_continuous.tops": (
         "domain hexapod_continuous: 1 type, 6 predicates, 4 ground TOPs, 1 goal"
