@@ -32,7 +32,7 @@ from rltops.envs.base import (
 from rltops.envs.binding import binding_error
 from rltops.envs.gridworld import ACTIONS, Gridworld, LocalView
 from rltops.envs.layout import Layout, LayoutError, load_layout, packaged_layouts, parse_layout
-from rltops.envs.reach import greedy_reach_fraction, policy_episode
+from rltops.envs.reach import greedy_reach_fraction, policy_episode, reach_fraction_of_actions
 from rltops.envs.registry import (
     ENTRY_POINT_GROUP,
     EnvironmentFactory,
@@ -80,6 +80,7 @@ __all__ = [
     "packaged_layouts",
     "parse_layout",
     "policy_episode",
+    "reach_fraction_of_actions",
     "register_environment",
     "samples_starts",
     "settable",

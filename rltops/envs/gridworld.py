@@ -453,6 +453,11 @@ class LocalView:
         return self.grid.state_atoms(self._cell)
 
     @property
+    def facts(self) -> frozenset[Atom]:
+        """The domain's static facts, read with the atoms wherever a condition is evaluated."""
+        return self._facts
+
+    @property
     def cell(self) -> int:
         """The agent's cell (the gridworld's state index): for evaluation and pictures."""
         return self._cell

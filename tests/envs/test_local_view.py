@@ -22,6 +22,7 @@ from rltops.envs import (
     labels_own_state,
     make_environment,
     policy_episode,
+    reach_fraction_of_actions,
 )
 from rltops.errors import SourceError, UsageError
 from rltops.exec import make_executor
@@ -126,7 +127,10 @@ def view_policy(world: LocalView) -> tuple[int, float]:
         )
         policy[key] = votes.most_common(1)[0][0] if votes else N
     run = policy_episode(world, lambda obs: policy[obs.tobytes()], ROOM4, cap=200)
-    return len(cells_of), greedy_reach_fraction(world, run, ROOM4)
+    fraction = greedy_reach_fraction(world, run, ROOM4)
+    per_cell = [policy[world.view_at(s).tobytes()] for s in range(grid.n_states)]
+    assert reach_fraction_of_actions(world, per_cell, ROOM4, cap=200) == fraction
+    return len(cells_of), fraction
 
 
 def test_greedy_reach_fraction_of_fixed_policies(world: LocalView) -> None:
@@ -143,6 +147,18 @@ def test_greedy_reach_fraction_of_fixed_policies(world: LocalView) -> None:
     )
     with pytest.raises(UsageError, match=r"no start cell"):
         greedy_reach_fraction(world, south, ROOM4, starts=[])
+
+
+def test_reach_of_one_action_per_cell(world: LocalView) -> None:
+    n = world.grid.n_states
+    assert reach_fraction_of_actions(world, [S] * n, ROOM4, cap=100) == 13 / 384
+    assert reach_fraction_of_actions(world, [N] * n, ROOM4, cap=100) == 0.0
+    # the cap counts: from (22, 1) room 4 is 13 moves south
+    top = [world.grid.state_at(22, 1)]
+    assert reach_fraction_of_actions(world, [S] * n, ROOM4, cap=13, starts=top) == 1.0
+    assert reach_fraction_of_actions(world, [S] * n, ROOM4, cap=12, starts=top) == 0.0
+    with pytest.raises(UsageError, match=r"3 actions for the 468 cells"):
+        reach_fraction_of_actions(world, [S] * 3, ROOM4, cap=10)
 
 
 def test_same_seed_same_views_and_labels() -> None:
