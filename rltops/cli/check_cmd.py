@@ -79,12 +79,13 @@ def _environment(domain: Domain) -> str:
         from rltops.envs import is_continuous
 
         if is_continuous(env):
-            from rltops.exec.continuous import tile_coding_for, tiling_defaults
+            from rltops.exec.continuous import check_table_size, tile_coding_for, tiling_defaults
 
             defaults = tiling_defaults(domain.environment, env.real_features)
             codings = [
                 tile_coding_for(t, env.real_features, defaults, domain)[0] for t in domain.tops
             ]
+            check_table_size(codings, len(env.actions), domain.environment)  # as learn will
             shown = ", ".join(map(str, env.real_features))
             tilings = sorted({c.tilings for c in codings})
             return (

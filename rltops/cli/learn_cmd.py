@@ -127,6 +127,8 @@ def run_learn(args: argparse.Namespace) -> int:
     study = {s.name: s.default for s in STUDY} | given_settings(args, STUDY)
     check_size(study["runs"], study["trials"])
     domain = load(args.file)
+    for warning in domain.warnings:  # path:line:col: warning: …, as `check` shows them
+        print(warning.render(), file=sys.stderr)
     goal = goal_name(domain, args.goal)
     config = _config(args)
     _check_outputs(args)
@@ -173,6 +175,7 @@ def run_learn(args: argparse.Namespace) -> int:
         )
         if summary["capped_trials"]:
             print(f"  {summary['capped_trials']} trial(s) hit the step cap of {config.step_cap}")
+        _warn_all_capped(result, config.step_cap, args.file)
         if "greedy_states" in summary:
             print(
                 f"  greedy: reached the goal from {summary['greedy_reached_mean']:.1f} of "
@@ -276,6 +279,21 @@ def run_run(args: argparse.Namespace) -> int:
     if filmed is not None:
         filmed.write()
     return 0 if path.reached else 1
+
+
+def _warn_all_capped(result: Any, cap: int, path: str) -> None:
+    """A warning when every trial of a run ran to the step cap: the learning saw no goal."""
+    runs = [r.run for r in result.runs if r.trials and all(t.capped for t in r.trials)]
+    if not runs:
+        return
+    which = "every run" if len(runs) == len(result.runs) else f"run(s) {', '.join(map(str, runs))}"
+    print(
+        f"rltops: warning: every trial of {which} hit the step cap of {cap:,}: the goal is "
+        "likely unreachable from the start states (a goal room sealed off in the layout, or "
+        "a layout that does not match the domain), or the cap is too low for the world; "
+        f"`rltops check --env {path}` checks the layout against the goals",
+        file=sys.stderr,
+    )
 
 
 def _start_state(env: Any, text: str) -> int:

@@ -203,6 +203,8 @@ def run(args: argparse.Namespace) -> int:
     if args.plan_out:
         raise CommandLineError("--plan-out writes a task's plan: give a PDDL problem or --init")
     domain = load(args.file, max_ground_tops=args.max_ground_tops, timeout=args.timeout)
+    for warning in domain.warnings:  # path:line:col: warning: …, as `check` shows them
+        print(warning.render(), file=sys.stderr)
     goal = goal_name(domain, args.goal)
     start = _state(domain, args.start) if args.start is not None else None
     mode: Mode = args.mode or "universal"

@@ -336,11 +336,14 @@ def goal_reach(
 
     ``check --env`` reads it against the domain: a layout whose goal room is sealed off (no
     start reaches it) would cap every trial at the step cap."""
-    if not (is_tabular(env) and knows_distances(env)) or env.n_states > MAX_REACH_STATES:
+    if not knows_distances(env):
+        return None
+    distances_to = env.distances_to
+    if not is_tabular(env) or env.n_states > MAX_REACH_STATES:
         return None
     goal = [s for s in range(env.n_states) if condition_holds(condition, env.state_atoms(s), facts)]
     if not goal:
         return 0, 0, 0
     starts = env.start_states(avoid=condition)
-    distances = env.distances_to(goal)
+    distances = distances_to(goal)
     return len(goal), len(starts), sum(1 for s in starts if distances[s] < 0)

@@ -21,6 +21,7 @@ the library's checks (shape, checksum, signature, features) hold unchanged.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -217,15 +218,55 @@ def tile_coding_for(
         if "resolution" in own:  # "8, 8": one size per feature it sees, in order
             mine = [features[c] for c in cols]
             chosen.update(parse_resolution(own["resolution"], mine, None, what, span))
-    coding = TileCoding(
-        features=tuple(seen),
-        lows=tuple(features[c].low for c in cols),
-        highs=tuple(features[c].high for c in cols),
-        resolutions=tuple(chosen.get(features[c].name, features[c].resolution) for c in cols),
-        tilings=tilings,
-        memory=memory,
-    )
+    try:
+        coding = TileCoding(
+            features=tuple(seen),
+            lows=tuple(features[c].low for c in cols),
+            highs=tuple(features[c].high for c in cols),
+            resolutions=tuple(chosen.get(features[c].name, features[c].resolution) for c in cols),
+            tilings=tilings,
+            memory=memory,
+        )
+    except UsageError as exc:  # too large a table: said where its size was chosen
+        schema = _schema_of(domain, top)
+        chosen_at = schema.tiles_span if top.tiles and schema is not None else None
+        line = domain.environment if domain is not None else None
+        raise _binding_error(line, f"TOP {top.name}: {exc}", chosen_at) from None
     return coding, cols
+
+
+MAX_TABLE_WEIGHTS = 1 << 27
+"""Weights a continuous executor allocates at most over all its modules and actions
+(134,217,728: 2 GiB with the trace positions beside them); past it, refused before any array
+is made, at ``check --env`` and at the start of learning."""
+
+
+def check_table_size(
+    codings: Sequence[TileCoding], n_actions: int, binding: Environment | None = None
+) -> int:
+    """The weights the modules' codings need together (``memory × actions`` each), or an error
+    at the environment line when they pass :data:`MAX_TABLE_WEIGHTS`."""
+    total = sum(c.memory for c in codings) * n_actions
+    if total > MAX_TABLE_WEIGHTS:
+        raise _binding_error(
+            binding,
+            f"the tile codings of {len(codings)} modules × {n_actions} actions need "
+            f"{total:,} weights ({total * 16 / 2**30:,.1f} GiB with their trace positions), "
+            f"more than the {MAX_TABLE_WEIGHTS:,} a continuous executor allocates: "
+            "lower memory, the resolution or the tilings",
+        )
+    return total
+
+
+def not_finite(features: Sequence[RealFeature], values: np.ndarray, step: int) -> RltopsError:
+    """The error for a NaN or infinite feature value met at ``step`` of an episode, naming the
+    feature: tile coding cannot place it."""
+    i = next(j for j, v in enumerate(values.tolist()) if not math.isfinite(v))
+    name = features[i].name if i < len(features) else f"dimension {i}"
+    return RltopsError(
+        f"the world's observation at step {step} of the episode has {name} = {values[i]}: "
+        "every feature must be a finite number (check the world's dynamics)"
+    )
 
 
 def resolve_continuous_engine(engine: Engine, env: ContinuousEnv[Any]) -> Engine:
@@ -422,6 +463,7 @@ class ContinuousExecutor(Executor):
         self._dims, self._tilings, self._memory, self._woff = arrays[4:]
         dmax = self._cols.shape[1]
         tmax = int(self._tilings.max())
+        check_table_size([c for c, _ in pairs], n_actions, self.domain.environment)
         total = int(self._woff[-1] + self._memory[-1] * n_actions)
         self.w = np.zeros(total, dtype=np.float64)
         for k in range(n_mod):
@@ -561,11 +603,14 @@ class ContinuousExecutor(Executor):
         high = self._high
         holder: list[Any] = [None]
         episodic = is_episodic(env)
+        features = self.features
+        steps = [0]  # of this episode: where a non-finite value came from
 
         def step(_state: Any, action: int) -> int:
             if on_step is not None:
                 on_step(action, holder[0])
             holder[0] = env.step(action)
+            steps[0] += 1
             return 1 if episodic and env.episode_over else 0  # type: ignore[attr-defined]
 
         def label(_state: Any) -> int:
@@ -573,6 +618,11 @@ class ContinuousExecutor(Executor):
 
         def values(_state: Any, out: Any) -> None:
             out[:] = env.feature_values(holder[0])
+            if not math.isfinite(out.sum()):  # one sum per observation: NaN and ±inf carry
+                if not all(map(math.isfinite, out.tolist())):
+                    raise not_finite(features, out, steps[0])
+
+        self._steps = steps
 
         self._holder = holder
         return None, step, label, values, (high.goal, high.active, high.pre, high.rew)
@@ -600,6 +650,7 @@ class ContinuousExecutor(Executor):
             obs = reset()
             if state is None:
                 self._holder[0] = obs
+                self._steps[0] = 0
             status = run(
                 state if state is not None else self._x, step, label, values,
                 L.HighLevel(*tables), L.Control(cf, epsilons, rng),

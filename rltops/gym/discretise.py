@@ -92,6 +92,12 @@ class UniformDiscretiser:
         x = np.asarray(observation, dtype=np.float64).reshape(-1)
         if x.size != self.dims:
             raise UsageError(f"observation has {x.size} values, the grid {self.dims} dimensions")
+        if not math.isfinite(x.sum()):  # NaN would land in cell 0, ±inf on an edge, unsaid
+            bad = next((j for j, v in enumerate(x.tolist()) if not math.isfinite(v)), None)
+            if bad is not None:
+                raise UsageError(
+                    f"observation dimension {bad} is {x[bad]}: a cell needs finite values"
+                )
         idx = np.floor((x - self.low) * self._scale).astype(np.int64)
         np.clip(idx, 0, self._top, out=idx)
         return int(idx @ self._strides)

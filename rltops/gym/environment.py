@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -184,6 +185,8 @@ class GymnasiumEnv(Episodic):
             )
         self._actions = tuple(actions)
         obs = env.observation_space
+        self._box = isinstance(obs, spaces.Box)
+        """Real-valued observations: each one is checked for NaN and ±inf as it arrives."""
         self.discretiser: UniformDiscretiser | None = None
         if isinstance(obs, spaces.Discrete):
             if discretiser is not None:
@@ -315,6 +318,8 @@ class GymnasiumEnv(Episodic):
             self.terminated = self.truncated = False
             self.steps = 0
             self.episode_return = 0.0
+            if self._box:
+                self._check_finite(obs)
             if avoid is None or not condition_holds(avoid, self.atoms(obs), self._facts):
                 return obs
         text = " and ".join(map(str, avoid or ())) or "true"
@@ -338,7 +343,35 @@ class GymnasiumEnv(Episodic):
         self.episode_return += self.last_reward
         self.terminated = bool(terminated)
         self.truncated = bool(truncated) and not self.terminated
+        if self._box:
+            self._check_finite(obs)
         return obs
+
+    def _check_finite(self, observation: Any) -> None:
+        """Refuse a NaN or infinite observation value at the step that produced it, naming the
+        feature: a tile coding cannot place it and a grid would put it in an arbitrary cell.
+        One sum per observation (NaN and ±inf carry through it) keeps the check cheap."""
+        if math.isfinite(float(np.asarray(observation).sum())):
+            return
+        x = np.asarray(observation, dtype=np.float64).reshape(-1)
+        bad = np.flatnonzero(~np.isfinite(x))
+        if not len(bad):  # finite values whose sum overflowed
+            return
+        i = int(bad[0])
+        when = f"step {self.steps}" if self.steps else "reset"
+        raise RltopsError(
+            f"{_spec_name(self.env)}: the observation at {when} of the episode has "
+            f"{self.dimension_name(i)} = {x[i]}: every feature must be a finite number "
+            "(the world produced it: check its dynamics or its wrapper)"
+        )
+
+    def dimension_name(self, i: int) -> str:
+        """What observation dimension ``i`` is called in messages: its feature's name, a
+        known world's name for it, else ``dimension i``."""
+        if i < len(self._features):
+            return self._features[i].name
+        known = KNOWN_REAL_FEATURES.get(_spec_name(self.env).split("-")[0], ())
+        return known[i] if i < len(known) else f"dimension {i}"
 
     def state_index(self, observation: Any) -> int:
         """The state index of an observation (its cell, or its offset in the space)."""
@@ -465,6 +498,10 @@ class ContinuousGymnasiumEnv(GymnasiumEnv):
     def real_features(self) -> tuple[RealFeature, ...]:
         """The observation's dimensions, named, with the ranges tile coding covers."""
         return self._real
+
+    def dimension_name(self, i: int) -> str:
+        """The name of observation dimension ``i``: its feature's."""
+        return self._real[i].name if i < len(self._real) else super().dimension_name(i)
 
     def feature_values(self, observation: Any) -> np.ndarray:
         """The observation as float64."""

@@ -33,6 +33,8 @@ from rltops.model import TILE_MINIMUM
 __all__ = [
     "DEFAULT_TILINGS",
     "HASH",
+    "MAX_TILE_MEMORY",
+    "MAX_TILE_RESOLUTION",
     "TileCoding",
     "default_memory",
     "hash_coordinates",
@@ -41,6 +43,15 @@ __all__ = [
 
 DEFAULT_TILINGS = 8
 """Tilings when neither the environment line nor the TOP chooses: Sutton & Barto's Mountain Car."""
+
+MAX_TILE_MEMORY = 1 << 24
+"""Weights per action one tile coding may have (16,777,216: 128 MiB of float64 per action),
+whether given as ``memory`` or chosen by :func:`default_memory`: a larger table is refused
+with the reason before any array is made."""
+
+MAX_TILE_RESOLUTION = 1 << 30
+"""Tiles across one feature at most: a tile's coordinate times the tilings stays far inside
+the trial loop's 64-bit integers (past it, hash a finer grid into ``memory`` weights)."""
 
 HASH = "fnv1a-32w-mix"
 """The name of the hash in saved modules: another hash would put the same tile elsewhere."""
@@ -156,9 +167,28 @@ class TileCoding:
                 raise UsageError(f"tile coding: {name}'s range [{low}, {high}] is empty")
             if res < TILE_MINIMUM["resolution"]:
                 raise UsageError(f"tile coding: {name}'s resolution must be at least 1, not {res}")
+            if res > MAX_TILE_RESOLUTION:
+                raise UsageError(
+                    f"tile coding: {name}'s resolution {res:,} is more than the "
+                    f"{MAX_TILE_RESOLUTION:,} tiles a feature may be cut into"
+                )
         if self.tilings < TILE_MINIMUM["tilings"]:
             raise UsageError(f"tile coding: tilings must be at least 1, not {self.tilings}")
+        if self.memory > MAX_TILE_MEMORY:
+            raise UsageError(
+                f"tile coding: memory {self.memory:,} is more than the {MAX_TILE_MEMORY:,} "
+                "weights per action a coding may have"
+            )
         if self.memory == 0:
+            tiles = self.tilings * math.prod(r + 1 for r in self.resolutions)
+            if 4 * tiles > MAX_TILE_MEMORY:  # what default_memory would choose, counted first
+                raise UsageError(
+                    f"tile coding: {self.tilings:,} tilings of "
+                    f"{' × '.join(f'{r:,}' for r in self.resolutions)} tiles reach {tiles:,} "
+                    f"tiles, more than a table of {MAX_TILE_MEMORY:,} weights per action holds "
+                    "(four per tile): lower the resolution or the tilings, or give memory "
+                    f"(at most {MAX_TILE_MEMORY:,}) to hash them into fewer weights"
+                )
             object.__setattr__(self, "memory", default_memory(self.tilings, self.resolutions))
         if self.memory < self.tilings:
             raise UsageError(

@@ -23,8 +23,9 @@ the language and the planner.
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
 
@@ -41,6 +42,7 @@ __all__ = [
     "ground_reachable",
     "ground_schema",
     "ground_schemas",
+    "least_groundings",
     "reachable_domain",
     "strips_effects",
 ]
@@ -217,6 +219,11 @@ def ground_schema(
     env: dict[str, str] = {}
     if not all(check(env) for check in checks[0]):
         return out
+    if budget is not None:
+        facts_of = facts_by_predicate if facts_by_predicate is not None else _by_predicate(facts)
+        _refuse_by_count(
+            schema, [len(d) for d in domains], static_literals, facts_of, exclusive, budget
+        )
 
     def subst(lits: list[Literal] | tuple[Literal, ...]) -> tuple[Literal, ...]:
         seen: dict[Literal, None] = {}
@@ -266,6 +273,94 @@ def ground_schema(
 
     bind(0)
     return out
+
+
+def least_groundings(
+    schema: TopSchema,
+    sizes: Sequence[int],
+    static_literals: Iterable[Literal],
+    facts_by_predicate: Mapping[str, Sequence[Atom]],
+) -> tuple[int, list[int]]:
+    """How many bindings of ``schema``'s parameters pass its ``where`` at least, counted
+    without enumerating any, and each parameter's least count of values (``sizes``: its
+    type's constants).
+
+    A lower bound, so that refusing on it is never wrong: ``x != y`` removes at most one value
+    of the later parameter (all of them for ``x != x``), a negative static literal at most as
+    many as its predicate has facts; a parameter an equality or a positive static literal
+    narrows (values taken from the facts) counts 0, which leaves the schema to the budget.
+    """
+    index = {p.name: i for i, p in enumerate(schema.params)}
+
+    def level(terms: Iterable[str]) -> int:
+        return max((index[t] for t in terms if t in index), default=-1)
+
+    least = list(sizes)
+    for con in schema.where:
+        if con.kind == "literal":
+            continue
+        at = level((con.left, con.right))
+        if at < 0:
+            continue
+        if con.kind == "eq" or con.left == con.right:  # one value at most, or none
+            least[at] = 0
+        else:
+            least[at] -= 1
+    for lit in static_literals:
+        at = level(lit.atom.args)
+        if at < 0:
+            continue
+        if lit.positive:
+            least[at] = 0
+        else:
+            least[at] -= len(facts_by_predicate.get(lit.atom.predicate, ()))
+    least = [max(n, 0) for n in least]
+    return math.prod(least), least
+
+
+def _may_drop(schema: TopSchema, exclusive: frozenset[str]) -> bool:
+    """Whether some grounding of ``schema`` could be dropped as incoherent (two literals of one
+    predicate in its pre-image or post-condition with opposite signs, or both of an exclusive
+    predicate): only then may its groundings make fewer TOPs than bindings."""
+    for lits in (schema.pre, schema.post):
+        seen: dict[str, set[bool]] = {}
+        for lit in lits:
+            signs = seen.setdefault(lit.atom.predicate, set())
+            if (not lit.positive) in signs or (
+                lit.positive and True in signs and lit.atom.predicate in exclusive
+            ):
+                return True
+            signs.add(lit.positive)
+    return False
+
+
+def _refuse_by_count(
+    schema: TopSchema,
+    sizes: Sequence[int],
+    static_literals: Iterable[Literal],
+    facts_by_predicate: Mapping[str, Sequence[Atom]],
+    exclusive: frozenset[str],
+    budget: GroundingBudget,
+) -> None:
+    """Refuse ``schema`` at once, before making any of its TOPs, when its least count of
+    groundings (:func:`least_groundings`) already passes what the budget has left."""
+    count, least = least_groundings(schema, sizes, static_literals, facts_by_predicate)
+    if count <= budget.limit - budget.tops and count <= WORK_PER_TOP * budget.limit - budget.tries:
+        return
+    shown = " × ".join(f"{n:,}" for n in least)
+    tops_certain = not _may_drop(schema, exclusive)
+    if tops_certain and count > budget.limit - budget.tops:
+        why = (
+            f"its parameters give at least {count:,} ground TOPs ({shown}, counted before "
+            f"making any), more than the {budget.limit:,} allowed"
+        )
+        raise GroundingLimitError(why, schema.name, budget.tops, GroundingLimit.TOPS)
+    if count > WORK_PER_TOP * budget.limit - budget.tries:
+        why = (
+            f"its parameters give at least {count:,} bindings to try ({shown}, counted before "
+            f"trying any), more than {WORK_PER_TOP} × the {budget.limit:,} TOPs allowed"
+        )
+        raise GroundingLimitError(why, schema.name, budget.tops, GroundingLimit.BINDINGS)
 
 
 def _equality_check(left: str, right: str, want: bool) -> Callable[[dict[str, str]], bool]:

@@ -26,8 +26,10 @@ def test_too_many_ground_tops_stop_at_the_top() -> None:
     with pytest.raises(SourceError) as err:
         rltops.loads(six_parameters(50), name="huge.tops", max_ground_tops=1000)
     assert str(err.value) == (
-        "huge.tops:4:5: error: grounding stopped at TOP 't': more than 1,000 ground TOPs "
-        "(1,001 made so far); narrow its parameters with `where`, or raise the limit "
+        "huge.tops:4:5: error: grounding stopped at TOP 't': its parameters give at least "
+        "15,625,000,000 ground TOPs (50 × 50 × 50 × 50 × 50 × 50, counted before making any), "
+        "more than the 1,000 allowed (0 made so far); narrow its parameters with `where`, or "
+        "raise the limit "
         "(rltops.load(path, max_ground_tops=N), --max-ground-tops N)\n"
         "top t(a: T, b: T, c: T, d: T, e: T, f: T) pre true post p(a, b, c, d, e, f)\n"
         "    ^"
@@ -46,15 +48,27 @@ def test_a_domain_within_the_limit_is_untouched() -> None:
     assert len(domain.tops) == 3**6
 
 
+def test_a_count_the_where_leaves_uncertain_is_made_until_a_limit() -> None:
+    # `where f = a` may leave any number of values of f, so nothing is refused by count
+    source = six_parameters(50).replace("pre true", "where f = a pre true")
+    with pytest.raises(SourceError, match=r"50,001 parameter bindings tried .*\(980 made so far\)"):
+        rltops.loads(source, name="huge.tops", max_ground_tops=1000)
+
+
 def test_grounding_honours_a_timeout() -> None:
+    source = six_parameters(50).replace("pre true", "where f = a pre true")  # not refused by count
     with pytest.raises(
         SourceError, match=r"the --timeout of 0\.01 s ran out \([\d,]+ made so far\)"
     ):
-        rltops.lang.loads(six_parameters(50), name="huge.tops", timeout=0.01)
+        rltops.lang.loads(source, name="huge.tops", timeout=0.01)
 
 
 def test_the_package_facade_passes_the_limits_on() -> None:
     """``rltops.load``/``loads`` take the same limits as ``rltops.lang`` (one default)."""
     assert inspect.signature(rltops.loads).parameters["max_ground_tops"].default == MAX_GROUND_TOPS
     with pytest.raises(SourceError, match=r"the --timeout of 0\.01 s ran out"):
-        rltops.loads(six_parameters(50), name="huge.tops", timeout=0.01)
+        rltops.loads(
+            six_parameters(50).replace("pre true", "where f = a pre true"),
+            name="huge.tops",
+            timeout=0.01,
+        )
