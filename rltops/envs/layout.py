@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from rltops.errors import Diagnostic, SourceError, Span
+from rltops.fileio import FileRefused, read_regular
 
 __all__ = [
     "Layout",
@@ -73,9 +75,16 @@ def _diag(path: str, line: int, column: int, width: int, message: str, text: str
 
 
 @functools.lru_cache(maxsize=64)
-def parse_layout(text: str, *, name: str = "<string>", path: str | None = None) -> Layout:
-    """Parse layout text; surrounding blank lines and trailing spaces are ignored."""
+def parse_layout(
+    text: str, *, name: str = "<string>", path: str | None = None, quote: bool = True
+) -> Layout:
+    """Parse layout text; surrounding blank lines and trailing spaces are ignored.
+
+    ``quote=False`` (a layout file a domain names, which may be any file): the diagnostics
+    give the place but never the file's content — no source line, no character — so a
+    ``layout`` pointing at a secret echoes nothing of it."""
     where = path if path is not None else name
+    shown = (lambda line: line) if quote else (lambda line: "")
     lines = text.splitlines()
     first = 0
     while first < len(lines) and not lines[first].strip():
@@ -99,7 +108,7 @@ def parse_layout(text: str, *, name: str = "<string>", path: str | None = None) 
                     max(len(row), 1),
                     f"layout row {y} is {len(row)} cells wide, row 0 is {width}: "
                     "every row must be the same width",
-                    lines[first + y],
+                    shown(lines[first + y]),
                 )
             )
         for x, ch in enumerate(row):
@@ -110,9 +119,9 @@ def parse_layout(text: str, *, name: str = "<string>", path: str | None = None) 
                         lineno,
                         x + 1,
                         1,
-                        f"unknown layout character {ch!r}: use '#' for a wall "
-                        "and a digit 0-9 for a free cell of that room",
-                        lines[first + y],
+                        f"unknown layout character{f' {ch!r}' if quote else ''}: use '#' "
+                        "for a wall and a digit 0-9 for a free cell of that room",
+                        shown(lines[first + y]),
                     )
                 )
         if len(diagnostics) >= _MAX_DIAGNOSTICS:
@@ -121,7 +130,16 @@ def parse_layout(text: str, *, name: str = "<string>", path: str | None = None) 
         raise LayoutError(diagnostics[:_MAX_DIAGNOSTICS])
     if all(ch == _WALL for row in rows for ch in row):
         raise LayoutError(
-            [_diag(where, first + 1, 1, width, "layout has no free cells (only '#')", rows[0])]
+            [
+                _diag(
+                    where,
+                    first + 1,
+                    1,
+                    width,
+                    "layout has no free cells (only '#')",
+                    shown(rows[0]),
+                )
+            ]
         )
     return Layout(name=name, rows=rows, path=where)
 
@@ -169,17 +187,17 @@ def load_layout(spec: str, *, base_dir: str | Path | None = None) -> Layout:
     if candidate.suffix != ".txt":
         raise ValueError(f"a layout file is a .txt file, not {spec!r}")
     for option in tried:
-        if option.is_file():
-            try:
-                size = option.stat().st_size
-                if size > MAX_LAYOUT_BYTES:
-                    raise ValueError(
-                        f"layout file {str(option)!r} has {size:,} bytes, more than the "
-                        f"{MAX_LAYOUT_BYTES:,} a layout may have"
-                    )
-                text = option.read_text(encoding="utf-8-sig")
-            except (OSError, UnicodeDecodeError) as exc:
-                raise ValueError(f"cannot read layout file {str(option)!r}: {exc}") from None
-            return parse_layout(text, name=spec, path=str(option))
+        if os.path.lexists(option) and option.exists():
+            try:  # a regular file only (a FIFO, /dev/zero: refused unread), capped
+                text = read_regular(option, MAX_LAYOUT_BYTES).decode("utf-8-sig")
+            except FileRefused as exc:
+                raise ValueError(f"layout file {exc}") from None
+            except OSError as exc:
+                raise ValueError(
+                    f"cannot read layout file {str(option)!r}: {exc.strerror or exc}"
+                ) from None
+            except UnicodeDecodeError:
+                raise ValueError(f"layout file {str(option)!r} is not UTF-8 text") from None
+            return parse_layout(text, name=spec, path=str(option), quote=False)
     looked = ", ".join(repr(str(p)) for p in tried)
     raise FileNotFoundError(f"layout file {spec!r} not found (looked for {looked})")
