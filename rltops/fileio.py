@@ -331,7 +331,8 @@ def folder_lock(folder: str | os.PathLike[str], what: str = "--out") -> Iterator
                 _HELD[key] = (fd, count - 1)
             else:
                 del _HELD[key]
-                os.close(fd)  # the lock goes with the last descriptor
+                fcntl.flock(fd, fcntl.LOCK_UN)  # also for forked workers holding a copy
+                os.close(fd)
 
 
 _LEFTOVER = re.compile(

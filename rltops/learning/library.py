@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import RltopsError
-from rltops.fileio import atomic_write_folder
+from rltops.fileio import FileRefused, atomic_write_folder, read_regular
 from rltops.learning.qmodule import DEFAULT_EPSILON, ModuleSignature, QModule
 
 __all__ = [
@@ -276,13 +276,15 @@ class QLibrary:
         """Read a library folder written by :meth:`save`; every defect is a QLibraryError."""
         folder = Path(directory)
         path = folder / MANIFEST
-        if not path.is_file():
+        if not path.exists():
             what = "no such folder" if not folder.exists() else f"no {MANIFEST} in it"
             raise QLibraryError(f"{folder} is not a saved Q-library ({what})")
         try:
             if path.stat().st_size > MAX_MANIFEST_BYTES:
                 raise QLibraryError(f"{path} is corrupt: larger than {MAX_MANIFEST_BYTES:,} bytes")
-            manifest = json.loads(path.read_text(encoding="utf-8"))
+            manifest = json.loads(read_regular(path, MAX_MANIFEST_BYTES).decode("utf-8"))
+        except FileRefused as exc:  # a FIFO, a device: refused unread
+            raise QLibraryError(str(exc)) from None
         except (OSError, UnicodeDecodeError) as exc:
             raise QLibraryError(f"cannot read {path}: {exc}") from None
         except json.JSONDecodeError as exc:
@@ -481,9 +483,11 @@ def _read_table(file: Path, digest: str, sig: ModuleSignature) -> np.ndarray:
                 f"{file} is corrupt: {size:,} bytes for a {sig.n_states} × {sig.n_actions} "
                 f"table (Q-module {sig.top!r})"
             )
-        data = file.read_bytes()
+        data = read_regular(file, want_bytes + _NPZ_OVERHEAD)  # a FIFO, a device: refused
     except FileNotFoundError:
         raise QLibraryError(f"{file} is missing (listed in the manifest for {sig.top!r})") from None
+    except FileRefused as exc:
+        raise QLibraryError(f"{exc} (Q-module {sig.top!r})") from None
     except OSError as exc:
         raise QLibraryError(f"cannot read {file}: {exc}") from None
     if hashlib.sha256(data).hexdigest() != digest:
