@@ -5,6 +5,7 @@ site_description: "RL-TOPs: teleo-reactive planning over reinforcement-learnt te
 repo_name: rltops
 docs_dir: docs
 site_dir: site
+use_directory_urls: false  # site/index.html browses from disk, without a server
 exclude_docs: |
   hooks.py
 strict: true
