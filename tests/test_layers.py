@@ -34,6 +34,7 @@ RANK = {
     "rltops.render": 3,
     "rltops.studies": 4,
     "rltops.gym": 4,
+    "rltops.bt": 4,  # TR-trees as py_trees behaviour trees
     "rltops.cli": 5,
     "rltops.__main__": 6,
 }
@@ -46,6 +47,8 @@ DOORS = {
     "ray": ("rltops.studies.ray_backend",),
     "matplotlib": ("rltops.render",),
     "graphviz": ("rltops.render",),
+    "py_trees": ("rltops.bt",),
+    "tensorboardX": ("rltops.studies.tracking",),
 }
 KNOWN: set[tuple[str, str]] = set()
 """Breaks still to be undone (none: keep it so)."""

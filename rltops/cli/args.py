@@ -20,6 +20,7 @@ __all__ = [
     "add_folder_options",
     "add_setting_flag",
     "add_setting_flags",
+    "add_tensorboard_option",
     "available_memory",
     "backend_options",
     "check_size",
@@ -271,3 +272,14 @@ def given_settings(args: argparse.Namespace, table: Any) -> dict[str, Any]:
             except UsageError as exc:
                 raise CommandLineError(str(exc)) from None
     return out
+
+
+def add_tensorboard_option(p: argparse._ActionsContainer) -> None:
+    """``--tensorboard DIR`` of learn, experiment and sweep: each run logged as it finishes."""
+    p.add_argument(
+        "--tensorboard",
+        metavar="DIR",
+        default=None,
+        help="log every run (steps, reward, the TOPs that acted, ε) and the TR-tree to "
+        "TensorBoard event files in DIR (pip install 'rltops[track]'; docs/tracking.md)",
+    )

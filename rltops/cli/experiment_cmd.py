@@ -8,6 +8,7 @@ from rltops.cli.args import (
     add_backend_options,
     add_folder_options,
     add_setting_flags,
+    add_tensorboard_option,
     backend_options,
     check_size,
     finish_study,
@@ -37,6 +38,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_setting_flags(p, "overrides of the definition's settings", "SETTINGS")
     add_backend_options(p)
+    add_tensorboard_option(p)
     p.add_argument(
         "--only", metavar="NAMES", help="comma-separated configurations to run (e.g. 1a,1b,2)"
     )
@@ -70,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         plot=not args.no_plot,
         backend=backend,
         address=address,
+        tensorboard=args.tensorboard,
     )
     report = (result.out / "table.md").read_text(encoding="utf-8")
     return finish_study(

@@ -11,6 +11,7 @@ from rltops.cli.args import (
     add_backend_options,
     add_setting_flag,
     add_setting_flags,
+    add_tensorboard_option,
     backend_options,
     check_size,
     given_settings,
@@ -55,6 +56,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     g.add_argument(
         "--no-eval", action="store_true", help="skip the greedy evaluation after learning"
     )
+    add_tensorboard_option(g)
     p.set_defaults(func=run_learn)
 
     r = sub.add_parser(
@@ -159,6 +161,7 @@ def run_learn(args: argparse.Namespace) -> int:
         evaluate=not args.no_eval,
         backend=backend,
         address=address,
+        tensorboard=args.tensorboard,
     )
     summary = result.summary()
     n = summary["runs"]

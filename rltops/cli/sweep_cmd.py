@@ -8,6 +8,7 @@ from rltops.cli.args import (
     add_backend_options,
     add_folder_options,
     add_setting_flags,
+    add_tensorboard_option,
     backend_options,
     check_size,
     finish_study,
@@ -36,6 +37,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_setting_flags(p, "overrides of every point's settings (a point's own win)", "SETTINGS")
     add_backend_options(p)
+    add_tensorboard_option(p)
     add_folder_options(p, "sweep")
     p.set_defaults(func=run)
 
@@ -61,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         plot=not args.no_plot,
         backend=backend,
         address=address,
+        tensorboard=args.tensorboard,
     )
     report = (result.out / "summary.md").read_text(encoding="utf-8")
     return finish_study(

@@ -373,6 +373,15 @@ class TRTree:
         """Visible node ids in id order."""
         return tuple(self._visible)
 
+    def activation_order(self) -> tuple[int, ...]:
+        """Visible node ids in the order :meth:`active` prefers them: the first whose
+        condition holds is the active node (id order breadth-first; least cost-to-go, then
+        shallowest, then id, best-first), as a behaviour tree's Selector tries its children."""
+        if not self._by_cost:
+            return tuple(self._visible)
+        space = self._space
+        return tuple(sorted(self._visible, key=lambda n: (space.g[n], space.depth[n], n)))
+
     def condition(self, node: int) -> Condition:
         """The node's condition as literals (decoded from its codes on first use)."""
         cond = self._cond.get(node)

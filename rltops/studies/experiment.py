@@ -93,6 +93,7 @@ from rltops.studies.metrics import (
     standard_error,
 )
 from rltops.studies.records import PhaseRecord, RunRecord
+from rltops.studies.tracking import Tracker
 
 __all__ = [
     "MAX_DEFINITION_BYTES",
@@ -115,6 +116,7 @@ __all__ = [
     "read_definition",
     "run_experiment",
     "run_folders",
+    "track_folders",
 ]
 
 _LEARNING_KEYS = {x.key for x in LEARNING if x.name != "engine"}
@@ -739,6 +741,11 @@ class ExperimentFolder:
         expected = None if legacy else self.run_fingerprint
         self.done = _existing(folder, spec, expected) if resume else {}
         self.earlier_seconds = _earlier_seconds(folder) if resume and self.done else 0.0
+        self.details = False
+        """Jobs send every recorded trial's details back (``--tensorboard`` logs them)."""
+        self.track_as = ""
+        """Where this folder's runs are logged under ``--tensorboard``'s folder (a sweep's
+        point: ``point-NNN``)."""
         self._dependants: dict[str, list[ConfigSpec]] = {}
         self._read_back: dict[tuple[str, int], QLibrary] = {}
         """Libraries written this session that other runs start from, read back by the writer."""
@@ -769,6 +776,7 @@ class ExperimentFolder:
             r,
             self.spec.seed,
             start,
+            details=self.details,
             folder=self.index,
             fingerprint=fingerprint,
         )
@@ -826,15 +834,30 @@ def _earlier_seconds(folder: Path) -> float:
     return float(value) if isinstance(value, int | float) and math.isfinite(value) else 0.0
 
 
+def track_folders(tracker: Tracker, folders: Sequence[ExperimentFolder]) -> None:
+    """Prepare ``--tensorboard`` for these folders: their jobs send trial details back, each
+    folder's TR-trees are logged once, and runs finished in an earlier session without a log
+    are logged from their records (steps and cap flags: their details were not kept)."""
+    for f in folders:
+        f.details = True
+        goals = [p.goal for c in f.spec.configs for p in c.phases]
+        tracker.log_trees(f.domain.load(), goals, f.track_as)
+        for (name, run), rec in sorted(f.done.items()):
+            if not tracker.logged(name, run, f.track_as):
+                tracker.log_run(rec, f.spec.config(name).phases, (), f.track_as)
+
+
 def run_folders(
     folders: Sequence[ExperimentFolder],
     dispatch: Dispatch,
     on_job: Callable[[ExperimentFolder, RunRecord], None] | None = None,
+    tracker: Tracker | None = None,
 ) -> bool:
     """Run what is left of several experiment folders as one set of jobs; whether interrupted.
 
-    Each finished run is written into its folder as it returns; then
-    ``on_job(folder, record)``.  One pool (or one Ray instance) for them all.
+    Each finished run is written into its folder as it returns, logged to ``tracker`` (in
+    this process, from its record); then ``on_job(folder, record)``.  One pool (or one Ray
+    instance) for them all.
     """
     by_index = {f.index: f for f in folders}
     if len(by_index) != len(folders):
@@ -843,6 +866,9 @@ def run_folders(
     def finished(done: JobResult) -> None:
         folder = by_index[done.folder]
         rec = folder.finish(done)
+        if tracker is not None:
+            phases = folder.spec.config(rec.config).phases
+            tracker.log_run(rec, phases, done.trials, folder.track_as)
         if on_job is not None:
             on_job(folder, rec)
 
@@ -883,6 +909,7 @@ def run_experiment(
     on_job: Callable[[RunRecord], None] | None = None,
     backend: Backend | str = DEFAULT_BACKEND,
     address: str | None = None,
+    tensorboard: str | os.PathLike[str] | None = None,
 ) -> ExperimentResult:
     """Run every (configuration, run) not yet finished in ``out``, then write the reports.
 
@@ -891,7 +918,8 @@ def run_experiment(
     per configuration on stderr (``None``: when stderr is a terminal).  Ctrl-C
     or SIGTERM stops it: the reports cover the finished runs, ``interrupted`` set.
     ``backend``/``address``: where the runs go (:class:`rltops.studies.jobs.Dispatch`);
-    the numbers do not depend on it, nor on ``jobs``.
+    the numbers do not depend on it, nor on ``jobs``.  ``tensorboard``: a folder where each
+    run is logged as it finishes (:mod:`rltops.studies.tracking`); the results are the same.
     """
     dispatch = Dispatch(Backend(backend), jobs, address)
     if resume and not (Path(out) / "experiment.toml").is_file():
@@ -899,7 +927,10 @@ def run_experiment(
             f"--resume {out}: there is no experiment to finish there (no experiment.toml); "
             "start one with --out"
         )
+    tracker = None if tensorboard is None else Tracker(tensorboard)
     folder = ExperimentFolder(spec, out, resume=resume)
+    if tracker is not None:
+        track_folders(tracker, [folder])
     start = time.perf_counter()
     bars = {
         c.name: progress_bar(
@@ -920,7 +951,7 @@ def run_experiment(
     painter = Painter() if plot else None  # imports matplotlib while the runs go
     try:
         try:
-            interrupted = run_folders([folder], dispatch, finished)
+            interrupted = run_folders([folder], dispatch, finished, tracker)
         finally:
             for bar in bars.values():  # in the definition's order
                 bar.close()

@@ -51,6 +51,7 @@ from rltops.studies.metrics import (
     greedy_figures,
     held_out_figures,
 )
+from rltops.studies.tracking import Tracker
 
 __all__ = [
     "GreedySummary",
@@ -181,6 +182,9 @@ class LearnOptions(TypedDict, total=False):
     """Local processes (default) or Ray tasks: the numbers do not depend on it."""
     address: str | None
     """The Ray cluster's address (``None``: a local Ray instance)."""
+    tensorboard: str | os.PathLike[str] | None
+    """Log each run to TensorBoard in ``tensorboard/learn/run-NNN`` as it finishes, and the
+    TR-tree once (:mod:`rltops.studies.tracking`, the ``track`` extra)."""
 
 
 def _checked(domain: Domain, goal: str | Goal, trials: int, runs: int) -> str:
@@ -224,6 +228,7 @@ def learn(
     result = LearningResult(domain.name, goal_name, cfg, seed, trials)
     sent = DomainText.of(domain)
     phases = (PhaseSpec(goal_name, trials, cfg),)
+    tracker = _tracker(options.get("tensorboard"), domain, goal_name)
     evaluate = options.get("evaluate", True)
     wanted = keep or save is not None
     todo = [
@@ -237,6 +242,8 @@ def learn(
         finished: list[RunResult] = []
 
         def done(res: JobResult) -> None:
+            if tracker is not None:  # here, from the finished record: not in a worker
+                tracker.log_run(res.record, phases, res.trials)
             finished.append(_result(res, keep))
             bar.update(len(finished) * trials - bar.n)  # a worker's run arrives whole
             if on_run is not None:
@@ -263,6 +270,15 @@ def learn(
     result.interrupted = outcome.interrupted
     result.seconds = time.perf_counter() - start
     return result
+
+
+def _tracker(root: str | os.PathLike[str] | None, domain: Domain, goal: str) -> Tracker | None:
+    """``--tensorboard``'s writer (checked before any run starts), the TR-tree logged once."""
+    if root is None:
+        return None
+    tracker = Tracker(root)
+    tracker.log_trees(domain, [goal])
+    return tracker
 
 
 def _start(load: str | os.PathLike[str] | None, run: int) -> QLibrary | None:

@@ -68,6 +68,7 @@ from rltops.studies.experiment import (
     parse_experiment,
     read_definition,
     run_folders,
+    track_folders,
     with_overrides,
     write_reports,
 )
@@ -79,6 +80,7 @@ from rltops.studies.jobs import (
     progress_bar,
 )
 from rltops.studies.metrics import PASS_RATIO, run_figures
+from rltops.studies.tracking import Tracker
 
 __all__ = [
     "METRICS",
@@ -488,13 +490,17 @@ def run_sweep(
     on_job: Callable[[RunRecord], None] | None = None,
     backend: Backend | str = DEFAULT_BACKEND,
     address: str | None = None,
+    tensorboard: str | os.PathLike[str] | None = None,
 ) -> SweepResult:
     """Run every point's unfinished runs (one job runner for all), then write the reports.
 
     ``on_job(record)`` after each run is written.  Ctrl-C or SIGTERM: the
     reports cover the finished runs, ``interrupted`` set; ``resume`` finishes.
+    ``tensorboard``: log each run as it finishes, point ``i``'s under ``point-NNN``
+    (:mod:`rltops.studies.tracking`).
     """
     dispatch = Dispatch(Backend(backend), jobs, address)
+    tracker = None if tensorboard is None else Tracker(tensorboard)
     folder = Path(out)
     marker = folder / "sweep.toml"
     text = _sweep_text(sweep)
@@ -520,6 +526,9 @@ def run_sweep(
         where = sweep.point_dir(folder, i)
         spec = _point_spec(sweep, i, sweep.settings(i), where)
         folders.append(ExperimentFolder(spec, where, resume=resume, index=i))
+        folders[-1].track_as = f"point-{i:03d}"
+    if tracker is not None:
+        track_folders(tracker, folders)
     total = sum(f.spec.runs * len(f.spec.configs) for f in folders)
     start = time.perf_counter()
     with progress_bar(
@@ -531,7 +540,7 @@ def run_sweep(
             if on_job is not None:
                 on_job(rec)
 
-        interrupted = run_folders(folders, dispatch, finished)
+        interrupted = run_folders(folders, dispatch, finished, tracker)
     seconds = time.perf_counter() - start
     results = [f.result(seconds, interrupted) for f in folders]
     with interrupts_deferred():  # the reports agree with each other: written together
