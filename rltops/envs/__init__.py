@@ -8,7 +8,7 @@ world seen through a k × k window around the agent (an :class:`ArrayEnv`).
 
 from __future__ import annotations
 
-from rltops.envs.arrays import ArrayEnv, LabelsOwnState, is_array_env, labels_own_state
+from rltops.envs.arrays import ArrayEnv, Box, LabelsOwnState, is_array_env, labels_own_state
 from rltops.envs.base import (
     ContinuousEnv,
     Env,
@@ -47,6 +47,7 @@ __all__ = [
     "ACTIONS",
     "ENTRY_POINT_GROUP",
     "ArrayEnv",
+    "Box",
     "ContinuousEnv",
     "Env",
     "EnvironmentFactory",

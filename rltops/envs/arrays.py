@@ -11,6 +11,7 @@ reads them from the world's own state.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any, Protocol, TypeGuard, TypeVar, runtime_checkable
 
 import numpy as np
@@ -18,9 +19,26 @@ import numpy as np
 from rltops.envs.base import Seed
 from rltops.model import Atom, Literal
 
-__all__ = ["ArrayEnv", "LabelsOwnState", "is_array_env", "labels_own_state"]
+__all__ = ["ArrayEnv", "Box", "LabelsOwnState", "is_array_env", "labels_own_state"]
 
 ObsT = TypeVar("ObsT")
+
+
+@dataclass(frozen=True)
+class Box:
+    """The space of an array world's observations, numpy only: what Gymnasium's
+    ``spaces.Box`` says (``shape``, ``dtype``, ``low``, ``high``), for readers that take
+    either (the neural engine's encoders; :class:`~rltops.gym.TopEnv` builds Gymnasium's)."""
+
+    shape: tuple[int, ...]
+    dtype: np.dtype[Any]
+    low: float
+    high: float
+
+    @classmethod
+    def of(cls, env: ArrayEnv[Any]) -> Box:
+        """The box of ``env``'s observations: from 0 to its ``observation_high``."""
+        return cls(env.observation_shape, env.observation_dtype, 0.0, float(env.observation_high))
 
 
 @runtime_checkable

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from rltops.envs.arrays import Box
 from rltops.envs.base import (
     IndexesHighLevel,
     KnowsDistances,
@@ -417,6 +418,11 @@ class LocalView:
     def observation_high(self) -> int:
         """1: every channel is one-hot."""
         return 1
+
+    @property
+    def observation_space(self) -> Box:
+        """Shape, dtype and bounds in one (Gymnasium's ``Box`` fields, numpy only)."""
+        return Box.of(self)
 
     @property
     def channels(self) -> tuple[str, ...]:

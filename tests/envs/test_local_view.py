@@ -13,6 +13,7 @@ import rltops
 from rltops.cli import main
 from rltops.envs import (
     ArrayEnv,
+    Box,
     Env,
     LabelsOwnState,
     LocalView,
@@ -50,6 +51,7 @@ def test_protocols(world: LocalView) -> None:
     assert not isinstance(world, TabularEnv)
     assert world.observation_shape == (7, 7, 6)
     assert world.observation_dtype == np.uint8 and world.observation_high == 1
+    assert world.observation_space == Box((7, 7, 6), np.dtype(np.uint8), 0.0, 1.0)
     assert world.channels == ("wall", "room 0", "room 1", "room 2", "room 3", "room 4")
     assert world.actions == ("N", "S", "E", "W")
     assert world.state_space_id == f"gridworld-view7/{world.grid.layout.fingerprint}"
