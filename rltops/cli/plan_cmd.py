@@ -30,6 +30,7 @@ from rltops.planning import (
 )
 from rltops.planning.regression import State
 from rltops.planning.trtree import DEFAULT_HEURISTIC, HEURISTICS, SEARCHES
+from rltops.render.dot import MAX_DRAWN_NODES
 
 if TYPE_CHECKING:
     from rltops.lang.pddl import PddlTask
@@ -131,12 +132,29 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="also draw the tree to OUT (.svg, .png, .pdf need Graphviz; .dot is text)",
     )
     p.add_argument(
+        "--render-max-nodes",
+        type=positive,
+        default=None,
+        metavar="N",
+        help="draw (.svg, .png, .pdf) a tree of at most N nodes (default: "
+        f"{MAX_DRAWN_NODES:,}; Graphviz's layout time grows faster than the nodes)",
+    )
+    p.add_argument(
         "--plan-out",
         metavar="FILE",
         help="also write a task's plan to FILE, one (action arg ...) per line",
     )
     add_ground_limit(p)
     p.set_defaults(func=run)
+
+
+def _drawing(args: argparse.Namespace) -> dict[str, Any]:
+    """How ``--render`` may draw: ``dot`` stopped after ``--timeout`` (it gets its own S
+    seconds, as grounding and planning do), within ``--render-max-nodes`` nodes."""
+    return {
+        "timeout": args.timeout,
+        "max_nodes": args.render_max_nodes or MAX_DRAWN_NODES,
+    }
 
 
 def _state(domain: Domain, text: str) -> State:
@@ -275,7 +293,7 @@ def run(args: argparse.Namespace) -> int:
     if args.render:
         from rltops.render import save
 
-        save(tree, args.render, highlight=highlight)
+        save(tree, args.render, highlight=highlight, **_drawing(args))
     sys.stdout.write(out)
     return 0
 
@@ -414,5 +432,5 @@ def _run_task(args: argparse.Namespace) -> int:
     if args.render:
         from rltops.render import save
 
-        save(tree, args.render, highlight=tree.active(task.initial).node)
+        save(tree, args.render, highlight=tree.active(task.initial).node, **_drawing(args))
     return 0

@@ -6,23 +6,33 @@ which a TOP's execution moves the world) and ``rankdir=BT`` draws them upward,
 so the goal is on top as in Figures 3 and 4 of Ryan & Pendrith (1998).  Nodes
 show their conditions, one literal per line; edges show TOP names.
 
-Binary formats need the ``graphviz`` Python package and the ``dot`` program;
-the package is imported inside :func:`render_bytes` only, and either one
-missing becomes a one-line :class:`~rltops.errors.RltopsError` saying what to
-install.  This is the package's one DOT writer: the planner sits below the
+Binary formats need the ``graphviz`` Python package (the ``render`` extra) and
+the ``dot`` program, which rltops runs itself so that a timeout, Ctrl-C or
+SIGTERM ends it (``pipe`` of the package has no timeout); either one missing
+becomes a one-line :class:`~rltops.errors.RltopsError` saying what to install,
+and a tree of more than :data:`MAX_DRAWN_NODES` nodes is refused before
+``dot`` starts.  This is the package's one DOT writer: the planner sits below the
 renderers, so a tree shows itself in Jupyter through :class:`Picture`.
 """
 
 from __future__ import annotations
 
+import contextlib
+import importlib.util
 import os
+import shutil
+import signal
+import subprocess
+import threading
+from collections.abc import Iterator
 from pathlib import Path
+from types import FrameType
 
 from rltops.errors import RltopsError, UsageError
 from rltops.fileio import atomic_write_bytes, atomic_write_text
 from rltops.planning.trtree import TRTree
 
-__all__ = ["FORMATS", "Picture", "render_bytes", "save", "to_dot"]
+__all__ = ["FORMATS", "MAX_DRAWN_NODES", "Picture", "render_bytes", "save", "to_dot"]
 
 FORMATS = ("dot", "svg", "png", "pdf")
 
@@ -88,32 +98,91 @@ def to_dot(tree: TRTree, *, highlight: int | None = None, title: str | None = No
     return "\n".join(lines) + "\n"
 
 
-def render_bytes(dot_source: str, fmt: str) -> bytes:
-    """Run ``dot -T<fmt>`` on DOT text (``fmt``: svg, png or pdf)."""
+def render_bytes(dot_source: str, fmt: str, *, timeout: float | None = None) -> bytes:
+    """Run ``dot -T<fmt>`` on DOT text (``fmt``: svg, png or pdf), stopped (an error, and the
+    ``dot`` process ended) after ``timeout`` seconds."""
     if fmt == "dot":
         return dot_source.encode("utf-8")
     if fmt not in FORMATS:
         raise UsageError(f"cannot render {fmt!r}: formats are {', '.join(FORMATS)}")
     what = fmt.upper()
-    try:
-        import graphviz
-    except ImportError:
+    if importlib.util.find_spec("graphviz") is None:  # the `render` extra, as documented
         raise RltopsError(
             f"rendering {what} needs the graphviz Python package: pip install graphviz"
-        ) from None
-    try:
-        data: bytes = graphviz.Source(dot_source).pipe(format=fmt)
-    except graphviz.ExecutableNotFound:
+        )
+    program = shutil.which("dot")
+    if program is None:
         raise RltopsError(
             f"rendering {what} needs the Graphviz 'dot' program, not found on PATH: "
             "apt-get install graphviz"
-        ) from None
-    except graphviz.CalledProcessError as exc:
-        detail = exc.stderr.decode("utf-8", "replace").strip().splitlines() if exc.stderr else []
+        )
+    return _run_dot(program, dot_source, fmt, timeout)
+
+
+def _run_dot(program: str, dot_source: str, fmt: str, timeout: float | None) -> bytes:
+    """``dot -T<fmt>`` on the text, within ``timeout`` seconds: on a timeout, Ctrl-C, SIGTERM
+    or any other exception the ``dot`` process is ended before this returns, never left behind
+    (the graphviz package's ``pipe`` has no timeout, so rltops runs the program itself)."""
+    what = fmt.upper()
+    proc = subprocess.Popen(
+        [program, f"-T{fmt}"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        with _sigterm_interrupts():
+            data, err = proc.communicate(dot_source.encode("utf-8"), timeout=timeout)
+    except subprocess.TimeoutExpired:
+        _end(proc)
         raise RltopsError(
-            f"Graphviz 'dot' failed to render {what}: {detail[0] if detail else exc}"
+            f"Graphviz 'dot' was stopped after the --timeout of {timeout:g} s drawing {what}: "
+            "draw a smaller tree (--max-nodes), raise --timeout, or write a .dot file"
         ) from None
+    except BaseException:  # Ctrl-C, SIGTERM (as KeyboardInterrupt), anything: dot ends too
+        _end(proc)
+        raise
+    if proc.returncode != 0:
+        detail = err.decode("utf-8", "replace").strip().splitlines()
+        raise RltopsError(
+            f"Graphviz 'dot' failed to render {what}: "
+            f"{detail[0] if detail else f'exit status {proc.returncode}'}"
+        )
     return data
+
+
+def _end(proc: subprocess.Popen[bytes]) -> None:
+    """Kill ``dot`` and reap it, so no process outlives the rendering."""
+    with contextlib.suppress(OSError):
+        proc.kill()
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        proc.wait(timeout=10)
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """While ``dot`` runs, SIGTERM raises :class:`KeyboardInterrupt` where nothing else handles
+    it (the main thread, default handler), so the ``finally`` that ends ``dot`` runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        yield  # the CLI's (or the caller's) handler already turns it into an exception
+        return
+
+    def interrupt(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+MAX_DRAWN_NODES = 2_000
+"""Nodes a tree may have for ``dot`` to draw it (SVG, PNG, PDF) by default: its layout time
+grows faster than the nodes (1,000 in about 2 s, 3,000 in about 16 s); DOT text has no limit."""
 
 
 def save(
@@ -122,17 +191,28 @@ def save(
     *,
     highlight: int | None = None,
     title: str | None = None,
+    timeout: float | None = None,
+    max_nodes: int = MAX_DRAWN_NODES,
 ) -> None:
-    """Write the tree to ``path`` atomically; the suffix (.dot/.svg/.png/.pdf) picks the format."""
+    """Write the tree to ``path`` atomically; the suffix (.dot/.svg/.png/.pdf) picks the format.
+
+    A drawn format is refused for a tree of more than ``max_nodes`` nodes before ``dot``
+    starts, and ``dot`` is stopped after ``timeout`` seconds (see :func:`render_bytes`)."""
     target = Path(path)
     fmt = target.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
         raise UsageError(f"cannot render to {target}: use a .dot, .svg, .png or .pdf file name")
+    if fmt != "dot" and len(tree) > max_nodes:
+        raise UsageError(
+            f"cannot draw {target}: the tree has {len(tree):,} nodes, more than the "
+            f"{max_nodes:,} Graphviz is given to lay out (--render-max-nodes N to raise it, "
+            "or write a .dot file)"
+        )
     source = to_dot(tree, highlight=highlight, title=title)
     if fmt == "dot":
         atomic_write_text(target, source)
     else:
-        atomic_write_bytes(target, render_bytes(source, fmt))
+        atomic_write_bytes(target, render_bytes(source, fmt, timeout=timeout))
 
 
 class Picture:

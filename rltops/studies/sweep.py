@@ -280,6 +280,11 @@ def _base_experiment(raw: Any, path: str, here: Path) -> ExperimentSpec:
     return parse_experiment(read_definition(found), str(found))
 
 
+MAX_SWEEP_POINTS = 10_000
+"""Points a sweep may have (its grid's product plus its listed points): counted from the axes'
+lengths before a single point is made, so a 10⁸-point grid is one line, not 5 GB."""
+
+
 def _points(data: Mapping[str, Any], path: str) -> tuple[tuple[tuple[str, Value], ...], ...]:
     grid = data.get("grid", {})
     if not isinstance(grid, dict):
@@ -291,12 +296,22 @@ def _points(data: Mapping[str, Any], path: str) -> tuple[tuple[tuple[str, Value]
         if not isinstance(values, list) or not values:
             raise file_error(path, f"{where} must be a non-empty array of values")
         axes.append((name, [_value(path, where, v) for v in values]))
+    listed = data.get("points", [])
+    count = math.prod(len(vals) for _, vals in axes) if axes else 0
+    count += len(listed) if isinstance(listed, list) else 0
+    if count > MAX_SWEEP_POINTS:
+        sizes = " × ".join(f"{len(vals):,}" for _, vals in axes) or "0"
+        raise file_error(
+            path,
+            f"the sweep has {count:,} points (grid {sizes}, and "
+            f"{len(listed) if isinstance(listed, list) else 0:,} listed), more than the "
+            f"{MAX_SWEEP_POINTS:,} a sweep may have: use fewer values per axis, or split it",
+        )
     points: list[tuple[tuple[str, Value], ...]] = []
     if axes:
         names = [n for n, _ in axes]
         for combo in itertools.product(*(vals for _, vals in axes)):
             points.append(tuple(zip(names, combo, strict=True)))
-    listed = data.get("points", [])
     if not isinstance(listed, list):
         raise file_error(path, "`points` must be an array of tables ([[points]])")
     for i, raw in enumerate(listed):
