@@ -31,6 +31,8 @@ from rltops.errors import UsageError
 from rltops.exec.core import Engine, TrialRecord, TRPolicy
 from rltops.exec.settings import (
     LEARNING,
+    NEURAL_LEARNERS,
+    Device,
     LearnerName,
     MonolithicReward,
     ParamValue,
@@ -49,6 +51,7 @@ from rltops.learning import (
 )
 from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
+from rltops.learning.netmodule import NetModule
 from rltops.model import Domain, Goal, Top
 from rltops.planning import TRTree, build_tree
 
@@ -115,6 +118,20 @@ class ExecutorConfig:
     """TRQ (docs/learning.md): plan values choose among tied nodes, goal-specific values
     let each behaviour prefer exits good for what follows it."""
     engine: Engine = _field("engine")
+    dqn_hidden: int = _field("dqn_hidden")
+    """The neural engine's settings (docs/deep.md): network sizes, Adam, replay, targets."""
+    dqn_layers: int = _field("dqn_layers")
+    dqn_lr: float = _field("dqn_lr")
+    dqn_buffer: int = _field("dqn_buffer")
+    dqn_batch: int = _field("dqn_batch")
+    dqn_train_every: int = _field("dqn_train_every")
+    dqn_learning_starts: int = _field("dqn_learning_starts")
+    dqn_target_every: int = _field("dqn_target_every")
+    dqn_tau: float = _field("dqn_tau")
+    dqn_n_step: int = _field("dqn_n_step")
+    dqn_grad_clip: float = _field("dqn_grad_clip")
+    dqn_shared_torso: bool = _field("dqn_shared_torso")
+    device: Device = _field("device")
 
     def __post_init__(self) -> None:
         for s in LEARNING:
@@ -131,6 +148,9 @@ class ExecutorConfig:
         """The rules between settings (each setting's own range is the table's)."""
         if self.monolithic_reward is MonolithicReward.STEP_COST and not self.monolithic:
             raise UsageError("the step-cost reward is the monolithic baseline's: add --monolithic")
+        if self.learner in NEURAL_LEARNERS:
+            self._check_neural()
+            return
         cls = learner_class(self.learner)
         if self.concurrent:
             require_off_policy(cls)
@@ -141,6 +161,24 @@ class ExecutorConfig:
         if self.trq and self.monolithic:
             raise UsageError("TRQ learns over a plan of TOPs; a monolithic learner has none")
         learner_settings(self.learner, **self.learner_kwargs())  # parameters checked now
+
+    def _check_neural(self) -> None:
+        """A neural learner's rules: its settings are the table's ``dqn_*``, not ``--param``."""
+        if self.learner_params:
+            names = ", ".join(k for k, _ in self.learner_params)
+            raise UsageError(
+                f"learner {self.learner} takes no --param ({names}); its settings are the "
+                "dqn_* settings (rltops settings)"
+            )
+        if self.trq:
+            raise UsageError("TRQ runs on tables; the neural engine (--learner dqn) has no TRQ")
+        if self.concurrent and self.monolithic:
+            raise UsageError("concurrent learning needs TOPs; a monolithic learner has one module")
+
+    @property
+    def neural(self) -> bool:
+        """Whether the modules are networks (``--learner dqn``): the neural engine runs."""
+        return self.learner in NEURAL_LEARNERS
 
     def learner_kwargs(self) -> dict[str, ParamValue]:
         """β, γ and the learner's own parameters, as the learner takes them."""
@@ -267,7 +305,9 @@ class Capabilities:
 
 
 def library_mismatch(
-    saved: Callable[[str], QModule | None], signatures: Sequence[ModuleSignature], where: str
+    saved: Callable[[str], QModule | NetModule | None],
+    signatures: Sequence[ModuleSignature],
+    where: str,
 ) -> str | None:
     """Why the saved module (``saved(top)``, e.g. ``library.get``) for one of ``signatures``
     cannot serve it (the first such, in the plan's order), in the library's one wording;
@@ -430,7 +470,7 @@ class Executor(ABC):
 
     def _library_problem(self, library: QLibrary) -> str | None:
         """Why ``library`` cannot be adopted (None: it can)."""
-        return library_mismatch(library.get, self._signatures, library.where)
+        return library_mismatch(library.module, self._signatures, library.where)
 
     @abstractmethod
     def _release(self) -> None:

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from rltops.errors import UsageError
 from rltops.exec.continuous import ContinuousExecutor
 from rltops.exec.contract import Executor, ExecutorConfig
 from rltops.exec.executor import PlanExecutor
@@ -29,9 +30,20 @@ def make_executor(
     rng: np.random.Generator | int | None = None,
     library: QLibrary | None = None,
 ) -> Executor:
-    """The executor for ``goal`` in ``env``: linear modules over a continuous world, tables
-    (on the configuration's engine) otherwise; ``library`` is adopted, checked, before any
-    trial (:meth:`~rltops.exec.contract.Executor.adopt`)."""
+    """The executor for ``goal`` in ``env``: networks for ``--learner dqn`` (the neural
+    engine, imported only then), linear modules over a continuous world, tables (on the
+    configuration's engine) otherwise; ``library`` is adopted, checked, before any trial
+    (:meth:`~rltops.exec.contract.Executor.adopt`).  A world only a network can read (raw
+    observations) with another learner is refused in one line."""
+    if config is not None and config.neural:
+        from rltops.exec.neural.executor import NeuralExecutor
+
+        return NeuralExecutor(domain, goal, env, config, library=library, rng=rng)
+    if getattr(env, "needs_network", False):
+        raise UsageError(
+            f"{type(env).__name__} gives raw observations (neural = true): learn it with a "
+            "neural learner, --learner dqn"
+        )
     if ContinuousExecutor.runs(env):
         return ContinuousExecutor(domain, goal, env, config, library=library, rng=rng)
     return PlanExecutor(domain, goal, env, config, library=library, rng=rng)

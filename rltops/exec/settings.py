@@ -28,10 +28,12 @@ __all__ = [
     "MAX_STEP_CAP",
     "SETTINGS",
     "STUDY",
+    "Device",
     "Engine",
     "Fingerprint",
     "LearnerName",
     "MonolithicReward",
+    "NEURAL_LEARNERS",
     "ParamValue",
     "Reselect",
     "Setting",
@@ -78,6 +80,21 @@ class LearnerName(enum.StrEnum):
     Q = "q"
     Q_LAMBDA = "q-lambda"
     SARSA_LAMBDA = "sarsa-lambda"
+    DQN = "dqn"
+    """Neural Q-modules (double DQN, docs/deep.md): the neural engine, ``rltops[deep]``."""
+
+
+NEURAL_LEARNERS = frozenset({LearnerName.DQN})
+"""The learners whose modules are networks (:mod:`rltops.exec.neural`), not tables or tiles."""
+
+
+class Device(enum.StrEnum):
+    """Where a neural module's tensors live."""
+
+    CPU = "cpu"
+    """The CPU: the measured and reproducible default."""
+    CUDA = "cuda"
+    """A CUDA GPU, where one and a CUDA build of torch exist (not bit-reproducible)."""
 
 
 class Reselect(enum.StrEnum):
@@ -286,6 +303,40 @@ LEARNING: tuple[Setting, ...] = (
     Setting("engine", "choice", str(Engine.AUTO),
             "the trial loop's engine: compiled (numba) where it can run, or python; "
             "identical results", enum_type=Engine, fingerprint=Fingerprint.NEVER),
+    # the neural engine's (--learner dqn, docs/deep.md); new, so written only when changed
+    Setting("dqn_hidden", "int", 64, "units of each hidden layer of a neural module",
+            low=1, high=65536, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_layers", "int", 2, "hidden layers of a neural module's MLP (after the CNN)",
+            low=1, high=16, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_lr", "float", 0.001, "Adam's learning rate of the neural modules",
+            low=0.0, high=1.0, low_open=True, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_buffer", "int", 50_000, "transitions the replay keeps (oldest dropped first)",
+            low=1, high=MAX_STEP_CAP, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_batch", "int", 32, "minibatch size of each module's update",
+            low=1, high=65536, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_train_every", "int", 1, "environment steps between updates (each: every module)",
+            low=1, high=MAX_STEP_CAP, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_learning_starts", "int", 500,
+            "environment steps stored before the first update", low=0, high=MAX_STEP_CAP,
+            fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_target_every", "int", 500,
+            "environment steps between target-network updates", low=1, high=MAX_STEP_CAP,
+            fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_tau", "float", 1.0,
+            "target update: target += tau (online - target); 1 copies (a hard update), "
+            "below 1 is Polyak averaging", low=0.0, high=1.0, low_open=True,
+            fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_n_step", "int", 1, "n of the n-step returns (cut where the TOP terminates)",
+            low=1, high=100, fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_grad_clip", "float", 10.0,
+            "each module's gradient norm is clipped to this (0: no clipping)", low=0.0,
+            fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_shared_torso", "bool", False,
+            "one torso shared by every TOP, a head each (else one whole network per TOP)",
+            fingerprint=Fingerprint.CHANGED),
+    Setting("device", "choice", str(Device.CPU),
+            "where neural modules run: cpu (reproducible) or cuda", enum_type=Device,
+            fingerprint=Fingerprint.CHANGED),
 )  # fmt: skip
 """The learning settings: one per :class:`~rltops.exec.ExecutorConfig` field, in this order."""
 

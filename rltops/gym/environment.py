@@ -23,6 +23,12 @@ their transition table as ``P[s][a] = [(1.0, s', reward, terminated)]``
 (Gymnasium's toy-text family: Taxi, FrozenLake, CliffWalking): executors then
 run on the table (Gymnasium's own dynamics, without its time limit) and
 greedy evaluation against BFS distances works.
+
+:class:`ObservedGymnasiumEnv` (``neural = true``) hands the raw observations of any space
+(images, ``Dict``, ``Tuple``, ``MultiDiscrete``, Box of any shape) to the neural engine
+(``--learner dqn``, docs/deep.md); its labeller sees every raw observation, or, marked
+``sees_environment = True``, the observation and Gymnasium's unwrapped environment (for
+labels that need more than the agent sees).  Tables and tile codings refuse such a world.
 """
 
 from __future__ import annotations
@@ -74,6 +80,7 @@ __all__ = [
     "RESERVED_KEYS",
     "ContinuousGymnasiumEnv",
     "GymnasiumEnv",
+    "ObservedGymnasiumEnv",
     "TabularGymnasiumEnv",
     "bfs_distances",
     "from_binding",
@@ -112,6 +119,7 @@ RESERVED_KEYS = (
     "max_episode_steps",
     "features",
     "continuous",
+    "neural",
     *sorted(TILING_KEYS),
 )
 """``environment gymnasium(…)`` keys rltops reads; every other key goes to ``gymnasium.make``."""
@@ -188,7 +196,10 @@ class GymnasiumEnv(Episodic):
         self._box = isinstance(obs, spaces.Box)
         """Real-valued observations: each one is checked for NaN and ±inf as it arrives."""
         self.discretiser: UniformDiscretiser | None = None
-        if isinstance(obs, spaces.Discrete):
+        if raw and not isinstance(obs, spaces.Box):  # the neural engine's: any space
+            self._first = 0
+            self._n = 0
+        elif isinstance(obs, spaces.Discrete):
             if discretiser is not None:
                 raise UsageError("a Discrete observation space needs no discretiser")
             self._first = int(obs.start)
@@ -520,6 +531,59 @@ class ContinuousGymnasiumEnv(GymnasiumEnv):
         return f"ContinuousGymnasiumEnv({_spec_name(self.env)}: {names}; actions {self._actions})"
 
 
+class ObservedGymnasiumEnv(GymnasiumEnv):
+    """A Gymnasium world whose raw observations, of any space, go to neural modules
+    (``neural = true``; docs/deep.md): the labeller is called on every observation.
+
+    A labeller with the attribute ``sees_environment = True`` is called as
+    ``labeller(observation, env)`` with Gymnasium's unwrapped environment, for worlds whose
+    labels need more than the agent sees (a local view's position in the whole map).
+    """
+
+    needs_network = True
+    """Only a neural module reads these observations (the factory refuses other learners)."""
+
+    def __init__(
+        self,
+        env: gymnasium.Env[Any, Any],
+        labeller: Labeller,
+        *,
+        domain: Domain | None = None,
+        predicates: Iterable[str] | None = None,
+        actions: Sequence[str] | None = None,
+        space_id: str | None = None,
+    ) -> None:
+        if getattr(labeller, "sees_environment", False):
+            inner, unwrapped = labeller, env.unwrapped
+
+            def with_env(observation: Any) -> Any:
+                return inner(observation, unwrapped)  # type: ignore[call-arg]
+
+            with_env.__name__ = getattr(inner, "__name__", "labeller")
+            with_env.predicates = getattr(inner, "predicates", None)  # type: ignore[attr-defined]
+            labeller = with_env
+        super().__init__(
+            env, labeller, domain=domain, predicates=predicates, actions=actions,
+            space_id=space_id, raw=True,
+        )  # fmt: skip
+
+    @property
+    def observation_space(self) -> Any:
+        """Gymnasium's observation space (what the neural engine's encoders read)."""
+        return self.env.observation_space
+
+    def atoms(self, observation: Any) -> frozenset[Atom]:
+        """The labeller's atoms for this very observation (checked every call)."""
+        return self._labelled(observation)
+
+    def state_index(self, observation: Any) -> int:
+        """Raw observations have no state indices."""
+        raise UsageError(f"{_spec_name(self.env)} gives raw observations: it has no state indices")
+
+    def __repr__(self) -> str:
+        return f"ObservedGymnasiumEnv({_spec_name(self.env)}: {self.env.observation_space})"
+
+
 class TabularGymnasiumEnv(GymnasiumEnv, SettableState, KnowsDistances):
     """A deterministic toy-text environment read from its table ``P``: also a ``TabularEnv``.
 
@@ -725,6 +789,24 @@ def _continuous(
     )
 
 
+def _observed(
+    env: gymnasium.Env[Any, Any],
+    env_id: str,
+    params: dict[str, Any],
+    domain: Domain,
+    actions: tuple[str, ...] | None,
+    labeller_spec: EnvValue | None,
+) -> ObservedGymnasiumEnv:
+    """``neural = true``: raw observations of any space, labelled on every one."""
+    if not isinstance(labeller_spec, str):
+        raise UsageError('labeller must be "module:function" in quotes')
+    labeller = import_labeller(labeller_spec)
+    obs = env.observation_space
+    desc = json.dumps([env_id, sorted((k, v) for k, v in params.items()), str(obs)], default=str)
+    space_id = f"gymnasium/{env_id}/raw/{hashlib.sha256(desc.encode()).hexdigest()[:12]}"
+    return ObservedGymnasiumEnv(env, labeller, domain=domain, actions=actions, space_id=space_id)
+
+
 def from_binding(
     binding: Environment, domain: Domain, *, render_mode: str | None = None
 ) -> GymnasiumEnv:
@@ -752,6 +834,7 @@ def from_binding(
     max_steps = params.pop("max_episode_steps", None)
     features_v = params.pop("features", None)
     continuous_v = params.pop("continuous", False)
+    neural_v = params.pop("neural", False)
     for key in TILING_KEYS:  # the executor's (rltops.exec.continuous)
         params.pop(key, None)
     try:
@@ -763,6 +846,19 @@ def from_binding(
             )
         if not isinstance(tabular_v, bool):
             raise UsageError(f"tabular must be true or false, not {tabular_v!r}")
+        if not isinstance(neural_v, bool):
+            raise UsageError(f"neural must be true or false, not {neural_v!r}")
+        if neural_v and (
+            continuous_v
+            or tabular_v
+            or bins_v is not None
+            or table_text is not None
+            or any(binding.get(k) is not None for k in TILING_KEYS)
+        ):
+            raise UsageError(
+                "neural = true hands raw observations to networks: it takes no continuous, "
+                "tabular, bins, labels or tile coding"
+            )  # fmt: skip
         actions: tuple[str, ...] | None = None
         if actions_text is not None:
             if not isinstance(actions_text, str):
@@ -791,6 +887,8 @@ def from_binding(
                 f"{type(exc).__name__}: {exc}"
             ) from None
         obs = env.observation_space
+        if neural_v:
+            return _observed(env, env_id, params, domain, actions, labeller_spec)
         if continuous_v:
             return _continuous(
                 env, env_id, params, domain, actions, labeller_spec, low_v, high_v, features_v

@@ -1,4 +1,5 @@
-"""The RL-TOP library on disk: one ``.npz`` per Q-module and a JSON manifest.
+"""The RL-TOP library on disk: one ``.npz`` per Q-module (or ``.safetensors`` per network)
+and a JSON manifest.
 
 Layout of a library folder::
 
@@ -9,6 +10,12 @@ Layout of a library folder::
                       plan values P(h, k) by high-level state (its atoms) and TOP
     go02.npz          array ``q``, float64, shape (n_states, n_actions)
     room4_go02.npz    a goal-specific module (TRQ) of TOP go02 for goal room4
+    go24.safetensors  a neural module (docs/deep.md): its network's float32 parameters by
+                      name, in safetensors' format; the manifest entry adds ``network`` (its
+                      shape and observation encoder) and ``tensors`` (each name's shape)
+
+A library holding a network is written as format version 2 (tables alone stay version 1,
+byte for byte), so an rltops that cannot read networks refuses it by its version.
 
 Goal-specific values are kept apart from the re-usable Q-modules: they serve
 one goal only, and a library re-used for another goal ignores them.
@@ -18,7 +25,8 @@ flushed to disk together, with one ``syncfs`` where Linux offers it), then
 renames it into place — swapping it with an older library in one step where
 Linux offers ``renameat2`` — so a library folder is always a complete older or
 a complete newer library.  Loading never unpickles
-(``allow_pickle=False``) and every damaged file is an error naming it: a
+(``allow_pickle=False``; a network file must parse as safetensors, so a pickle put in its
+place is refused) and every damaged file is an error naming it: a
 silently zeroed table would look like an unlearnt behaviour.
 """
 
@@ -37,6 +45,7 @@ import numpy as np
 
 from rltops.errors import RltopsError
 from rltops.fileio import FileRefused, atomic_write_folder, read_regular
+from rltops.learning.netmodule import NetModule
 from rltops.learning.qmodule import DEFAULT_EPSILON, ModuleSignature, QModule
 
 __all__ = [
@@ -50,8 +59,14 @@ __all__ = [
 ]
 
 FORMAT = "rltops-qlibrary"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+"""The newest format this rltops reads and writes: 2 adds neural modules (a library of tables
+alone is still written as version 1)."""
+TABLES_VERSION = 1
+"""The version a library of tables (and tile-coded weights) alone is written as."""
 MANIFEST = "manifest.json"
+NETWORK_SUFFIX = ".safetensors"
+"""A neural module's file: safetensors' format, never a pickle."""
 
 _SAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
@@ -69,12 +84,21 @@ class ModuleMismatchError(QLibraryError):
     """A saved Q-module learnt for another behaviour or another state space than asked for."""
 
 
-def _file_name(top: str, taken: set[str]) -> str:
+MAX_FILE_STEM = 120
+"""The longest stem of a module's file name: a longer one (a ground TOP of long constants, its
+goal before it) is cut and ends in a digest of the whole name, so every file name fits the
+255 bytes a file system allows and stays distinct."""
+
+
+def _file_name(top: str, taken: set[str], suffix: str = ".npz") -> str:
     base = _SAFE.sub("_", top).strip("._") or "module"
-    name, i = f"{base}.npz", 1
+    if len(base) > MAX_FILE_STEM:  # short names keep their file names: old libraries unchanged
+        digest = hashlib.sha256(top.encode("utf-8")).hexdigest()[:16]
+        base = f"{base[: MAX_FILE_STEM - 17]}-{digest}"
+    name, i = f"{base}{suffix}", 1
     while name.lower() in taken:
         i += 1
-        name = f"{base}-{i}.npz"
+        name = f"{base}-{i}{suffix}"
     taken.add(name.lower())
     return name
 
@@ -98,6 +122,12 @@ def mismatch(saved: ModuleSignature, wanted: ModuleSignature, where: str) -> str
             f"Q-module {saved.top!r} in {where} sees other features than the TOP:\n"
             f"  saved:  {saved.top} sees {saved.sees()}\n"
             f"  domain: {wanted.top} sees {wanted.sees()}"
+        )
+    if saved.network != wanted.network:
+        return (
+            f"Q-module {saved.top!r} in {where} was learnt by another network:\n"
+            f"  saved:       {saved.network or 'a table'}\n"
+            f"  environment: {wanted.network or 'a table'}"
         )
     if (saved.state_space, saved.n_states, saved.actions, saved.tiling) != (
         wanted.state_space,
@@ -126,10 +156,17 @@ class GoalValues:
 
 
 class QLibrary:
-    """Q-modules by TOP name: what a run learnt, and what the next one re-uses."""
+    """Q-modules by TOP name: what a run learnt, and what the next one re-uses.
 
-    def __init__(self, modules: Iterable[QModule] = ()) -> None:
+    One module per TOP: a table (:class:`~rltops.learning.QModule`, also a tile coding's
+    weights) or a network (:class:`~rltops.learning.netmodule.NetModule`); adding one
+    replaces the other.  ``get``/``[]``/iteration give tables, :meth:`network` networks and
+    :meth:`module` either.
+    """
+
+    def __init__(self, modules: Iterable[QModule | NetModule] = ()) -> None:
         self._modules: dict[str, QModule] = {}
+        self._networks: dict[str, NetModule] = {}
         self.goals: dict[str, GoalValues] = {}
         """TRQ's goal-specific values by goal name (saved apart from the modules)."""
         self.source: Path | None = None
@@ -145,17 +182,22 @@ class QLibrary:
         """The goal-specific values kept for ``goal`` (a new, empty set if there are none)."""
         return self.goals.setdefault(goal, GoalValues())
 
-    def add(self, module: QModule) -> None:
-        """Add or replace the module of ``module.signature.top``."""
+    def add(self, module: QModule | NetModule) -> None:
+        """Add or replace the module of ``module.signature.top`` (a table or a network)."""
+        if isinstance(module, NetModule):
+            self._modules.pop(module.signature.top, None)
+            self._networks[module.signature.top] = module
+            return
         if module.signature is None:
             raise QLibraryError(
                 f"Q-module {module.name or '(unnamed)'} has no signature; "
                 "only modules of a TOP in an environment can be kept in a library"
             )
+        self._networks.pop(module.signature.top, None)
         self._modules[module.signature.top] = module
 
     def __contains__(self, name: object) -> bool:
-        return name in self._modules
+        return name in self._modules or name in self._networks
 
     def __getitem__(self, name: str) -> QModule:
         try:
@@ -168,23 +210,37 @@ class QLibrary:
         return iter(self._modules.values())
 
     def __len__(self) -> int:
-        return len(self._modules)
+        return len(self._modules) + len(self._networks)
 
     def names(self) -> tuple[str, ...]:
-        """The TOP names that have a module."""
-        return tuple(self._modules)
+        """The TOP names that have a module (tables first, then networks)."""
+        return tuple(self._modules) + tuple(self._networks)
 
     def get(self, name: str) -> QModule | None:
-        """The module learnt for TOP ``name``, or None."""
+        """The table learnt for TOP ``name``, or None."""
         return self._modules.get(name)
+
+    def network(self, name: str) -> NetModule | None:
+        """The network learnt for TOP ``name``, or None."""
+        return self._networks.get(name)
+
+    def networks(self) -> tuple[NetModule, ...]:
+        """Every network module, in the order they were added."""
+        return tuple(self._networks.values())
+
+    def module(self, name: str) -> QModule | NetModule | None:
+        """The module of TOP ``name``, whichever kind, or None: what adoption checks."""
+        found = self._modules.get(name)
+        return found if found is not None else self._networks.get(name)
 
     def matching(self, tops: Iterable[str], environment: str) -> tuple[str, ...]:
         """The modules (by TOP name) learnt for one of ``tops`` in ``environment`` (its text,
         :func:`~rltops.learning.qmodule.environment_text`): those another domain could re-use."""
         wanted = set(tops)
+        every: dict[str, QModule | NetModule] = {**self._modules, **self._networks}
         return tuple(
             name
-            for name, module in sorted(self._modules.items())
+            for name, module in sorted(every.items())
             if name in wanted
             and module.signature is not None
             and module.signature.environment == environment
@@ -192,7 +248,7 @@ class QLibrary:
 
     def check(self, signature: ModuleSignature) -> None:
         """Raise :class:`ModuleMismatchError` if the module of that TOP does not match."""
-        module = self._modules.get(signature.top)
+        module = self.module(signature.top)
         if module is None or module.signature is None:
             return
         problem = mismatch(module.signature, signature, self.where)
@@ -238,6 +294,7 @@ class QLibrary:
         taken: set[str] = {MANIFEST}
         files: dict[str, bytes] = {}
         entries = _entries(self._modules, "", taken, files)
+        entries += _network_entries(self._networks, taken, files)
         goals = []
         for goal in sorted(self.goals):
             values = self.goals[goal]
@@ -253,7 +310,7 @@ class QLibrary:
             goals.append({"goal": goal, "modules": modules, "plan": plan})
         manifest: dict[str, Any] = {
             "format": FORMAT,
-            "version": FORMAT_VERSION,
+            "version": FORMAT_VERSION if self._networks else TABLES_VERSION,
             "modules": entries,
         }
         if goals:
@@ -301,7 +358,8 @@ class QLibrary:
             values = library.goal_values(name)
             where = f"goal {name!r}: "
             for module in _read_modules(goal["modules"], folder, path, epsilon, rng, where):
-                assert module.signature is not None
+                if not isinstance(module, QModule) or module.signature is None:
+                    raise QLibraryError(f"{path} is corrupt: goal {name!r} lists a network")
                 values.modules[module.signature.top] = module
             for item in goal["plan"]:
                 values.plan[(frozenset(item["state"]), item["top"])] = float(item["value"])
@@ -318,7 +376,9 @@ def _check_replaceable(folder: Path) -> None:
         names = [p.name for p in folder.iterdir()]
     except OSError as exc:
         raise QLibraryError(f"cannot save a Q-library to {folder}: {exc}") from None
-    foreign = [n for n in names if n != MANIFEST and not n.endswith(".npz")]
+    foreign = [
+        n for n in names if n != MANIFEST and not n.endswith((".npz", NETWORK_SUFFIX))
+    ]
     if foreign or (names and MANIFEST not in names):
         raise QLibraryError(
             f"cannot save a Q-library to {folder}: it holds other files "
@@ -367,14 +427,20 @@ def _read_modules(
     epsilon: float,
     rng: np.random.Generator | int | None,
     where: str,
-) -> list[QModule]:
+) -> list[QModule | NetModule]:
     """The modules the manifest entries name, every file checked."""
-    out: list[QModule] = []
+    out: list[QModule | NetModule] = []
     seen: set[str] = set()
     for entry in entries:
         sig, file, digest = _entry(entry, path)
-        array = _read_table(folder / file, digest, sig)
-        module = QModule.for_signature(sig, q=array, epsilon=epsilon, rng=rng)
+        module: QModule | NetModule
+        if sig.network:
+            shapes = _tensor_shapes(entry, path)
+            params = _read_network(folder / file, digest, sig, shapes)
+            module = NetModule(sig, params, epsilon=epsilon)
+        else:
+            array = _read_table(folder / file, digest, sig)
+            module = QModule.for_signature(sig, q=array, epsilon=epsilon, rng=rng)
         learner = entry.get("learner", {})
         if isinstance(learner, dict):
             module.learner = {
@@ -457,6 +523,9 @@ def _entry(entry: dict[str, Any], path: Path) -> tuple[ModuleSignature, str, str
     tiling = entry.get("tiling", "")
     if not isinstance(tiling, str):
         raise QLibraryError(f"{path} is corrupt: module {label!r} has tiling {tiling!r}")
+    network = entry.get("network", "")
+    if not isinstance(network, str):
+        raise QLibraryError(f"{path} is corrupt: module {label!r} has network {network!r}")
     file = entry["file"]
     if Path(file).name != file or file in ("", ".", ".."):
         raise QLibraryError(f"{path} is corrupt: module {label!r} has file {file!r}")
@@ -470,6 +539,7 @@ def _entry(entry: dict[str, Any], path: Path) -> tuple[ModuleSignature, str, str
         actions=tuple(actions),
         features=tuple(features),
         tiling=tiling,
+        network=network,
     )
     return sig, file, entry["sha256"]
 
@@ -515,3 +585,96 @@ def _read_table(file: Path, digest: str, sig: ModuleSignature) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise QLibraryError(f"{file} is corrupt: table holds NaN or infinity")
     return array
+
+
+def _network_entries(
+    networks: dict[str, NetModule], taken: set[str], files: dict[str, bytes]
+) -> list[dict[str, Any]]:
+    """Manifest entries of neural modules (sorted by TOP), their safetensors files in ``files``."""
+    from safetensors.numpy import save
+
+    entries = []
+    for name in sorted(networks):
+        module = networks[name]
+        sig = module.signature
+        data = save(module.to_arrays(), metadata={"network": sig.network})
+        file = _file_name(sig.top, taken, NETWORK_SUFFIX)
+        files[file] = data
+        entries.append(
+            {
+                "top": sig.top,
+                "pre": sig.pre,
+                "post": sig.post,
+                "environment": sig.environment,
+                "state_space": sig.state_space,
+                "n_states": sig.n_states,
+                "actions": list(sig.actions),
+                "network": sig.network,
+                "tensors": {k: list(v) for k, v in module.shapes().items()},
+                "learner": dict(module.learner),
+                "file": file,
+                "sha256": hashlib.sha256(data).hexdigest(),
+            }
+        )
+    return entries
+
+
+def _tensor_shapes(entry: dict[str, Any], path: Path) -> dict[str, tuple[int, ...]]:
+    """A network entry's ``tensors``: each parameter's name and shape, checked."""
+    label = entry.get("top", "?")
+    tensors = entry.get("tensors")
+    ok = isinstance(tensors, dict) and all(
+        isinstance(shape, list)
+        and all(isinstance(d, int) and not isinstance(d, bool) and d >= 0 for d in shape)
+        for shape in tensors.values()
+    )
+    if not ok or not isinstance(tensors, dict):
+        raise QLibraryError(f"{path} is corrupt: module {label!r} has tensors {tensors!r}")
+    return {str(k): tuple(v) for k, v in tensors.items()}
+
+
+def _read_network(
+    file: Path, digest: str, sig: ModuleSignature, shapes: dict[str, tuple[int, ...]]
+) -> dict[str, np.ndarray]:
+    """A network's parameters from its safetensors file, checked against the manifest; a file
+    of another format (a pickle, ``torch.save``'s zip) is refused, never unpickled."""
+    if not file.name.endswith(NETWORK_SUFFIX):
+        raise QLibraryError(
+            f"{file} is not a {NETWORK_SUFFIX} file (Q-module {sig.top!r}): a network is "
+            "read only from safetensors, never from a pickle"
+        )
+    want_bytes = sum(4 * math.prod(s) for s in shapes.values())
+    try:
+        size = file.stat().st_size
+        if size > want_bytes + _NPZ_OVERHEAD:
+            raise QLibraryError(
+                f"{file} is corrupt: {size:,} bytes for {want_bytes:,} bytes of parameters "
+                f"(Q-module {sig.top!r})"
+            )
+        data = file.read_bytes()
+    except FileNotFoundError:
+        raise QLibraryError(f"{file} is missing (listed in the manifest for {sig.top!r})") from None
+    except OSError as exc:
+        raise QLibraryError(f"cannot read {file}: {exc}") from None
+    if hashlib.sha256(data).hexdigest() != digest:
+        raise QLibraryError(
+            f"{file} is truncated or corrupt: its checksum does not match the manifest "
+            f"(Q-module {sig.top!r}, {len(data)} bytes)"
+        )
+    from safetensors.numpy import load
+
+    try:
+        params = load(data)
+    except Exception as exc:
+        raise QLibraryError(
+            f"{file} is not a safetensors file ({type(exc).__name__}: {exc}); a network is "
+            "never read from a pickle"
+        ) from None
+    got = {k: tuple(v.shape) for k, v in params.items()}
+    if got != shapes or any(v.dtype != np.float32 for v in params.values()):
+        raise QLibraryError(
+            f"{file} is corrupt: its tensors {got} are not the manifest's float32 {shapes}"
+        )
+    if not all(np.all(np.isfinite(v)) for v in params.values()):
+        raise QLibraryError(f"{file} is corrupt: a parameter holds NaN or infinity")
+    return params

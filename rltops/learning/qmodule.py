@@ -89,6 +89,9 @@ class ModuleSignature:
     tiling: str = ""
     """A linear module's tile coding (:meth:`rltops.learning.tiles.TileCoding.describe`): its
     rows are then weights, ``n_states`` of them per action; "" for a table."""
+    network: str = ""
+    """A neural module's network and observation encoder (:mod:`rltops.exec.neural`): its
+    values are then a :class:`~rltops.learning.netmodule.NetModule`'s parameters; "" else."""
 
     @classmethod
     def for_top(
@@ -125,6 +128,11 @@ class ModuleSignature:
         """The state and action space, as text: what a library mismatch message compares."""
         acts = ", ".join(self.actions)
         seen = f" seeing {', '.join(self.features)}" if self.features else ""
+        if self.network:
+            return (
+                f"{self.environment} [{self.state_space}] through {self.network}, "
+                f"x {self.n_actions} actions ({acts})"
+            )
         if self.tiling:
             return (
                 f"{self.environment} [{self.state_space}]{seen}, tiled by {self.tiling}, "

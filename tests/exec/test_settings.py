@@ -126,7 +126,9 @@ def test_learn_reads_the_param_flag(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_the_learner_choices_are_the_registered_learners() -> None:
     """``--learner``'s choices (the settings table's) are the learners ``learning`` registers,
-    in the same order: a new learner is one class there and one enum member here."""
+    in the same order, then the neural engine's (``dqn``: networks, not a table's rule): a new
+    learner is one class there and one enum member here."""
+    from rltops.exec.settings import NEURAL_LEARNERS
     from rltops.learning.learners import LEARNERS
 
-    assert setting("learner").choices == tuple(LEARNERS)
+    assert setting("learner").choices == (*LEARNERS, *sorted(NEURAL_LEARNERS))

@@ -1,0 +1,171 @@
+"""Double DQN for K stacked modules: one batched loss, per-module Adam and gradient clipping.
+
+One update of every module at once, each from its own minibatch (K × B rows):
+
+* target ``y = Σ γ^j r_j + γ^m · Q_target(s_m, argmax_a Q_online(s_m, a))`` (double DQN,
+  van Hasselt et al. 2016; ``γ^m`` is 0 where the TOP's episode ended within the n steps);
+* Huber loss (δ = 1) of ``Q_online(s, a)`` against ``y``, averaged over each module's rows and
+  summed over the modules, so one backward pass gives every module its own gradient;
+* each module's gradient clipped to norm ``dqn_grad_clip`` on its own, and Adam (Kingma & Ba)
+  run elementwise with a step count per module: a module that had nothing to learn from is
+  left exactly as it was, so the K stacked modules move exactly as K separate ones would
+  (a shared torso is one parameter: clipped and counted as one).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from rltops.exec.neural.networks import StackedQ
+
+__all__ = ["ADAM_BETAS", "ADAM_EPS", "Batch", "DoubleDQN"]
+
+ADAM_BETAS = (0.9, 0.999)
+"""Adam's moment decays (torch's and SB3's defaults)."""
+ADAM_EPS = 1e-8
+"""Adam's ε (torch's default)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Batch:
+    """One update's tensors, K × B each (images K × B × C × H × W or None)."""
+
+    vec: torch.Tensor
+    img: torch.Tensor | None
+    action: torch.Tensor
+    returns: torch.Tensor
+    discount: torch.Tensor
+    next_vec: torch.Tensor
+    next_img: torch.Tensor | None
+    active: torch.Tensor
+    """K floats: 1 for a module that learns from this batch, 0 for padding."""
+
+
+class DoubleDQN:
+    """The online and target networks of K modules and their one update."""
+
+    def __init__(self, online: StackedQ, *, lr: float, grad_clip: float, tau: float) -> None:
+        self.online = online
+        self.target = online.clone()
+        self.lr = lr
+        self.grad_clip = grad_clip
+        self.tau = tau
+        self._m = {k: torch.zeros_like(v) for k, v in online.flat.items()}
+        self._v = {k: torch.zeros_like(v) for k, v in online.flat.items()}
+        self.steps = np.zeros(online.n_modules, dtype=np.int64)
+        """Adam's step count per module."""
+        self.torso_steps = 0
+        """A shared torso's step count (updates in which any module learnt)."""
+        self.updates = 0
+        self.target_updates = 0
+
+    def reset_module(self, k: int) -> None:
+        """Forget module ``k``'s optimiser state (its slice was replaced)."""
+        with torch.no_grad():
+            for name in self._m:
+                if self.online.stacked(name):
+                    self._m[name][k].zero_()
+                    self._v[name][k].zero_()
+        self.steps[k] = 0
+
+    def losses(self, batch: Batch) -> torch.Tensor:
+        """Each module's Huber loss over its rows (K), with gradients to the online network:
+        one forward of the online network over s and s' together, one of the target's."""
+        net = self.online
+        rows = batch.vec.shape[1]
+        vec = torch.cat([batch.vec, batch.next_vec], dim=1)
+        img = None
+        if batch.img is not None and batch.next_img is not None:
+            img = torch.cat([batch.img, batch.next_img], dim=1)
+        q_all = net.forward(vec, img)
+        taken = q_all[:, :rows].gather(2, batch.action.unsqueeze(2)).squeeze(2)
+        with torch.no_grad():
+            best = q_all[:, rows:].argmax(dim=2, keepdim=True)
+            value = net.forward(batch.next_vec, batch.next_img, self.target.flat)
+            y = batch.returns + batch.discount * value.gather(2, best).squeeze(2)
+        loss = F.smooth_l1_loss(taken, y, reduction="none").mean(dim=1)
+        return loss * batch.active
+
+    def update(self, batch: Batch) -> torch.Tensor:
+        """One gradient step of every active module; returns the K losses (detached)."""
+        net = self.online
+        for p in net.parameters():
+            p.grad = None
+        losses = self.losses(batch)
+        losses.sum().backward()  # type: ignore[no-untyped-call]
+        active = batch.active.detach()
+        self._adam(active, self._clip_scale())
+        self.updates += 1
+        return losses.detach()
+
+    def _clip_scale(self) -> torch.Tensor:
+        """Per-module factors bringing each gradient's norm to at most ``grad_clip`` (K); a
+        shared torso: one norm over everything, as one network would be clipped."""
+        net = self.online
+        k_mod = net.n_modules
+        if self.grad_clip <= 0:
+            return torch.ones(k_mod, dtype=torch.float32, device=net.device)
+        own = torch.zeros(k_mod, dtype=torch.float32, device=net.device)
+        shared = torch.zeros((), dtype=torch.float32, device=net.device)
+        for name, p in net.params.items():
+            assert p.grad is not None
+            g2 = p.grad.reshape(p.shape[0], -1).pow(2).sum(dim=1)
+            if net.stacked(name):
+                own += g2
+            else:
+                shared += g2.sum()
+        if net.shared:
+            total = (own.sum() + shared).sqrt()
+            return torch.clamp(self.grad_clip / (total + 1e-6), max=1.0).expand(k_mod)
+        return torch.clamp(self.grad_clip / (own.sqrt() + 1e-6), max=1.0)
+
+    def _adam(self, active: torch.Tensor, scale: torch.Tensor) -> None:
+        """Adam with a step count per module, in place.  An inactive module's gradient is 0
+        and its decays and step are 1 and 0, so its moments and weights stay exactly as they
+        were.  (``v + 1e-30`` under the root: the same values, and no slow √0.)"""
+        net = self.online
+        b1, b2 = ADAM_BETAS
+        on = active.to("cpu").numpy() > 0
+        if not on.any():
+            return
+        self.steps[on] += 1
+        self.torso_steps += 1
+        t = np.maximum(self.steps, 1).astype(np.float64)
+        dev = net.device
+
+        def column(values: np.ndarray) -> torch.Tensor:
+            return torch.as_tensor(values, dtype=torch.float32).to(dev).reshape(-1, 1)
+
+        d1, s1 = column(np.where(on, b1, 1.0)), column(np.where(on, 1.0 - b1, 0.0))
+        d2, s2 = column(np.where(on, b2, 1.0)), column(np.where(on, 1.0 - b2, 0.0))
+        root = column(np.sqrt(1.0 - b2**t))
+        step = column(np.where(on, -self.lr / (1.0 - b1**t), 0.0))
+        ts = float(self.torso_steps)
+        with torch.no_grad():
+            for name, leaf in net.params.items():
+                assert leaf.grad is not None
+                lead = leaf.shape[0]
+                p, g = leaf.view(lead, -1), leaf.grad.view(lead, -1)
+                m, v = self._m[name].view(lead, -1), self._v[name].view(lead, -1)
+                if net.stacked(name):
+                    g.mul_(scale.reshape(-1, 1))
+                    m.mul_(d1).add_(g * s1)
+                    v.mul_(d2).add_(g * g * s2)
+                    denom = v.add(1e-30).sqrt_().div_(root).add_(ADAM_EPS)
+                    p.addcdiv_(m * step, denom)
+                else:
+                    g.mul_(scale[0])
+                    m.mul_(b1).add_(g, alpha=1.0 - b1)
+                    v.mul_(b2).addcmul_(g, g, value=1.0 - b2)
+                    denom = v.add(1e-30).sqrt_().div_(math.sqrt(1.0 - b2**ts)).add_(ADAM_EPS)
+                    p.addcdiv_(m, denom, value=-self.lr / (1.0 - b1**ts))
+
+    def update_target(self) -> None:
+        """``target += τ (online − target)`` (τ = 1: a copy)."""
+        self.target.copy_from(self.online, self.tau)
+        self.target_updates += 1
