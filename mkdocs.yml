@@ -97,3 +97,4 @@ nav:
       - rltops.studies: api/studies.md
       - rltops.gym: api/gym.md
       - rltops.render: api/render.md
+      - rltops.bt: api/bt.md
