@@ -93,7 +93,7 @@ from rltops.studies.metrics import (
     standard_error,
 )
 from rltops.studies.records import PhaseRecord, RunRecord
-from rltops.studies.tracking import Tracker
+from rltops.studies.tracking import Evaluation, Tracker
 
 __all__ = [
     "MAX_DEFINITION_BYTES",
@@ -844,7 +844,9 @@ def track_folders(tracker: Tracker, folders: Sequence[ExperimentFolder]) -> None
         tracker.log_trees(f.domain.load(), goals, f.track_as)
         for (name, run), rec in sorted(f.done.items()):
             if not tracker.logged(name, run, f.track_as):
-                tracker.log_run(rec, f.spec.config(name).phases, (), f.track_as)
+                library = QLibrary.load(_lib_path(f.out, name, run))
+                evaluation = Evaluation(f.domain.load(), library, f.spec.seed)
+                tracker.log_run(rec, f.spec.config(name).phases, (), f.track_as, evaluation)
 
 
 def run_folders(
@@ -868,7 +870,8 @@ def run_folders(
         rec = folder.finish(done)
         if tracker is not None:
             phases = folder.spec.config(rec.config).phases
-            tracker.log_run(rec, phases, done.trials, folder.track_as)
+            evaluation = Evaluation(folder.domain.load(), done.library, folder.spec.seed)
+            tracker.log_run(rec, phases, done.trials, folder.track_as, evaluation)
         if on_job is not None:
             on_job(folder, rec)
 

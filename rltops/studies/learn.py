@@ -51,7 +51,7 @@ from rltops.studies.metrics import (
     greedy_figures,
     held_out_figures,
 )
-from rltops.studies.tracking import Tracker
+from rltops.studies.tracking import Evaluation, Tracker
 
 __all__ = [
     "GreedySummary",
@@ -230,7 +230,7 @@ def learn(
     phases = (PhaseSpec(goal_name, trials, cfg),)
     tracker = _tracker(options.get("tensorboard"), domain, goal_name)
     evaluate = options.get("evaluate", True)
-    wanted = keep or save is not None
+    wanted = keep or save is not None or tracker is not None
     todo = [
         Job(sent, LEARN, phases, r, seed, _start(load, r), evaluate=evaluate, details=True,
             keep_library=wanted)
@@ -243,7 +243,9 @@ def learn(
 
         def done(res: JobResult) -> None:
             if tracker is not None:  # here, from the finished record: not in a worker
-                tracker.log_run(res.record, phases, res.trials)
+                tracker.log_run(
+                    res.record, phases, res.trials, evaluation=Evaluation(domain, res.library, seed)
+                )
             finished.append(_result(res, keep))
             bar.update(len(finished) * trials - bar.n)  # a worker's run arrives whole
             if on_run is not None:

@@ -25,14 +25,29 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from rltops.envs import is_tabular, make_environment
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.core import TrialRecord
+from rltops.exec.factory import make_executor
 from rltops.fileio import atomic_write_folder, writable_folder
-from rltops.model import Domain
+from rltops.learning import QLibrary
+from rltops.model import Domain, condition_holds
 from rltops.studies.job import PhaseSpec
+from rltops.studies.jobs import keyed_seed
 from rltops.studies.records import PhaseRecord, RunRecord
 
-__all__ = ["TREE_FOLDER", "Tracker", "clean_tag", "require_tensorboard", "run_folder"]
+__all__ = [
+    "GREEDY_STARTS",
+    "TREE_FOLDER",
+    "Evaluation",
+    "Tracker",
+    "clean_tag",
+    "require_tensorboard",
+    "run_folder",
+    "top_statistics",
+]
 
 TREE_FOLDER = "trtree"
 """The folder (beside the configurations') holding each goal's TR-tree picture."""
@@ -40,6 +55,8 @@ TREE_FOLDER = "trtree"
 TREE_NODES = 400
 """The most nodes a pictured TR-tree is grown to (a bigger tree is cut there, and says so)."""
 
+GREEDY_STARTS = 20
+"""Greedy episodes per run that the per-TOP figures (success, duration) are measured on."""
 _INVALID_TAG = re.compile(r"[^-/\w.]")
 
 
@@ -132,6 +149,76 @@ def _end_scalars(group: str, phase: PhaseRecord) -> list[_Scalar]:
     return out
 
 
+@dataclass
+class _TopCounts:
+    activations: int = 0
+    successes: int = 0
+    steps: int = 0
+
+
+def _copied(library: QLibrary) -> QLibrary:
+    """An independent copy of ``library`` (TRQ's goal values too): adopting it for an
+    evaluation leaves the run's own library as it was."""
+    twin = QLibrary(m.copy() for m in library)
+    for goal, values in library.goals.items():
+        mine = twin.goal_values(goal)
+        mine.modules = {name: m.copy() for name, m in values.modules.items()}
+        mine.plan = dict(values.plan)
+    return twin
+
+
+def top_statistics(
+    domain: Domain, phase: PhaseSpec, library: QLibrary, rng: np.random.Generator, env: Any
+) -> dict[str, _TopCounts]:
+    """Each TOP's activations in :data:`GREEDY_STARTS` greedy episodes (ε = 0, ties to the
+    first action, each at most as long as the world has states) of a finished run's library,
+    from starts ``env`` draws with ``rng``: how many ended where the TOP's post-condition
+    holds (whatever node took over there), and the steps those successful ones took.  A
+    tabular world only."""
+    executor = make_executor(domain, phase.goal, env, phase.config, library=_copied(library), rng=0)
+    tops = {t.name: t for t in executor.tops}
+    counts: dict[str, _TopCounts] = {}
+    for _ in range(GREEDY_STARTS):
+        start = env.reset(rng, avoid=executor.goal.condition)
+        path = executor.greedy_episode(start, max_steps=env.n_states, ties="first")
+        i = 0
+        while i < len(path.tops):
+            name, j = path.tops[i], i
+            while j < len(path.tops) and path.tops[j] == name:
+                j += 1
+            top = tops.get(name)
+            if top is not None:
+                c = counts.setdefault(name, _TopCounts())
+                c.activations += 1
+                if condition_holds(top.post, env.state_atoms(path.states[j])):
+                    c.successes += 1
+                    c.steps += j - i
+            i = j
+    return counts
+
+
+def _top_scalars(group: str, step: int, counts: dict[str, _TopCounts]) -> list[_Scalar]:
+    """The per-TOP figures of :func:`top_statistics`, at the phase's last trial."""
+    out: list[_Scalar] = []
+    for name in sorted(counts):
+        c, tag = counts[name], f"{group}/top.{clean_tag(name)}"
+        out.append(_Scalar(f"{tag}.success", c.successes / c.activations, step))
+        out.append(_Scalar(f"{tag}.activations", float(c.activations), step))
+        if c.successes:  # steps to the post-condition: a failed activation has none
+            out.append(_Scalar(f"{tag}.duration", c.steps / c.successes, step))
+    return out
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """What the per-TOP figures of a run need beyond its record: the domain, the run's final
+    library and the study's seed."""
+
+    domain: Domain
+    library: QLibrary
+    seed: int
+
+
 def _split(record: RunRecord, trials: Sequence[TrialRecord]) -> list[Sequence[TrialRecord]]:
     """Each phase's trial details: a job returns them for its recorded phases, in order."""
     out: list[Sequence[TrialRecord]] = []
@@ -204,6 +291,7 @@ class Tracker:
         """Check that tensorboardX is there and ``root`` writable, before any run starts."""
         self._tb = require_tensorboard()
         self.root = writable_folder(root, "--tensorboard")
+        self._worlds: dict[tuple[str, str], Any] = {}
 
     def _write(self, folder: Path, fill: Callable[[_EventFile], None]) -> None:
         """An event file made by ``fill`` in a scratch folder, then put at ``folder`` whole."""
@@ -216,6 +304,30 @@ class Tracker:
             files = {p.name: p.read_bytes() for p in Path(scratch).iterdir() if p.is_file()}
         atomic_write_folder(folder, files)
 
+    def _world(self, domain: Domain) -> Any:
+        """The tabular world of ``domain`` the per-TOP figures are measured in, made once."""
+        key = (domain.path, domain.name)
+        env = self._worlds.get(key)
+        if env is None:
+            env = self._worlds[key] = make_environment(domain)
+        return env
+
+    def _evaluated(
+        self, record: RunRecord, phases: Sequence[PhaseSpec], evaluation: Evaluation | None
+    ) -> list[_Scalar]:
+        """The per-TOP figures of the run's last phase, where its greedy evaluation ran (a
+        world that knows its distances) and its final library came back."""
+        if evaluation is None or not phases or record.phases[-1].greedy is None:
+            return []
+        env = self._world(evaluation.domain)
+        if not is_tabular(env):
+            return []
+        seed = keyed_seed(evaluation.seed, f"tracking {record.config}", record.run)
+        rng = np.random.default_rng(seed)
+        counts = top_statistics(evaluation.domain, phases[-1], evaluation.library, rng, env)
+        group = _phase_group(record, len(record.phases) - 1, record.phases[-1])
+        return _top_scalars(group, len(record.phases[-1].steps), counts)
+
     def logged(self, config: str, run: int, where: str = "") -> bool:
         """Whether run ``run`` of ``config`` already has its log (a resumed study's)."""
         return run_folder(self.root, config, run, where).is_dir()
@@ -226,15 +338,18 @@ class Tracker:
         phases: Sequence[PhaseSpec],
         trials: Sequence[TrialRecord] = (),
         where: str = "",
+        evaluation: Evaluation | None = None,
     ) -> Path:
         """Log one finished run: its scalars per trial (with ``trials``, the job's trial
-        details, also reward and the TOPs that acted) and its greedy evaluation."""
+        details, also reward and the TOPs that acted), its greedy evaluation and (with
+        ``evaluation``) each TOP's success and duration under the final greedy policy."""
         details = _split(record, trials)
         scalars: list[_Scalar] = []
         for i, (ph, spec) in enumerate(zip(record.phases, phases, strict=True)):
             group = _phase_group(record, i, ph)
             scalars += _trial_scalars(group, ph, spec, details[i])
             scalars += _end_scalars(group, ph)
+        scalars += self._evaluated(record, phases, evaluation)
         text = _settings_text(record, phases)
 
         def fill(events: _EventFile) -> None:

@@ -148,3 +148,28 @@ def test_without_py_trees_it_is_one_line(monkeypatch: pytest.MonkeyPatch) -> Non
     monkeypatch.setitem(sys.modules, "py_trees", None)
     with pytest.raises(UsageError, match=r"pip install 'rltops\[bt\]'"):
         require_py_trees()
+
+
+def test_the_docs_show_what_the_command_prints(rooms: tuple[Any, QLibrary]) -> None:
+    text = (ROOT / "docs" / "behaviour-trees.md").read_text(encoding="utf-8")
+    shown = text.split("--py-trees -`); `[o]`", 1)[1].split("```\n", 1)[1].split("```", 1)[0]
+    assert shown == behaviour_tree(build_tree(rooms[0], "room4")).ascii()
+    dot = behaviour_tree(build_tree(rooms[0], "room4")).dot()
+    quoted = text.split("```dot\n", 1)[1].split("…", 1)[0]
+    assert dot.startswith(quoted)
+
+
+@pytest.mark.slow  # learns, in a fresh interpreter
+def test_the_docs_example_runs() -> None:
+    import re
+    import subprocess
+
+    text = (ROOT / "docs" / "behaviour-trees.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert blocks
+    for block in blocks:
+        proc = subprocess.run(
+            [sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=1200
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.startswith("True ")

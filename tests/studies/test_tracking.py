@@ -5,16 +5,21 @@ from __future__ import annotations
 import csv
 import sys
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 
 import rltops
 from rltops.cli import main
+from rltops.envs import make_environment
 from rltops.errors import UsageError
+from rltops.exec.factory import make_executor
 from rltops.studies import write_outputs
 from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
+from rltops.studies.jobs import keyed_seed
 from rltops.studies.sweep import parse_sweep, run_sweep
-from rltops.studies.tracking import Tracker, clean_tag
+from rltops.studies.tracking import GREEDY_STARTS, Tracker, clean_tag
 
 pytest.importorskip("tensorboardX", reason="the track extra: pip install 'rltops[track]'")
 accumulator = pytest.importorskip(
@@ -46,14 +51,14 @@ def _rows(path: Path) -> list[dict[str, str]]:
 def test_learn_logs_every_trial_as_trials_csv_has_it(tmp_path: Path) -> None:
     domain = rltops.load(ROOT / "domains" / "five_rooms.tops")
     result = rltops.learn(
-        domain, "room4", trials=25, runs=2, seed=3, jobs=2, tensorboard=tmp_path / "tb"
+        domain, "room4", trials=40, runs=2, seed=3, jobs=2, tensorboard=tmp_path / "tb"
     )
     write_outputs(result, tmp_path / "out", plot=False)
     rows = _rows(tmp_path / "out" / "trials.csv")
     for run in (0, 1):
         events = _read(tmp_path / "tb" / "learn" / f"run-{run:03d}")
         mine = [r for r in rows if r["run"] == str(run)]
-        assert len(mine) == 25
+        assert len(mine) == 40
         trials = [int(r["trial"]) for r in mine]
         assert _scalars(events, "trial/steps") == [
             (n, float(r["steps"])) for n, r in zip(trials, mine, strict=True)
@@ -63,7 +68,7 @@ def test_learn_logs_every_trial_as_trials_csv_has_it(tmp_path: Path) -> None:
         ]
         reward = [int(r["successes"]) - int(r["failures"]) for r in mine]
         assert [v for _, v in _scalars(events, "trial/reward")] == reward
-        assert [v for _, v in _scalars(events, "trial/epsilon")] == pytest.approx([0.1] * 25)
+        assert [v for _, v in _scalars(events, "trial/epsilon")] == pytest.approx([0.1] * 40)
         tops = sorted({t for r in mine for t in r["tops_used"].split()})
         assert tops  # the modular learner ran some TOPs
         for top in tops:
@@ -72,8 +77,10 @@ def test_learn_logs_every_trial_as_trials_csv_has_it(tmp_path: Path) -> None:
         greedy = result.runs[run].greedy
         assert greedy is not None
         assert _scalars(events, "trial/greedy_reached") == [
-            (25, pytest.approx(greedy.reached / greedy.states))
+            (40, pytest.approx(greedy.reached / greedy.states))
         ]
+        _check_top_figures(domain, result, run, events)
+        _check_documented(events)
     tree = _read(tmp_path / "tb" / "trtree")
     assert "trtree/room4/text_summary" in tree.Tags()["tensors"]
     text = tree.Tensors("trtree/room4/text_summary")[0].tensor_proto.string_val[0].decode()
@@ -81,6 +88,51 @@ def test_learn_logs_every_trial_as_trials_csv_has_it(tmp_path: Path) -> None:
     if tree.Tags()["images"]:  # Graphviz drew it
         image = tree.Images("trtree/room4")[0]
         assert image.encoded_image_string.startswith(b"\x89PNG")
+
+
+def _check_top_figures(domain: Any, result: Any, run: int, events: Any) -> None:
+    """Each TOP's success and duration as logged, counted again here from the executor's
+    own greedy paths (its tabular lookups, not the stepped episodes the tracker ran)."""
+    env = make_environment(domain)
+    library = result.runs[run].library
+    executor = make_executor(domain, "room4", env, result.config, library=library, rng=0)
+    rng = np.random.default_rng(keyed_seed(result.seed, "tracking learn", run))
+    tops = {t.name: t for t in executor.tops}
+    counts: dict[str, list[int]] = {}
+    for _ in range(GREEDY_STARTS):
+        start = env.reset(rng, avoid=executor.goal.condition)
+        path = executor.greedy_path(start, ties="first", max_steps=env.n_states)
+        began = 0
+        for i, name in enumerate(path.tops):
+            if i + 1 == len(path.tops) or path.tops[i + 1] != name:  # the activation ends
+                c = counts.setdefault(name, [0, 0, 0])
+                c[0] += 1
+                after = env.state_atoms(path.states[i + 1])
+                if all((lit.atom in after) == lit.positive for lit in tops[name].post):
+                    c[1] += 1
+                    c[2] += i + 1 - began  # its steps
+                began = i + 1
+    assert any(c[1] for c in counts.values())  # some TOP reached its post-condition
+    last = result.trials
+    for name, (activations, successes, steps) in counts.items():
+        tag = f"trial/top.{clean_tag(name)}"
+        assert _scalars(events, f"{tag}.activations") == [(last, activations)]
+        assert _scalars(events, f"{tag}.success") == [
+            (last, pytest.approx(successes / activations))
+        ]
+        if successes:
+            assert _scalars(events, f"{tag}.duration") == [(last, pytest.approx(steps / successes))]
+
+
+def _check_documented(events: Any) -> None:
+    """Every tag written has its row in docs/tracking.md (a TOP's name read as ``TOP``)."""
+    text = (ROOT / "docs" / "tracking.md").read_text(encoding="utf-8")
+    for tag in events.Tags()["scalars"]:
+        name = tag.split("/", 1)[1]
+        if name.startswith(("acted.", "top.")):
+            head, _, rest = name.partition(".")
+            name = f"{head}.TOP" + ("." + rest.rsplit(".", 1)[1] if head == "top" else "")
+        assert f"`{name}`" in text, tag
 
 
 def test_tracking_changes_no_result(tmp_path: Path) -> None:
