@@ -9,6 +9,9 @@ use_directory_urls: false  # site/index.html browses from disk, without a server
 exclude_docs: |
   hooks.py
 strict: true
+validation:
+  links:
+    anchors: warn  # a link to a missing #heading fails --strict too
 hooks:
   - docs/hooks.py  # Sphinx roles in the docstrings (:func:`x`) shown as code
 
@@ -30,6 +33,8 @@ markdown_extensions:
   - tables
   - toc:
       permalink: true
+      # GitHub's anchors (unicode kept, punctuation dropped): the pages' links work on both
+      slugify: !!python/object/apply:pymdownx.slugs.slugify {kwds: {case: lower}}
   - pymdownx.superfences
   - pymdownx.highlight
   - pymdownx.details
