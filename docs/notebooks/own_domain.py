@@ -12,13 +12,13 @@
 # ---
 
 # %% [markdown]
-# # Your own domain and world in twenty lines
+# # Your own domain and world
 #
 # A domain says *what* the behaviours are (TOPs: pre-image, post-condition); a world says how
 # the primitive actions change the state and which atoms hold.  This notebook writes both
-# from scratch: first a new map for the built-in gridworld, then a world of its own in Python
-# — a corridor with a key and a locked door — registered under a name that the domain's
-# `environment` line uses.
+# from scratch: first a new map for the built-in gridworld (a layout file and a seven-line
+# domain), then a world of its own — a corridor with a key and a locked door, about twenty-five
+# lines of Python — registered under the name that a ten-line domain's `environment` line uses.
 
 # %%
 import tempfile
@@ -95,11 +95,13 @@ class Corridor:
         self.length, self.n_states = length, 2 * length + 1  # (cell, key) pairs, then outside
         self.state_space_id, self.rng, self.s = f"corridor-{length}", np.random.default_rng(), 0
 
-    def reset(self, seed=None, *, avoid=()):
+    def reset(self, seed=None, *, avoid=None):
         """A start drawn uniformly among the states where ``avoid`` (the goal) does not hold."""
         self.rng = np.random.default_rng(seed) if isinstance(seed, int) else seed or self.rng
-        starts = [s for s in range(self.n_states) if not condition_holds(avoid, self.atoms(s))]
-        self.s = int(self.rng.choice(starts)) if avoid else int(self.rng.integers(self.n_states))
+        starts = [
+            s for s in range(self.n_states) if not condition_holds(avoid or (), self.atoms(s))
+        ]
+        self.s = int(self.rng.choice(starts))
         return self.s
 
     def step(self, action: int) -> int:
