@@ -618,7 +618,7 @@ class ContinuousExecutor(Executor):
 
         def values(_state: Any, out: Any) -> None:
             out[:] = env.feature_values(holder[0])
-            if not math.isfinite(out.sum()):  # one sum per observation: NaN and ±inf carry
+            if not math.isfinite(sum(out.tolist())):  # one sum an observation: NaN, ±inf carry
                 if not all(map(math.isfinite, out.tolist())):
                     raise not_finite(features, out, steps[0])
 

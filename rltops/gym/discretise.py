@@ -92,7 +92,7 @@ class UniformDiscretiser:
         x = np.asarray(observation, dtype=np.float64).reshape(-1)
         if x.size != self.dims:
             raise UsageError(f"observation has {x.size} values, the grid {self.dims} dimensions")
-        if not math.isfinite(x.sum()):  # NaN would land in cell 0, ±inf on an edge, unsaid
+        if not math.isfinite(sum(x.tolist())):  # NaN would land in cell 0, ±inf on an edge, unsaid
             bad = next((j for j, v in enumerate(x.tolist()) if not math.isfinite(v)), None)
             if bad is not None:
                 raise UsageError(
