@@ -66,7 +66,7 @@ def main() -> None:
     for _ in range(n):
         env._check_finite(x)
     alone = (time.perf_counter() - start) / n * 1e6
-    print("| MountainCar-v0 step | µs per step (best of %d) |" % args.repeat)
+    print(f"| MountainCar-v0 step | µs per step (best of {args.repeat}) |")
     print("| --- | --- |")
     print(f"| with the check | {min(on):.2f} |")
     print(f"| without it | {min(off):.2f} |")
