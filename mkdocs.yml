@@ -85,6 +85,8 @@ nav:
       - Experiments: experiments.md
       - Sweeps: sweeps.md
       - Scale (Ray): scale.md
+      - Tracking (TensorBoard): tracking.md
+      - Behaviour trees (py_trees): behaviour-trees.md
       - Hexapod: hexapod.md
   - Results:
       - Graph 1 reproduced: results.md
