@@ -29,6 +29,7 @@ __all__ = [
     "SourceError",
     "UsageError",
     "__version__",
+    "build_tree",
     "learn",
     "load",
     "loads",

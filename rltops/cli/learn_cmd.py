@@ -171,10 +171,13 @@ def run_learn(args: argparse.Namespace) -> int:
             f"{' (monolithic)' if config.monolithic else ''}{' (concurrent)' if config.concurrent else ''}"
             f" in {result.seconds:.1f} s"
         )
+        from rltops.studies.metrics import FIRST
+
+        shown = min(FIRST, study["trials"])  # the first and last 20, or every trial of fewer
         print(
-            f"  steps: first 20 trials {summary['first_20_mean']:.0f}"
+            f"  steps: first {shown} trials {summary['first_20_mean']:.0f}"
             f" ± {summary['first_20_se']:.0f} (s.e.), all {summary['steps_mean']:.0f},"
-            f" last 20 trials mean length {summary['last_20_mean_length']:.1f}"
+            f" last {shown} trials mean length {summary['last_20_mean_length']:.1f}"
         )
         if summary["capped_trials"]:
             print(f"  {summary['capped_trials']} trial(s) hit the step cap of {config.step_cap}")

@@ -65,7 +65,12 @@ from rltops.strips.grounding import (
     ground_schemas,
 )
 
-__all__ = ["MAX_GROUND_TOPS", "resolve_files", "resolve_literals"]
+__all__ = ["MAX_GROUND_TOPS", "MAX_NAME_LENGTH", "resolve_files", "resolve_literals"]
+
+MAX_NAME_LENGTH = 100
+"""The longest TOP or goal name: they become file names (a saved Q-module is ``goal@top.npz``,
+and a file name holds at most 255 bytes), so a longer one is an error at the name, before any
+work, not an ``OSError`` once learning is done."""
 
 FileLoader = Callable[[str], FileNode]
 
@@ -416,8 +421,22 @@ class _Resolver:
         unit, loc = self.schema_where[exc.schema]
         self.error(unit, loc, message)
 
+    def name_fits(self, unit: _Unit, ident: Ident, what: str) -> bool:
+        """Whether a TOP or goal name is at most :data:`MAX_NAME_LENGTH` long; else an error."""
+        if len(ident.value) <= MAX_NAME_LENGTH:
+            return True
+        self.error(
+            unit,
+            ident.loc,
+            f"{what} name is {len(ident.value):,} characters long, more than {MAX_NAME_LENGTH} "
+            "(names become file names: a saved Q-module, a results folder)",
+        )
+        return False
+
     def declare_goal(self, unit: _Unit, decl: GoalDecl) -> None:
         name = decl.name.value
+        if not self.name_fits(unit, decl.name, "goal"):
+            return
         if name in self.goal_where:
             u, loc = self.goal_where[name]
             self.error(
@@ -582,6 +601,8 @@ class _Resolver:
 
     def declare_top(self, unit: _Unit, decl: TopDecl) -> None:
         name = decl.name.value
+        if not self.name_fits(unit, decl.name, "TOP"):
+            return
         if name in self.schema_where:
             u, loc = self.schema_where[name]
             self.error(

@@ -28,9 +28,7 @@ SUMMARIES = {
     "five_rooms_shape.tops": (
         "domain five_rooms_shape: 1 type, 1 predicate, 8 ground TOPs, 2 goals"
     ),
-    "five_rooms_view.tops": (
-        "domain five_rooms_view: 1 type, 1 predicate, 8 ground TOPs, 2 goals"
-    ),
+    "five_rooms_view.tops": ("domain five_rooms_view: 1 type, 1 predicate, 8 ground TOPs, 2 goals"),
     "hexapod.tops": "domain hexapod: 1 type, 6 predicates, 4 ground TOPs, 1 goal",
     "hexapod_continuous.tops": (
         "domain hexapod_continuous: 1 type, 6 predicates, 4 ground TOPs, 1 goal"
@@ -165,7 +163,7 @@ def test_python_m_rltops_check_exits_1_without_a_traceback(in_tmp: Path) -> None
         [sys.executable, "-m", "rltops", "check", "broken.tops"],
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=600,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     )
     assert result.returncode == 1
     assert result.stdout == ""

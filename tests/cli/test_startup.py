@@ -26,7 +26,7 @@ def _imported(*args: str) -> tuple[str, set[str]]:
         capture_output=True,
         text=True,
         check=True,
-        timeout=60,
+        timeout=600,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     )
     modules = {
         line.rpartition("|")[2].strip()

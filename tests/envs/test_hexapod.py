@@ -370,5 +370,5 @@ def test_cli_run_films_a_greedy_episode(tmp_path: Path, capsys: pytest.CaptureFi
     assert code == 1  # two cycles do not reach the beacon: the exit code says so
     assert "2 primitives: did NOT reach the goal at_beacon" in out and "wrote" in out
     assert gif.read_bytes()[:6] == b"GIF89a"
-    assert main([*argv, "--video", str(tmp_path / "x.avi")]) == 1
+    assert main([*argv, "--video", str(tmp_path / "x.avi")]) == 2  # a usage error
     assert "gif" in capsys.readouterr().err

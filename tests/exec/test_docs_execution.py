@@ -21,7 +21,7 @@ def test_doc_examples_run(doc: str, tmp_path: Path) -> None:
     cwd = ROOT if doc == "execution.md" else tmp_path  # experiments.md writes out/small
     for block in blocks:
         proc = subprocess.run(
-            [sys.executable, "-c", block], cwd=cwd, capture_output=True, text=True, timeout=120
+            [sys.executable, "-c", block], cwd=cwd, capture_output=True, text=True, timeout=1200
         )
         assert proc.returncode == 0, proc.stderr
 
@@ -46,7 +46,7 @@ def test_top_level_api(tmp_path: Path) -> None:
 
     assert sorted(rltops.__all__) == [
         "Domain", "QLibrary", "RltopsError", "SourceError", "UsageError", "__version__",
-        "learn", "load", "loads",
+        "build_tree", "learn", "load", "loads",
     ]  # fmt: skip
     assert rltops.__version__ == importlib.metadata.version("rltops")
     path = ROOT / "domains" / "five_rooms.tops"

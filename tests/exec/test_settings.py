@@ -120,7 +120,7 @@ def test_learn_reads_the_param_flag(capsys: pytest.CaptureFixture[str]) -> None:
     """``--param`` reaches the config (its dest is the setting's name): a bad one is refused."""
     rooms = str(ROOT / "domains" / "five_rooms.tops")
     code = main(["learn", rooms, "--goal", "room4", "--runs", "1", "--param", "lamda=1"])
-    assert code == 1
+    assert code == 2  # a malformed command line: argparse's usage code
     assert "no parameter lamda" in capsys.readouterr().err
 
 

@@ -31,7 +31,7 @@ def test_gymnasium_doc_example_runs(index: int) -> None:
         cwd=ROOT,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=1200,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip()

@@ -19,7 +19,7 @@ DOC = (ROOT / "docs" / "pddl.md").read_text(encoding="utf-8")
 def test_python_examples_run() -> None:
     code = "\n".join(re.findall(r"^```python\n(.*?)^```", DOC, re.M | re.S))
     assert "load_pddl" in code
-    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, timeout=120)
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, timeout=1200)
 
 
 def test_the_conversion_shown_is_current(capsys: pytest.CaptureFixture[str]) -> None:

@@ -188,12 +188,12 @@ def test_unsolvable_task(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> 
 
 
 def test_usage_errors(capsys: pytest.CaptureFixture[str]) -> None:
-    d, p = fixture_paths("blocks", "blocks-3")
-    assert main(["plan", str(d)]) == 1
+    d, p = fixture_paths("blocks", "blocks-3")  # a malformed command line: exit code 2
+    assert main(["plan", str(d)]) == 2
     assert "give its problem too" in capsys.readouterr().err
-    assert main(["plan", str(d), str(p), "--search", "heuristic", "--mode", "universal"]) == 1
+    assert main(["plan", str(d), str(p), "--search", "heuristic", "--mode", "universal"]) == 2
     assert "lazy trees only" in capsys.readouterr().err
-    assert main(["plan", str(d), str(p), "--from", "handempty"]) == 1
+    assert main(["plan", str(d), str(p), "--from", "handempty"]) == 2
     assert "--from does not apply" in capsys.readouterr().err
 
 

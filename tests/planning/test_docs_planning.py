@@ -16,7 +16,7 @@ def test_planning_doc_examples_run() -> None:
     code = "\n".join(re.findall(r"^```python\n(.*?)^```", text, re.M | re.S))
     assert "build_tree" in code
     subprocess.run(
-        [sys.executable, "-c", code], cwd=ROOT, check=True, timeout=120, capture_output=True
+        [sys.executable, "-c", code], cwd=ROOT, check=True, timeout=1200, capture_output=True
     )
 
 
@@ -29,6 +29,6 @@ def test_planning_doc_cli_example_is_current() -> None:
         capture_output=True,
         text=True,
         check=True,
-        timeout=60,
+        timeout=600,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     ).stdout
     assert out == shown

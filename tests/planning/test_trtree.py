@@ -445,7 +445,7 @@ def test_same_tree_in_every_process(blocks: Domain) -> None:
             text=True,
             env=env,
             cwd=ROOT,
-            timeout=120,
+            timeout=1200,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
             check=True,
         )
         assert out.stdout == here

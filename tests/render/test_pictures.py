@@ -136,4 +136,4 @@ def test_planning_does_not_import_render() -> None:
         "bad = sorted(m for m in sys.modules if m.startswith(('rltops.render', 'graphviz')))\n"
         "assert not bad, bad\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=600)

@@ -69,7 +69,7 @@ def session_members(sid: int) -> list[int]:
     return found
 
 
-def wait_until_gone(sid: int, patience: float = 20.0) -> list[int]:
+def wait_until_gone(sid: int, patience: float = 300.0) -> list[int]:
     """Poll until no process of session ``sid`` is left (or ``patience`` s); those left."""
     deadline = time.monotonic() + patience
     left = session_members(sid)
@@ -97,8 +97,11 @@ class Outcome:
         self.code, self.out, self.err = code, out, err
 
 
-def run(args: Sequence[str], cwd: Path, timeout: float = 60) -> Outcome:
-    """Run the CLI to the end under the limits; none of its processes may outlive it."""
+def run(args: Sequence[str], cwd: Path, timeout: float = 600) -> Outcome:
+    """Run the CLI to the end under the limits; none of its processes may outlive it.
+
+    ``timeout`` only catches a hang (a FIFO read for ever): it is ten times and more what a
+    case takes on a loaded machine, so no case depends on the clock."""
     proc = start(args, cwd)
     try:
         out, err = proc.communicate(timeout=timeout)

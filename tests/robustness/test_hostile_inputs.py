@@ -234,7 +234,7 @@ def test_hostile_input(
     file = setup(here) if setup is not None else ""
     out = here / "results"
     before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
-    got = run([a.format(file=file, out=out) for a in args], cwd=here, timeout=60)
+    got = run([a.format(file=file, out=out) for a in args], cwd=here)
     err = got.err.rstrip("\n")
     assert got.code == (2 if request.node.callspec.id in USAGE else 1), (got.code, err)
     assert "Traceback" not in err

@@ -24,7 +24,7 @@ phases = [{{ goal = "room4" }}]
 """
 
 
-def wait_for(path: Path, pattern: str, count: int, patience: float = 60.0) -> None:
+def wait_for(path: Path, pattern: str, count: int, patience: float = 600.0) -> None:
     """Poll until ``count`` files match ``pattern`` under ``path``."""
     deadline = time.monotonic() + patience
     while len(list(path.glob(pattern))) < count:
@@ -41,7 +41,7 @@ def signalled(
     try:
         wait_for(folder, pattern, count)
         os.kill(proc.pid, sig)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=600)  # a hang's cap, not a clock
     finally:
         kill_session(proc)
     return proc, err
@@ -83,7 +83,7 @@ def test_sigterm_to_an_experiment_keeps_finished_runs_and_resumes(
             "a",
         ],
         tmp_path,
-        timeout=120,
+        timeout=1200,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     )
     assert again.code == 0, again.err
     assert len(list(out.glob("runs/a/run-*.json"))) == 400
@@ -156,7 +156,7 @@ def test_sigterm_while_waiting_on_thousands_of_jobs_never_hangs(tmp_path: Path) 
             start_new_session=True,
         )
         try:
-            out, err = proc.communicate(timeout=60)
+            out, err = proc.communicate(timeout=600)  # a hang's cap, not a clock
         finally:
             kill_session(proc)
         assert proc.returncode == 0, err

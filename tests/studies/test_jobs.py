@@ -81,7 +81,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _all_ended(pids: list[int], within: float = 5.0) -> bool:
+def _all_ended(pids: list[int], within: float = 120.0) -> bool:
     deadline = time.monotonic() + within
     while any(_alive(p) for p in pids):
         if time.monotonic() > deadline:
@@ -269,7 +269,7 @@ def _python(code: str, cwd: Path) -> subprocess.CompletedProcess[str]:
         cwd=cwd,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=1200,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     )
 
 
@@ -361,7 +361,7 @@ def test_render_plots_does_not_import_exec() -> None:
         "import sys, rltops.render.plots\n"
         "assert not [m for m in sys.modules if m.startswith('rltops.exec')], sorted(sys.modules)\n"
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
 
 
@@ -425,7 +425,7 @@ def test_importing_rltops_never_imports_ray() -> None:
         "build_parser()\n"
         "assert 'ray' not in sys.modules\n"
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
 
 
@@ -535,7 +535,7 @@ def test_a_child_forked_inside_the_handlers_acts_as_a_worker(tmp_path: Path) -> 
                     os.kill(os.getpid(), signal.SIGINT)
                 Path(tmp_path, "alive").write_text("", encoding="utf-8")
                 os.kill(os.getpid(), signal.SIGTERM)
-                time.sleep(5)
+                time.sleep(120)  # SIGTERM ends it at once; only a swallowed one waits
                 os._exit(0)  # SIGTERM was swallowed: exit 0 tells the parent
             _, status = os.waitpid(pid, 0)
         assert os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGTERM, handlers

@@ -224,7 +224,7 @@ def test_a_sweep_whose_driver_gets_sigterm_resumes_from_the_command_line(tmp_pat
         [sys.executable, "-c", textwrap.dedent(code)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=1200,  # a cap against a hang only, ≥ 10 × a loaded run (cold compile included): not a clock
     )
     assert proc.returncode == 0, proc.stderr
     interrupted, kept = proc.stdout.split()

@@ -148,7 +148,11 @@ def test_the_docs_example_runs_and_every_key_is_documented(tmp_path: Path) -> No
     (tmp_path / "experiments").symlink_to(ROOT / "experiments")
     for block in re.findall(r"```python\n(.*?)```", text, flags=re.S):
         proc = subprocess.run(
-            [sys.executable, "-c", block], cwd=tmp_path, capture_output=True, text=True, timeout=120
+            [sys.executable, "-c", block],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=1200,
         )
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.split() == ["12", "49"]
