@@ -47,6 +47,9 @@ DOORS = {
     "ray": ("rltops.studies.ray_backend",),
     "matplotlib": ("rltops.render",),
     "graphviz": ("rltops.render",),
+    "torch": ("rltops.exec.neural",),  # the neural engine (rltops[deep]), lazily
+    "safetensors": ("rltops.learning.library",),  # neural modules on disk, never pickled
+    "stable_baselines3": (),  # tests only: the SB3 plug-in reads a model by its predict
     "py_trees": ("rltops.bt",),
     "tensorboardX": ("rltops.studies.tracking",),
 }

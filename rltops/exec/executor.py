@@ -65,6 +65,7 @@ from rltops.exec.settings import (
 )
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning.arrays import SEGMENT_LIMIT, Buffer, LearnerArrays, LearnerSpec
+from rltops.learning.exploration import XS_EPSILON, XS_SIZE, XS_TEMPERATURE, ExplorationSchedule
 from rltops.learning.learners import learner_settings
 from rltops.learning.policy import Policy, PolicyModule
 from rltops.learning.schema import StateTables
@@ -234,6 +235,18 @@ def _refuse_linear_only(cfg: ExecutorConfig) -> None:
         )
 
 
+def _exploration_state(cfg: ExecutorConfig, n_mod: int, n_actions: int, pairs: int) -> Buffer | None:
+    """The exploration schedule's state the learning trials carry on (None: the paper's constant
+    ε-greedy exploration, each module's ε read afresh for every batch, as it always was)."""
+    schedule = cfg.exploration()
+    if schedule == ExplorationSchedule(epsilon=cfg.epsilon):
+        return None
+    xs = schedule.state(n_mod, n_actions, counts=pairs)
+    buf = Buffer("d", len(xs))
+    buf.np[:] = xs
+    return buf
+
+
 class PlanExecutor(Executor):
     """Runs trials of one goal in one environment, learning the TOPs' Q-modules.
 
@@ -309,6 +322,7 @@ class PlanExecutor(Executor):
             projection=projection,
         )
         self.engine = self._loop.engine
+        self._exploration = _exploration_state(cfg, len(self.tops), n_actions, sum(sizes) * n_actions)
 
     def _set_up_streams(self) -> None:
         """Three streams fixed by the run's generator: trials, greedy ties, resets of a
@@ -358,7 +372,7 @@ class PlanExecutor(Executor):
     def _library_problem(self, library: QLibrary) -> str | None:
         """The modules' check, then TRQ's goal-specific values for this goal."""
         mine = [s for k, s in enumerate(self._signatures) if not self._driven(k)]
-        problem = library_mismatch(library.get, mine, library.where)
+        problem = library_mismatch(library.module, mine, library.where)
         values = library.goals.get(self.goal.name)
         if problem is None and self._trq is not None and values is not None:
             where = f"{library.where} (goal {self.goal.name})"
@@ -475,7 +489,7 @@ class PlanExecutor(Executor):
             env.set_state(start)
             rows = self._loop.batch(
                 self._learn, self._stream, cap=self.config.step_cap, starts=[start],
-                epsilons=self._epsilons(),
+                epsilons=self._epsilons(), exploration=self._exploration,
             )  # fmt: skip
             return self._batch(rows).records()[0]
         return self.trials(1)[0]
@@ -498,8 +512,9 @@ class PlanExecutor(Executor):
             else:
                 starts = [env.state_index(env.reset(self._reset_rng, avoid=goal)) for _ in range(n)]
             rows = self._loop.batch(
-                self._learn, self._stream, cap=cap, starts=starts, epsilons=self._epsilons()
-            )
+                self._learn, self._stream, cap=cap, starts=starts, epsilons=self._epsilons(),
+                exploration=self._exploration,
+            )  # fmt: skip
             return self._batch(rows)
         parts = []
         for _ in range(n):
@@ -507,8 +522,9 @@ class PlanExecutor(Executor):
             s = self._loop.observe(obs)
             parts.append(
                 self._loop.batch(
-                    self._learn, self._stream, cap=cap, starts=[s], epsilons=self._epsilons()
-                )
+                    self._learn, self._stream, cap=cap, starts=[s], epsilons=self._epsilons(),
+                    exploration=self._exploration,
+                )  # fmt: skip
             )
         width = K.OUT_SIZE + len(self.tops)
         return self._batch(np.concatenate(parts) if parts else np.zeros((0, width), np.int64))
@@ -527,6 +543,18 @@ class PlanExecutor(Executor):
             rows[:, K.OUT_USED :].copy(),
             tuple(t.name for t in self.tops),
         )
+
+    def exploring(self) -> dict[str, tuple[float, float]]:
+        """Each TOP's exploration now, (ε, temperature): where its schedule has brought it
+        (docs/exploration.md); the configuration's ε and temperature under constant ε."""
+        if self._exploration is None:
+            eps = self._epsilons()
+            return {t.name: (eps[k], 0.0) for k, t in enumerate(self.tops)}
+        xs = self._exploration.np
+        return {
+            t.name: (float(xs[k * XS_SIZE + XS_EPSILON]), float(xs[k * XS_SIZE + XS_TEMPERATURE]))
+            for k, t in enumerate(self.tops)
+        }
 
     # -- external policies ------------------------------------------------------------------
 
@@ -753,6 +781,32 @@ class PlanExecutor(Executor):
         else:
             action = K.act(self._arrays.floats.py, base, n_a, u, 0.0, 0.0, 1.0, first)
         return self.tops[k].name, action
+
+    def greedy_actions(self, observation: Any) -> tuple[str, tuple[int, ...]] | None:
+        """The active TOP's name and every greedy action of its module for ``observation``
+        (the ties the loop breaks at random); None at the goal or where no TOP applies.  What
+        an exact evaluation of the greedy policy weighs uniformly (benchmarks/taxi_maxq.py)."""
+        s = self._loop.observe(observation)
+        if self._tables.goal.py[s]:
+            return None
+        k = self._choose(s)
+        if k < 0:
+            return None
+        n = self.env.n_states
+        policy_action = self._loop.policy_actions.py[k * n + s]
+        if policy_action >= 0:
+            return self.tops[k].name, (policy_action,)
+        n_a = len(self.env.actions)
+        base = self._arrays.offsets[k] + self._loop.projection.py[k * n + s] * n_a
+        row = self._arrays.floats.np[base : base + n_a]
+        if self._trq is not None:  # TRQ: the goal-specific row, its ties broken by the module's
+            g = self._trq.goal_values.floats.np[base : base + n_a]
+            tied = np.flatnonzero(g == g.max())
+            row = np.where(g == g.max(), row, -np.inf)
+            return self.tops[k].name, tuple(
+                int(a) for a in tied if row[a] == row[tied].max()
+            )
+        return self.tops[k].name, tuple(int(a) for a in np.flatnonzero(row == row.max()))
 
     def greedy_module(self, k: int) -> QModule:
         """The module greedy evaluation reads for TOP ``k``: the learnt one, else the library's

@@ -164,7 +164,7 @@ class NeuralExecutor(Executor):
         cfg = self.config
         self.shape = NetShape(
             self.encoder.width, self.encoder.image_shape, cfg.dqn_hidden, cfg.dqn_layers,
-            self.n_actions,
+            self.n_actions, self.encoder.image_high,
         )  # fmt: skip
         self.shape.cnn_out()  # an image too small is refused now
         self.net = StackedQ(

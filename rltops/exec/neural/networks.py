@@ -43,6 +43,8 @@ class NetShape:
     hidden: int
     layers: int
     n_actions: int
+    image_high: float = 255.0
+    """What the image's values are divided by (its space's upper bound)."""
 
     def cnn_out(self) -> int:
         """Features the CNN gives (0 without an image)."""
@@ -157,7 +159,7 @@ class StackedQ:
     def _cnn(self, img: torch.Tensor, p: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """The CNN's features, ``(K, B, F)``: grouped convolutions, one group per module."""
         k_mod, batch = img.shape[0], img.shape[1]
-        x = img.to(torch.float32) / 255.0
+        x = img.to(torch.float32) / self.shape.image_high
         groups = p["conv0.weight"].shape[0]  # K, or 1: a shared torso (or one module)
         if groups == 1:
             x = x.reshape(k_mod * batch, *img.shape[2:])

@@ -8,8 +8,9 @@ space, one rule per kind:
 ``MultiDiscrete``  one one-hot per component, concatenated
 ``MultiBinary``    the bits as 0.0 / 1.0
 ``Box`` (vector)   float32, flattened; scaled to [−1, 1] where both bounds are finite
-``Box`` (image)    ``uint8`` of shape H×W×C or H×W (channel-last): kept as uint8 C×H×W in the
-                   replay and divided by 255 on the way into the CNN
+``Box`` (image)    ``uint8`` of shape H×W×C or H×W (channel-last), at least 7×7: kept as uint8
+                   C×H×W in the replay and divided by its ``high`` (255 for pixels, 1 for
+                   one-hot channels) on the way into the CNN; a smaller one is a vector
 ``Dict``           its entries in key order, each by its own rule
 ``Tuple``          its entries in order, each by its own rule
 =================  =========================================================================
@@ -95,8 +96,14 @@ class Box:
 
     @property
     def image(self) -> bool:
-        """A picture: uint8, H×W×C or H×W (channel-last)."""
-        return self.dtype == "uint8" and len(self.shape) in (2, 3)
+        """A picture the CNN takes: uint8, H×W×C or H×W (channel-last), at least 7×7."""
+        return self.dtype == "uint8" and len(self.shape) in (2, 3) and min(self.shape[:2]) >= 7
+
+    @property
+    def image_high(self) -> float:
+        """What an image's values are divided by: its upper bound (255 if none is given)."""
+        top = max(self.high) if self.high else 255.0
+        return float(top) if np.isfinite(top) and top > 0 else 255.0
 
     @property
     def size(self) -> int:
@@ -122,7 +129,7 @@ class Box:
         dims = "x".join(map(str, self.shape)) or "1"
         if self.image:
             c, h, w = self.chw()
-            return f"image({c}x{h}x{w} uint8/255)"
+            return f"image({c}x{h}x{w} uint8/{self.image_high:g})"
         return f"box({dims}{', scaled' if self.scaled() else ''})"
 
 
@@ -153,7 +160,9 @@ Space = Discrete | MultiDiscrete | MultiBinary | Box | DictSpace | TupleSpace
 
 
 def _bounds(values: Any, size: int) -> tuple[float, ...]:
-    array = np.broadcast_to(np.asarray(values, dtype=np.float64), (size,)).reshape(-1)
+    array = np.asarray(values, dtype=np.float64).reshape(-1)
+    if array.size != size:  # one bound for every element
+        array = np.broadcast_to(array, (size,))
     return tuple(float(v) for v in array)
 
 
@@ -226,6 +235,8 @@ class Encoder:
         leaves: list[_Leaf] = []
         offset = 0
         self.image_shape: tuple[int, int, int] | None = None
+        self.image_high = 255.0
+        """What the image's values are divided by on the way into the CNN."""
         self._image: _Leaf | None = None
         for path, leaf in _leaves(space):
             if isinstance(leaf, Box) and leaf.image:
@@ -236,6 +247,7 @@ class Encoder:
                     )
                 self._image = _Leaf(path, leaf, -1, 0)
                 self.image_shape = leaf.chw()
+                self.image_high = leaf.image_high
                 continue
             width = _width(leaf)
             leaves.append(_Leaf(path, leaf, offset, width))
