@@ -294,8 +294,10 @@ class Tracker:
         self._worlds: dict[tuple[str, str], Any] = {}
 
     def _write(self, folder: Path, fill: Callable[[_EventFile], None]) -> None:
-        """An event file made by ``fill`` in a scratch folder, then put at ``folder`` whole."""
-        with tempfile.TemporaryDirectory(prefix=".tb-", dir=self.root) as scratch:
+        """An event file made by ``fill`` in a scratch folder (the system's temporary one: a
+        killed process leaves nothing TensorBoard would read under the root), then put at
+        ``folder`` whole."""
+        with tempfile.TemporaryDirectory(prefix="rltops-tb-") as scratch:
             events = _EventFile(self._tb, scratch)
             try:
                 fill(events)

@@ -15,7 +15,7 @@ from rltops.cli import main
 from rltops.envs import make_environment
 from rltops.errors import UsageError
 from rltops.exec.factory import make_executor
-from rltops.studies import write_outputs
+from rltops.studies import tracking, write_outputs
 from rltops.studies.experiment import load_experiment, run_experiment, with_overrides
 from rltops.studies.jobs import keyed_seed
 from rltops.studies.sweep import parse_sweep, run_sweep
@@ -221,3 +221,43 @@ def test_without_tensorboardx_it_is_one_line(
     with pytest.raises(UsageError, match=r"pip install 'rltops\[track\]'"):
         Tracker(tmp_path / "tb")
     assert not (tmp_path / "tb").exists()  # refused before anything was made
+
+
+def _all_scalars(folder: Path) -> dict[str, list[tuple[int, float]]]:
+    events = _read(folder)
+    return {tag: _scalars(events, tag) for tag in events.Tags()["scalars"]}
+
+
+@pytest.mark.slow  # starts Ray
+def test_the_same_log_on_ray_as_in_one_process(tmp_path: Path) -> None:
+    pytest.importorskip("ray", reason="the ray extra")
+    domain = rltops.load(ROOT / "domains" / "five_rooms.tops")
+    for backend, jobs in (("ray", 2), ("local", 1)):
+        rltops.learn(domain, "room4", trials=20, runs=2, seed=5, jobs=jobs, backend=backend,
+                     tensorboard=tmp_path / backend)  # fmt: skip
+    for run in ("run-000", "run-001"):
+        ray = _all_scalars(tmp_path / "ray" / "learn" / run)
+        assert ray == _all_scalars(tmp_path / "local" / "learn" / run)
+        assert "trial/reward" in ray
+
+
+def test_a_failure_while_logging_leaves_the_finished_runs_whole(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    domain = rltops.load(ROOT / "domains" / "five_rooms.tops")
+    written = tracking._EventFile.scalars
+    calls: list[int] = []
+
+    def fail_on_the_second(self: Any, scalars: Any) -> None:
+        calls.append(1)
+        if len(calls) == 2:
+            written(self, scalars[: len(scalars) // 2])  # half a file written, then the crash
+            raise OSError("disk full")
+        written(self, scalars)
+
+    monkeypatch.setattr(tracking._EventFile, "scalars", fail_on_the_second)
+    with pytest.raises(OSError, match="disk full"):
+        rltops.learn(domain, "room4", trials=10, runs=2, seed=0, tensorboard=tmp_path / "tb")
+    assert sorted(p.name for p in (tmp_path / "tb" / "learn").iterdir()) == ["run-000"]
+    assert len(_scalars(_read(tmp_path / "tb" / "learn" / "run-000"), "trial/steps")) == 10
+    assert not [p for p in (tmp_path / "tb").rglob(".*")]  # no half-written folder either
