@@ -22,6 +22,7 @@ runs, which is why the engines agree bit for bit.
 from __future__ import annotations
 
 import importlib.util
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +39,7 @@ from rltops.model import Atom, Top
 from rltops.planning import ActiveKind, Status, TRTree, progress
 
 __all__ = [
+    "COMPILE_SECONDS",
     "DRAWS",
     "UNIFORM_BLOCK",
     "Engine",
@@ -46,6 +48,7 @@ __all__ = [
     "TrialRecord",
     "UniformStream",
     "compiled_unavailable",
+    "kernel_cached",
     "preload",
     "resolve_engine",
 ]
@@ -81,11 +84,42 @@ def resolve_engine(engine: Engine, env: Env[Any]) -> Engine:
 _COMPILED: Any = None
 
 
-def preload(engines: Iterable[Engine]) -> None:
+COMPILE_SECONDS = 15
+"""About how long numba takes to compile the kernel once per machine, in seconds: 13–17 s of
+CPU measured on the 2-core development machine (docs/execution.md); wall time grows with the
+load (77 s with six jobs on its two cores)."""
+
+
+def kernel_cached() -> bool:
+    """Whether numba's on-disk cache holds the compiled kernel (its index file in
+    :func:`rltops.exec.native.cache_dir`): a cheap look, compiling nothing.  ``False`` means
+    the next load compiles it (:data:`COMPILE_SECONDS`)."""
+    from rltops.exec.native import cache_dir
+
+    try:
+        return any(cache_dir().rglob("*._entry-*.nbi"))
+    except OSError:
+        return False
+
+
+def preload(engines: Iterable[Engine], notice: Callable[[str], None] | None = None) -> float:
     """Load the compiled kernel now if any of ``engines`` may use it: a process that forks
-    workers afterwards hands it to every one of them (each would load it again otherwise)."""
-    if compiled_unavailable() is None and any(e is not Engine.PYTHON for e in engines):
-        _compiled_entry()
+    workers afterwards hands it to every one of them (each would load it again otherwise).
+
+    ``notice(message)`` is called first when numba's cache is cold (the kernel is about to be
+    compiled, once per machine); the seconds spent are returned, so that a caller keeps them out
+    of its progress estimates and throughput."""
+    if compiled_unavailable() is not None or not any(e is not Engine.PYTHON for e in engines):
+        return 0.0
+    if _COMPILED is not None:
+        return 0.0
+    if notice is not None and not kernel_cached():
+        notice(
+            f"compiling the learning kernel (once, ~{COMPILE_SECONDS} s; more on a busy machine)"
+        )
+    began = time.perf_counter()
+    _compiled_entry()
+    return time.perf_counter() - began
 
 
 def _compiled_entry() -> Any:

@@ -48,6 +48,7 @@ import re
 import sys
 import time
 import tomllib
+import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -56,8 +57,8 @@ from typing import Any
 import numpy as np
 
 from rltops.errors import RltopsError, UsageError
-from rltops.exec.continuous import GreedySuccess, preload_world
-from rltops.exec.core import DRAWS, preload
+from rltops.exec.continuous import GreedySuccess
+from rltops.exec.core import DRAWS
 from rltops.exec.executor import ExecutorConfig
 from rltops.exec.settings import (
     LEARNING,
@@ -81,10 +82,12 @@ from rltops.studies.jobs import (
     Backend,
     Dispatch,
     DomainText,
+    compile_ahead,
     interrupts_deferred,
     progress_bar,
     run_jobs,
 )
+from rltops.studies.metrics import FIRST as FIRST_TRIALS
 from rltops.studies.metrics import (
     GreedySummary,
     curve_figures,
@@ -107,6 +110,7 @@ __all__ = [
     "PhaseSpec",
     "RunRecord",
     "check_name",
+    "compile_folders",
     "find_definition",
     "inside",
     "key_line",
@@ -602,6 +606,9 @@ class ExperimentResult:
     files: list[Path] = field(default_factory=list)
     earlier_seconds: float = 0.0
     """Wall seconds of the sessions before a resume (``timing.json`` counts them all)."""
+    compile_seconds: float = 0.0
+    """Of this session's ``seconds``, those spent compiling (or loading) the compiled code before
+    the runs began (:func:`rltops.studies.jobs.compile_ahead`): in no progress estimate."""
 
     def __post_init__(self) -> None:
         """Runs given as dicts (the JSON form, as before :class:`RunRecord`) become records."""
@@ -849,6 +856,21 @@ def track_folders(tracker: Tracker, folders: Sequence[ExperimentFolder]) -> None
                 tracker.log_run(rec, f.spec.config(name).phases, (), f.track_as, evaluation)
 
 
+_COMPILED_FOR: weakref.WeakSet[ExperimentFolder] = weakref.WeakSet()
+"""Folders whose compiled code :func:`compile_folders` has loaded (their runs' need not again)."""
+
+
+def compile_folders(folders: Sequence[ExperimentFolder]) -> float:
+    """Compile (or load) what the folders' unfinished runs run compiled, once, before any bar
+    starts: the seconds it took (:func:`rltops.studies.jobs.compile_ahead`)."""
+    folders = [f for f in folders if f not in _COMPILED_FOR]
+    engines = [p.config.engine for f in folders for c in f.spec.configs for p in c.phases]
+    texts = {job.domain for f in folders for job in f.todo()}
+    seconds = compile_ahead(engines, [text.load() for text in texts]) if texts else 0.0
+    _COMPILED_FOR.update(folders)
+    return seconds
+
+
 def run_folders(
     folders: Sequence[ExperimentFolder],
     dispatch: Dispatch,
@@ -881,11 +903,7 @@ def run_folders(
     todo = [job for f in folders for job in f.todo()]
     if not todo:
         return False
-    # the compiled kernel loaded before local workers fork
-    preload(p.config.engine for f in folders for c in f.spec.configs for p in c.phases)
-    engines = [p.config.engine for f in folders for c in f.spec.configs for p in c.phases]
-    for text in {job.domain for job in todo}:  # a continuous world's compiled loop, likewise
-        preload_world(text.load(), engines)
+    compile_folders(folders)  # before local workers fork (done already by the callers here)
 
     def write(done: JobResult) -> None:
         by_index[done.folder].write(done)
@@ -935,6 +953,7 @@ def run_experiment(
     if tracker is not None:
         track_folders(tracker, [folder])
     start = time.perf_counter()
+    compiling = compile_folders([folder])  # before the bars: out of their ETA
     bars = {
         c.name: progress_bar(
             f"{spec.name} {c.name:>4s} {c.label[:28]:28s}",
@@ -959,6 +978,7 @@ def run_experiment(
             for bar in bars.values():  # in the definition's order
                 bar.close()
         result = folder.result(time.perf_counter() - start, interrupted)
+        result.compile_seconds = compiling
         with interrupts_deferred():  # the reports agree with each other: written together
             result.files = write_reports(result, plot=plot, painter=painter)
     finally:
@@ -1202,6 +1222,7 @@ def write_reports(
     timing: dict[str, float] = {"seconds": round(result.earlier_seconds + result.seconds, 3)}
     if result.earlier_seconds:  # a resumed experiment: every session counts
         timing["this_session"] = round(result.seconds, 3)
+    timing["compile_seconds"] = round(result.compile_seconds, 3)  # of this session's seconds
     atomic_write_text(folder / "timing.json", json.dumps(timing) + "\n")
     if plot:
         low, high = min(int(r["runs"]) for r in rows), max(int(r["runs"]) for r in rows)
@@ -1348,7 +1369,7 @@ def _columns(spec: ExperimentSpec, rows: list[dict[str, Any]]) -> list[Column]:
         columns.append(("converged (20-trial mean ≤ 1.1 × optimal)", _getter("converged_trial")))
     columns += [
         ("settled (≤ 1.1 × plateau)", _getter("settled_trial")),
-        ("last-20 mean length", _getter("last_20_mean_length", 1)),
+        (f"last-{_shown_trials(rows)} mean length", _getter("last_20_mean_length", 1)),
     ]
     if tabular:
         columns += [
@@ -1364,10 +1385,18 @@ def _columns(spec: ExperimentSpec, rows: list[dict[str, Any]]) -> list[Column]:
     return columns
 
 
+def _shown_trials(rows: list[dict[str, Any]]) -> int:
+    """How many trials the first-20 and last-20 figures cover: 20, or all of them in a study of
+    fewer (the headings say what was shown)."""
+    counts = [int(r["trials"]) for r in rows if isinstance(r.get("trials"), int) and r["trials"]]
+    return min([FIRST_TRIALS, *counts])
+
+
 def _rows_table(rows: list[dict[str, Any]], columns: list[Column]) -> list[str]:
     """The table itself: one line per configuration."""
+    first = f"first {_shown_trials(rows)} trials (mean ± s.e.)"
     out = [
-        "| config | | first 20 trials (mean ± s.e.) | " + " | ".join(h for h, _ in columns) + " |",
+        f"| config | | {first} | " + " | ".join(h for h, _ in columns) + " |",
         "| --- | --- | ---: |" + " ---: |" * len(columns),
     ]
     for r in rows:

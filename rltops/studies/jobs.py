@@ -55,6 +55,7 @@ from rltops.studies.dispatch import (
 )
 
 if TYPE_CHECKING:
+    from rltops.exec.settings import Engine
     from rltops.model import Domain
 
 __all__ = [
@@ -65,12 +66,14 @@ __all__ = [
     "DomainText",
     "Outcome",
     "Tick",
+    "compile_ahead",
     "default_jobs",
     "die_with_parent",
     "interrupts_deferred",
     "keyed_seed",
     "progress_bar",
     "run_jobs",
+    "say",
     "sigterm_as_interrupt",
     "stop_pool",
 ]
@@ -153,6 +156,36 @@ def progress_bar(
         dynamic_ncols=True,
         leave=True,
     )
+
+
+_WORLDS_AHEAD: set[tuple[str, str, tuple[str, ...]]] = set()
+"""The (path, name, engines) of domains whose compiled world loop this process has warmed."""
+
+
+def compile_ahead(engines: Iterable[Engine], domains: Iterable[Domain]) -> float:
+    """Compile, or load from numba's cache, what the runs will run compiled — the tabular
+    kernel, a continuous world's loop — before any worker forks (each inherits it) and before
+    any progress bar starts; the seconds it took, which ``timing.json`` records apart
+    (``compile_seconds``) and no ETA or throughput counts.  A cold kernel cache is said first
+    (:func:`say`), since compiling takes a while once per machine."""
+    from rltops.exec.continuous import preload_world
+    from rltops.exec.core import preload
+
+    wanted = list(engines)
+    began = time.perf_counter()
+    preload(wanted, notice=say)
+    for domain in domains:
+        key = (domain.path, domain.name, tuple(sorted(e.value for e in wanted)))
+        if key not in _WORLDS_AHEAD:
+            preload_world(domain, wanted)
+            _WORLDS_AHEAD.add(key)
+    return time.perf_counter() - began
+
+
+def say(message: str) -> None:
+    """One line on stderr for whoever waits (``rltops: compiling the learning kernel …``),
+    written above a progress bar rather than through it."""
+    tqdm.write(f"rltops: {message}", file=sys.stderr)
 
 
 def _in_forked_child(owner: int, signum: int) -> bool:

@@ -27,8 +27,7 @@ from typing import Any, TypedDict, Unpack
 import numpy as np
 
 from rltops.errors import UsageError
-from rltops.exec.continuous import GreedySuccess, preload_world
-from rltops.exec.core import preload
+from rltops.exec.continuous import GreedySuccess
 from rltops.exec.executor import ExecutorConfig, TrialRecord
 from rltops.fileio import atomic_write_text
 from rltops.learning import QLibrary
@@ -40,6 +39,7 @@ from rltops.studies.jobs import (
     Backend,
     Dispatch,
     DomainText,
+    compile_ahead,
     default_jobs,
     progress_bar,
     run_jobs,
@@ -90,6 +90,9 @@ class LearningResult:
     runs: list[RunResult] = field(default_factory=list)
     seconds: float = 0.0
     interrupted: bool = False
+    compile_seconds: float = 0.0
+    """Of ``seconds``, those spent compiling (or loading) the compiled code before the runs
+    began: in no throughput and no progress estimate."""
 
     @property
     def steps(self) -> np.ndarray:
@@ -123,10 +126,11 @@ class LearningResult:
 
     def timing(self) -> dict[str, Any]:
         """Wall time, written apart (``timing.json``): ``summary.json`` is the same on any backend."""
-        busy = sum(r.seconds for r in self.runs)
+        busy = sum(r.seconds for r in self.runs)  # the runs' own time: no compiling in it
         return {
             "seconds": round(self.seconds, 3),
             "steps_per_second": float(self.steps.sum() / max(busy, 1e-9)) if self.runs else 0.0,
+            "compile_seconds": round(self.compile_seconds, 3),
         }
 
 
@@ -237,6 +241,9 @@ def learn(
         for r in range(runs)
     ]  # fmt: skip
     start = time.perf_counter()
+    # compiled (or loaded) before the workers fork and before the bar starts: its ETA and the
+    # throughput leave it out; a cold cache is announced first
+    result.compile_seconds = compile_ahead([cfg.engine], [domain])
     label = f"{domain.name}:{goal_name}"
     with progress_bar(label, runs * trials, options.get("progress"), unit="trial") as bar:
         finished: list[RunResult] = []
@@ -258,8 +265,6 @@ def learn(
         def tick() -> None:
             bar.update(1)
 
-        preload([cfg.engine])  # the compiled kernel loaded once, before the workers fork
-        preload_world(domain, [cfg.engine])  # likewise a continuous world's compiled loop
         outcome = run_jobs(
             run_job,
             todo,

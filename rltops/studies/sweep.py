@@ -63,6 +63,7 @@ from rltops.studies.experiment import (
     RunRecord,
     check_keys,
     check_name,
+    compile_folders,
     file_error,
     find_definition,
     parse_experiment,
@@ -478,6 +479,8 @@ class SweepResult:
     points: list[ExperimentResult]
     seconds: float
     interrupted: bool = False
+    compile_seconds: float = 0.0
+    """Of ``seconds``, those spent compiling (or loading) compiled code before the runs began."""
     files: list[Path] = field(default_factory=list)
 
 
@@ -546,6 +549,7 @@ def run_sweep(
         track_folders(tracker, folders)
     total = sum(f.spec.runs * len(f.spec.configs) for f in folders)
     start = time.perf_counter()
+    compiling = compile_folders(folders)  # before the bar: out of its ETA
     with progress_bar(
         sweep.name, total, progress, initial=sum(len(f.done) for f in folders)
     ) as bar:
@@ -558,10 +562,12 @@ def run_sweep(
         interrupted = run_folders(folders, dispatch, finished, tracker)
     seconds = time.perf_counter() - start
     results = [f.result(seconds, interrupted) for f in folders]
+    for res in results:
+        res.compile_seconds = compiling
     with interrupts_deferred():  # the reports agree with each other: written together
         for res in results:
             res.files = write_reports(res, plot=False)
-        result = SweepResult(sweep, folder, results, seconds, interrupted)
+        result = SweepResult(sweep, folder, results, seconds, interrupted, compiling)
         result.files = write_sweep_reports(result, plot=plot)
     return result
 
@@ -717,7 +723,14 @@ def write_sweep_reports(result: SweepResult, *, plot: bool = True) -> list[Path]
     atomic_write_text(files[0], buf.getvalue())
     atomic_write_text(files[1], _summary_md(result, rows))
     atomic_write_text(
-        folder / "timing.json", json.dumps({"seconds": round(result.seconds, 3)}) + "\n"
+        folder / "timing.json",
+        json.dumps(
+            {
+                "seconds": round(result.seconds, 3),
+                "compile_seconds": round(result.compile_seconds, 3),
+            }
+        )
+        + "\n",
     )
     sweep = result.sweep
     if plot and sweep.plot_x is not None:
