@@ -179,3 +179,52 @@ def test_greedy_episode_has_one_signature_on_both(path: Path, goal: str) -> None
     again = greedy_episode(ex, ex.env.reset(np.random.default_rng(0), avoid=ex.goal.condition))
     assert isinstance(again, GreedyPath) and again.length <= 500
     assert ex.trials_run == 5  # greedy episodes are not trials
+
+
+NEURAL = dataclasses.replace(
+    QUICK, learner="dqn", step_cap=40, dqn_hidden=8, dqn_layers=1, dqn_learning_starts=10,
+    dqn_batch=4, engine=Engine.AUTO,
+)  # fmt: skip
+"""The neural engine's smallest: networks of 8 units, updates from the 10th step."""
+
+
+def test_the_neural_executor_keeps_the_contract(tmp_path: Path) -> None:
+    """``--learner dqn`` chooses the neural executor on any world; it declares what it does,
+    greedy episodes keep the one signature, and adopting after construction is giving the
+    library to the constructor."""
+    pytest.importorskip("torch", reason="the neural engine needs torch (rltops[deep])")
+    from rltops.exec.neural.executor import NeuralExecutor
+
+    ex = made(FIVE_ROOMS, "room4", NEURAL, rng=0)
+    assert isinstance(ex, NeuralExecutor) and isinstance(ex, Executor)
+    assert ex.capabilities == Capabilities(
+        continuous_states=False,
+        abstraction=False,
+        trq=False,
+        concurrent=True,
+        reselect_on_termination=False,
+        every_state=True,
+        held_out=False,
+        stepwise=True,
+        policies=True,
+        greedy_ties="first",
+    )
+    folder = saved(ex, 2, tmp_path / "lib")
+    given = made(FIVE_ROOMS, "room4", NEURAL, library=QLibrary.load(folder), rng=5)
+    later = made(FIVE_ROOMS, "room4", NEURAL, rng=5)
+    later.adopt(QLibrary.load(folder))
+    assert [t.steps for t in given.trials(2)] == [t.steps for t in later.trials(2)]
+    for n in given.library.names():
+        a, b = given.library.network(n), later.library.network(n)
+        assert a is not None and b is not None
+        assert all(np.array_equal(a.params[p], b.params[p]) for p in a.params)
+    seen: list[tuple[int, str]] = []
+    obs = ex.env.reset(np.random.default_rng(0), avoid=ex.goal.condition)
+    episode = ex.greedy_episode(obs, max_steps=20, on_step=lambda i, t, o: seen.append((i, t)))
+    assert len(episode.states) == episode.length + 1 and seen == list(enumerate(episode.tops))
+    lengths = ex.greedy_lengths([int(obs)])
+    assert len(lengths) == 1 and lengths[0] >= -1
+    view = made(ROOT / "domains" / "five_rooms_view.tops", "room4", NEURAL, rng=0)
+    assert view.capabilities.held_out and not view.capabilities.every_state
+    with pytest.raises(UsageError, match="needs a tabular environment"):
+        view.greedy_lengths([0])
