@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from rltops.envs import is_tabular
 from rltops.errors import UsageError
 from rltops.exec.executor import abstraction
 from rltops.learning import QLibrary
@@ -136,6 +137,27 @@ def _behaviours() -> tuple[type, type]:
     return Condition, Act
 
 
+def _check_tables(tree: TRTree, env: Any, library: QLibrary) -> None:
+    """Refuse, in one line, a world or a library the action leaves cannot read: they act on
+    a tabular world from Q-tables (rows: states as the module sees them, columns: actions)."""
+    if not is_tabular(env):
+        raise UsageError(
+            f"a behaviour tree acts from Q-tables on a tabular world; {tree.domain.environment} "
+            "is not one (a continuous world's modules are linear: run them with rltops run)"
+        )
+    for node in tree.nodes():
+        top = tree.top(node)
+        module = None if top is None else library.get(top.name)
+        q = getattr(module, "q", None)
+        if module is not None and not (
+            isinstance(q, np.ndarray) and q.ndim == 2 and q.shape[1] == len(env.actions)
+        ):
+            raise UsageError(
+                f"the library's module for {module.name} is not a Q-table over this world's "
+                f"{len(env.actions)} actions: a behaviour tree's actions read tables"
+            )
+
+
 class TRBehaviourTree:
     """A TR-tree as a py_trees tree: :attr:`root` to tick or render, :meth:`run` to run it."""
 
@@ -148,6 +170,7 @@ class TRBehaviourTree:
         tops = list(tree.domain.tops)
         index = {t.name: k for k, t in enumerate(tops)}
         if env is not None and library is not None:
+            _check_tables(tree, env, library)
             self.world.rows = abstraction(tops, env, tree.domain)[1]
         goal = tree.condition(tree.root)
         children = [condition_leaf(f"goal {format_condition(goal)}", goal, self.world)]

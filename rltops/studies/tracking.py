@@ -55,6 +55,9 @@ TREE_FOLDER = "trtree"
 TREE_NODES = 400
 """The most nodes a pictured TR-tree is grown to (a bigger tree is cut there, and says so)."""
 
+TREE_SECONDS = 10.0
+"""The most seconds the pictured tree's planning takes (then it is cut there, and says so)."""
+
 GREEDY_STARTS = 20
 """Greedy episodes per run that the per-TOP figures (success, duration) are measured on."""
 _INVALID_TAG = re.compile(r"[^-/\w.]")
@@ -364,15 +367,17 @@ class Tracker:
 
     def log_trees(self, domain: Domain, goals: Iterable[str], where: str = "") -> Path | None:
         """Each goal's TR-tree once: a picture where Graphviz can draw it, and its text form
-        (the universal tree, cut at :data:`TREE_NODES` nodes); ``None`` when already logged."""
-        from rltops.planning import build_tree
+        (the universal tree, cut at :data:`TREE_NODES` nodes or :data:`TREE_SECONDS`);
+        ``None`` when already logged."""
+        from rltops.planning import Status, build_tree
         from rltops.render import render_bytes, render_text, to_dot
 
         folder = (self.root / where if where else self.root) / TREE_FOLDER
         if folder.is_dir():
             return None
         trees = [
-            (goal, build_tree(domain, goal, max_nodes=TREE_NODES)) for goal in dict.fromkeys(goals)
+            (goal, build_tree(domain, goal, max_nodes=TREE_NODES, timeout=TREE_SECONDS))
+            for goal in dict.fromkeys(goals)
         ]
 
         def fill(events: _EventFile) -> None:
@@ -380,7 +385,11 @@ class Tracker:
 
             for goal, tree in trees:
                 tag = f"trtree/{clean_tag(goal)}"
-                cut = f" (cut at {TREE_NODES} nodes)" if tree.limit_reached else ""
+                status = tree.result.status
+                cut = {
+                    Status.LIMIT_REACHED: f" (cut at {TREE_NODES} nodes)",
+                    Status.TIMEOUT: f" (cut after {TREE_SECONDS:g} s of planning)",
+                }.get(status, "")
                 text = f"TR-tree of {domain.name}:{goal}{cut}\n\n" + render_text(tree)
                 events.text(tag, "    " + text.replace("\n", "\n    "))  # Markdown: verbatim
                 try:

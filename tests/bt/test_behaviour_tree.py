@@ -173,3 +173,10 @@ def test_the_docs_example_runs() -> None:
         )
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.startswith("True ")
+
+
+def test_a_continuous_world_is_refused_in_one_line() -> None:
+    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
+    goal = domain.goals[0].name
+    with pytest.raises(UsageError, match="acts from Q-tables on a tabular world"):
+        behaviour_tree(build_tree(domain, goal), make_environment(domain), QLibrary())
