@@ -323,9 +323,9 @@ def test_a_signal_while_dot_draws_ends_dot_too(tmp_path: Path, sig: signal.Signa
     try:
         assert dot_started(proc.pid), "dot never started"
         os.kill(proc.pid, sig)  # rltops only, not its group: dot is ended by rltops
-        _out, err = proc.communicate(timeout=300)
+        _out, err = proc.communicate(timeout=600)  # a hang's cap, not a clock
         assert proc.returncode == 130, err
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 300  # a hang's cap: dot ends within seconds
         while session_members(proc.pid) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert not session_members(proc.pid), "dot outlived rltops"

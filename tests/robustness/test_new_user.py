@@ -250,6 +250,16 @@ def _wall_caps(tree: ast.Module) -> Iterator[tuple[int, str, float]]:
         for t in n.targets if isinstance(t, ast.Name)
     }  # fmt: skip
     for node in ast.walk(tree):
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add):  # clock() + N
+            clock = node.left
+            if (
+                isinstance(clock, ast.Call)
+                and isinstance(clock.func, ast.Attribute)
+                and clock.func.attr in ("monotonic", "time", "perf_counter")
+            ):
+                value = _number(node.right, names)
+                if value is not None and value < PATIENCE["patience"]:
+                    yield node.lineno, f"{clock.func.attr}() + N", value - FLOOR
         if isinstance(node, ast.Call):
             func = node.func
             name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
@@ -287,12 +297,14 @@ def test_the_scan_finds_a_short_cap() -> None:
         "def helper(patience=5.0, timeout=30): ...\n"
         "subprocess.run(['x'], timeout=LIMIT)\nproc.communicate(timeout=60)\n"
         "build_tree(d, g, timeout=1e-9)\n"  # a planner's budget, not a wait: not counted
+        "deadline = time.monotonic() + 60\nlater = time.monotonic() + 600\n"
     )
     found = sorted((what, s) for _, what, s in _wall_caps(ast.parse(code)))
     assert [w for w, _ in found] == [
         "communicate(timeout=)",
         "helper(patience=)",
         "helper(timeout=)",
+        "monotonic() + N",  # the 60, not the 600
         "run(timeout=)",
     ]
     assert all(s < FLOOR for _, s in found)
