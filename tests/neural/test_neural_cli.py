@@ -1,0 +1,49 @@
+"""``rltops learn … --learner dqn`` end to end: the neural engine from the command line, its
+modules saved and loaded again (``--save``/``--load``), and the library API."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch", reason="the neural engine needs torch (rltops[deep])")
+
+import rltops
+from rltops.cli import main
+from rltops.exec import ExecutorConfig
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = ["--runs", "1", "--trials", "2", "--step-cap", "30", "--dqn-hidden", "8"]
+SMALL += ["--dqn-layers", "1", "--dqn-learning-starts", "10", "--dqn-batch", "4"]
+
+
+def test_learn_with_dqn_saves_and_loads_networks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rooms = str(ROOT / "domains" / "five_rooms.tops")
+    lib = tmp_path / "lib"
+    args = ["learn", rooms, "--goal", "room4", "--learner", "dqn", *SMALL]
+    assert main([*args, "--save", str(lib)]) == 0
+    out = capsys.readouterr().out
+    assert "with dqn" in out and "Q-modules saved" in out
+    saved = next(lib.glob("**/manifest.json"))
+    manifest = json.loads(saved.read_text())
+    assert manifest["version"] == 2 and all("network" in m for m in manifest["modules"])
+    assert main([*args, "--load", str(saved.parent)]) == 0
+    wider = [*args, "--dqn-hidden", "16", "--load", str(saved.parent)]
+    assert main(wider) == 1
+    assert "was learnt by another network" in capsys.readouterr().err
+
+
+def test_the_library_api_learns_with_networks() -> None:
+    rooms = rltops.load(ROOT / "domains" / "five_rooms.tops")
+    config = ExecutorConfig(
+        learner="dqn", step_cap=30, dqn_hidden=8, dqn_layers=1, dqn_learning_starts=10,
+        dqn_batch=4,
+    )  # fmt: skip
+    result = rltops.learn(rooms, "room4", config, trials=2, runs=1, seed=0)
+    assert result.steps.shape == (1, 2)
+    library = result.runs[0].library
+    assert library.networks() and all(m.signature.network for m in library.networks())
