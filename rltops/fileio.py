@@ -279,7 +279,7 @@ def is_regular(path: str | os.PathLike[str]) -> bool:
         return False
 
 
-LOCK_NAME = ".rltops.lock"
+LOCK_NAME = ".rltops-lock"
 """The lock file a writer holds in a results or library folder (never removed: see
 :func:`folder_lock`); every check of what a folder holds passes it over."""
 

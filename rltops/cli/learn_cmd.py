@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import Any
@@ -105,7 +106,7 @@ def library_matches(domain: Any, library: Any, where: Any) -> int:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Every folder ``learn`` writes, made and checked writable before any learning."""
-    from rltops.fileio import writable_folder
+    from rltops.fileio import folder_lock, writable_folder
 
     for option, value in (("--out", args.out), ("--save", args.save)):
         if value is not None:
@@ -116,10 +117,20 @@ def _check_outputs(args: argparse.Namespace) -> None:
                         f"({marker}); use another {option}"
                     )
             writable_folder(value, option)
+            if option == "--out":  # held until the outputs are written: a second writer refused
+                args.held_locks.enter_context(folder_lock(value, option))
 
 
 def run_learn(args: argparse.Namespace) -> int:
-    """``rltops learn``: learn the goal's TOPs' Q-modules and write the outputs."""
+    """``rltops learn``: learn the goal's TOPs' Q-modules and write the outputs (the ``--out``
+    folder locked from its check to its last file; ``--save``'s is locked by the study)."""
+    with contextlib.ExitStack() as held:
+        args.held_locks = held
+        return _learn(args)
+
+
+def _learn(args: argparse.Namespace) -> int:
+    """:func:`run_learn` once its folder locks can be held."""
     from rltops.exec.settings import STUDY
     from rltops.lang import load
     from rltops.learning import QLibrary
@@ -137,8 +148,8 @@ def run_learn(args: argparse.Namespace) -> int:
     load_from = args.load
     if args.load is not None:
         base = Path(args.load)
-        first = base if (base / "manifest.json").is_file() else library_dir(base, 0)
-        if (first / "manifest.json").is_file() and not library_matches(
+        first = base if (base / "manifest.json").exists() else library_dir(base, 0)
+        if (first / "manifest.json").exists() and not library_matches(
             domain, QLibrary.load(first), first
         ):
             print(
@@ -223,8 +234,8 @@ def run_run(args: argparse.Namespace) -> int:
     domain = load(args.file)
     goal = goal_name(domain, args.goal)
     base = Path(args.load)
-    folder = base if (base / "manifest.json").is_file() else library_dir(base, args.run)
-    if not (folder / "manifest.json").is_file():
+    folder = base if (base / "manifest.json").exists() else library_dir(base, args.run)
+    if not (folder / "manifest.json").exists():  # a FIFO there: QLibrary.load says so
         raise UsageError(f"no Q-library at {base} (nor {folder})")
     library = QLibrary.load(folder)
     if not library_matches(domain, library, folder):

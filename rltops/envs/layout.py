@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -126,6 +126,10 @@ def parse_layout(
                 )
         if len(diagnostics) >= _MAX_DIAGNOSTICS:
             break
+    if diagnostics and not quote:  # the first place only: the others would map the file
+        first_place = diagnostics[0]
+        note = " (the first such place; a layout file's content is never quoted)"
+        raise LayoutError([replace(first_place, message=first_place.message + note)])
     if diagnostics:
         raise LayoutError(diagnostics[:_MAX_DIAGNOSTICS])
     if all(ch == _WALL for row in rows for ch in row):

@@ -36,6 +36,7 @@ retried Ray task counted once, workers free of any shared disk, and
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import datetime as dt
 import hashlib
@@ -69,13 +70,25 @@ from rltops.exec.settings import (
     SettingError,
     setting,
 )
-from rltops.fileio import atomic_write_text, writable_folder
+from rltops.fileio import (
+    MAX_RECORD_BYTES,
+    MAX_SMALL_RECORD_BYTES,
+    FileRefused,
+    atomic_write_text,
+    folder_lock,
+    is_regular,
+    read_regular,
+    read_regular_text,
+    remove_leftovers,
+    writable_folder,
+)
 from rltops.learning import QLibrary
 from rltops.learning.learners import ParamValue, learner_settings
 from rltops.model import Domain
 from rltops.render.plots import Painter, plot_graph, plot_steps
 from rltops.resources import shipped_experiment, shipped_experiments, shipped_sweeps
 from rltops.studies import job as job_body
+from rltops.studies.cells import csv_text, markdown_cell
 from rltops.studies.job import Job, JobResult, PhaseSpec
 from rltops.studies.jobs import (
     DEFAULT_BACKEND,
@@ -95,7 +108,7 @@ from rltops.studies.metrics import (
     held_out_figures,
     standard_error,
 )
-from rltops.studies.records import PhaseRecord, RunRecord
+from rltops.studies.records import PhaseRecord, PhaseShape, RecordError, RunRecord, checked_run
 from rltops.studies.tracking import Evaluation, Tracker
 
 __all__ = [
@@ -114,6 +127,7 @@ __all__ = [
     "find_definition",
     "inside",
     "key_line",
+    "label_text",
     "load_experiment",
     "ordering_check",
     "parse_experiment",
@@ -234,6 +248,27 @@ def _str(path: str, where: str, value: Any) -> str:
     if not isinstance(value, str):
         raise file_error(path, f"{where} must be a string, not {value!r}")
     return value
+
+
+MAX_LABEL = 200
+"""The longest label or title of a definition (they head tables and plots)."""
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def label_text(path: str, where: str, value: Any) -> str:
+    """A label or title: a string of at most :data:`MAX_LABEL` characters on one line (no
+    newline or other control character, which would break the reports' rows)."""
+    text = _str(path, where, value)
+    if _CONTROL.search(text):
+        raise file_error(
+            path,
+            f"{where} must be one line of text (no newline or control character), "
+            f"not {text[:60]!r}",
+        )
+    if len(text) > MAX_LABEL:
+        raise file_error(path, f"{where} has {len(text):,} characters, more than {MAX_LABEL}")
+    return text
 
 
 def _bool(path: str, where: str, value: Any) -> bool:
@@ -367,7 +402,7 @@ def _config(src: _Source, i: int, raw: Any, top: Mapping[str, Any], trials: int)
     start_from = raw.get("start_from")
     if start_from is not None:
         check_name(path, f"{where}.start_from", start_from, src.lines)
-    label = _str(path, f"{where}.label", raw.get("label", name))
+    label = label_text(path, f"{where}.label", raw.get("label", name))
     return ConfigSpec(name, label, phases, start_from)
 
 
@@ -427,9 +462,11 @@ def parse_experiment(
     src = _Source(path, "" if path.endswith("[experiment]") else text)
     check_name(path, "name", data["name"], src.lines)
     if "title" in data:
-        _str(path, "title", data["title"])
+        label_text(path, "title", data["title"])
     base = Path(base_dir) if base_dir is not None else Path(path).parent
     domain_path = str((base / _str(path, "domain", data["domain"])).resolve())
+    if not domain_path.endswith(".tops"):  # never read another file as a domain, nor quote it
+        raise file_error(path, f"domain must be a .tops file, not {Path(domain_path).name!r}")
     study = {x.name: _checked(path, src.lines, "", x, data.get(x.name, x.default)) for x in STUDY}
     configs = _configs(src, data, study["trials"])
     paper = _paper_of(path, data, {c.name for c in configs})
@@ -673,7 +710,7 @@ def _existing(
     for c in spec.configs:
         for r in range(spec.runs):
             p = _run_path(out, c.name, r)
-            if not p.is_file():
+            if not os.path.lexists(p):
                 continue
             shown = p.relative_to(out)
             if not (_lib_path(out, c.name, r) / "manifest.json").is_file():
@@ -681,18 +718,68 @@ def _existing(
                     f"{out}: {shown} has no Q-library beside it: redoing that run", file=sys.stderr
                 )
                 continue
+            want = None if expected is None else expected(c.name, r)
             try:
-                rec = RunRecord.from_json(json.loads(p.read_text(encoding="utf-8")))
-            except (OSError, ValueError, LookupError, TypeError, AttributeError, RecursionError):
-                print(f"{out}: {shown} is incomplete or damaged: redoing that run", file=sys.stderr)
+                rec = _checked_record(p, c, r, want)
+            except RecordError as exc:
+                print(
+                    f"{out}: {shown} is incomplete or damaged: redoing that run ({exc})",
+                    file=sys.stderr,
+                )
+                if not is_regular(p):  # a FIFO, a link to a device: not left for the rewrite
+                    p.unlink()
                 continue
-            if expected is not None and rec.fingerprint != expected(c.name, r):
+            except _ForeignRun:
                 raise UsageError(
                     f"{out}: {shown} was not written by this experiment's configuration {c.name} "
                     f"run {r} (its fingerprint differs); remove it to redo that run"
-                )
+                ) from None
             found[(c.name, r)] = rec
     return found
+
+
+def _refuse_foreign(folder: Path) -> None:
+    """Refuse a folder holding results that are not an experiment's (``learn --out``'s)."""
+    if not (folder / "experiment.toml").is_file() and any((folder / n).exists() for n in _RESULTS):
+        raise UsageError(
+            f"{folder} holds results that are not an experiment's (e.g. `rltops learn --out`); "
+            "use another --out"
+        )
+
+
+class _ForeignRun(Exception):
+    """A run file with another slot's fingerprint (copied from another configuration or run)."""
+
+
+def _checked_record(path: Path, c: ConfigSpec, run: int, fingerprint: str | None) -> RunRecord:
+    """Run ``run`` of ``c`` from its file, every field checked (:func:`checked_run`) and its
+    fingerprint compared (``None``: a folder from before fingerprints); a damaged file is a
+    :class:`RecordError`, one written for another slot :class:`_ForeignRun`."""
+    try:
+        data = json.loads(read_regular_text(path, MAX_RECORD_BYTES))
+    except OSError as exc:
+        raise RecordError(str(exc) if isinstance(exc, FileRefused) else "unreadable") from None
+    except (ValueError, RecursionError):
+        raise RecordError("not valid JSON") from None
+    written = data.get("fingerprint") if isinstance(data, dict) else None
+    if fingerprint is not None and isinstance(written, str) and written != fingerprint:
+        raise _ForeignRun
+    shapes = [PhaseShape(p.goal, p.record, p.trials, p.config.step_cap) for p in c.phases]
+    record = checked_run(data, c.name, run, shapes)
+    if fingerprint is not None and record.fingerprint != fingerprint:
+        raise RecordError("it has no fingerprint")
+    return record
+
+
+def _read_record(path: Path, limit: int = MAX_DEFINITION_BYTES) -> str:
+    """A record of a results folder (its definition, its fingerprint) as text: a regular file
+    within ``limit`` bytes; a FIFO, a device or a huge file is a one-line error naming it."""
+    try:
+        return read_regular_text(path, limit)
+    except FileRefused as exc:
+        raise UsageError(str(exc)) from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{path}: not UTF-8 text") from None
 
 
 class ExperimentFolder:
@@ -707,13 +794,20 @@ class ExperimentFolder:
     """
 
     def __init__(
-        self, spec: ExperimentSpec, out: str | os.PathLike[str], *, resume: bool, index: int = 0
+        self,
+        spec: ExperimentSpec,
+        out: str | os.PathLike[str],
+        *,
+        resume: bool,
+        index: int = 0,
+        lock: bool = True,
     ) -> None:
-        """Check and prepare ``out`` for ``spec``; ``index`` tells this folder's jobs apart."""
+        """Check and prepare ``out`` for ``spec``; ``index`` tells this folder's jobs apart.
+        ``lock``: hold ``out``'s folder lock (:func:`~rltops.fileio.folder_lock`) until
+        :meth:`close`, a second writer refused (a sweep holds its own folder's instead)."""
         from rltops.lang import load
 
         folder = Path(out)
-        definition = folder / "experiment.toml"
         writable_folder(folder)
         domain = load(spec.domain_path)  # every check before anything is written
         for c in spec.configs:
@@ -727,20 +821,35 @@ class ExperimentFolder:
         self.domain = DomainText.of(domain)
         text = _definition_text(spec)
         self.fingerprint = _fingerprint(text, domain, self.domain.text)
+        _refuse_foreign(folder)  # before the lock, so a refused folder is left as it was
+        self._lock = contextlib.ExitStack()
+        if lock:  # before the folder is looked at: a writer that began since is seen
+            self._lock.enter_context(folder_lock(folder, "--out"))
+        try:
+            self._open(spec, folder, text, resume=resume, locked=lock)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(
+        self, spec: ExperimentSpec, folder: Path, text: str, *, resume: bool, locked: bool
+    ) -> None:
+        """Check what ``folder`` holds (results of another definition are refused), write
+        the definition and fingerprint, and read the finished runs back, each checked."""
+        definition = folder / "experiment.toml"
+        if locked:  # temporaries of a writer killed mid-write (none is alive: we hold the lock)
+            remove_leftovers(folder)
         finished = any((folder / "runs").glob("*/run-*.json"))
         had_fingerprint = (folder / FINGERPRINT).is_file()
         if definition.is_file():
             if finished:  # with no finished run (a failed start) there is nothing to mix
-                _check_same(folder, definition.read_text(encoding="utf-8"), text, self.fingerprint)
+                _check_same(folder, _read_record(definition), text, self.fingerprint)
             if not resume and finished:
                 raise UsageError(
                     f"{folder} already holds results: pass --resume {folder} to finish them"
                 )
-        elif any((folder / n).exists() for n in _RESULTS):
-            raise UsageError(
-                f"{folder} holds results that are not an experiment's (e.g. `rltops learn --out`); "
-                "use another --out"
-            )
+        else:
+            _refuse_foreign(folder)
         atomic_write_text(definition, text)
         legacy = finished and not had_fingerprint  # written by an rltops without fingerprints
         if not legacy:  # a legacy folder stays one: its runs have no fingerprints to compare
@@ -759,6 +868,10 @@ class ExperimentFolder:
         for c in spec.configs:
             if c.start_from is not None:
                 self._dependants.setdefault(c.start_from, []).append(c)
+
+    def close(self) -> None:
+        """Let go of the folder lock (the kernel does it too, however the process ends)."""
+        self._lock.close()
 
     def run_fingerprint(self, config: str, run: int) -> str:
         """What run ``run`` of ``config`` depends on, hashed: the folder's fingerprint and the slot."""
@@ -833,12 +946,36 @@ class ExperimentFolder:
 
 
 def _earlier_seconds(folder: Path) -> float:
-    """The wall seconds ``timing.json`` holds from earlier sessions (0 when unreadable)."""
+    """The wall seconds ``timing.json`` holds from earlier sessions; a damaged one is said so
+    on stderr (those sessions' time is then not counted), never silently reset."""
+    path = folder / "timing.json"
     try:
-        value = json.loads((folder / "timing.json").read_text(encoding="utf-8")).get("seconds")
-    except (OSError, ValueError, AttributeError, RecursionError):
+        data: object = json.loads(read_regular_text(path, MAX_SMALL_RECORD_BYTES))
+    except FileNotFoundError:
         return 0.0
-    return float(value) if isinstance(value, int | float) and math.isfinite(value) else 0.0
+    except (OSError, ValueError, RecursionError) as exc:
+        reason = str(exc) if isinstance(exc, FileRefused) else "not valid JSON"
+    else:
+        value = data.get("seconds") if isinstance(data, dict) else None
+        if isinstance(value, int | float) and _is_seconds(value):
+            return float(value)
+        reason = f"seconds is {value!r}"
+    print(
+        f"{path} is damaged ({reason}): the wall time of the earlier sessions is not counted "
+        "in the new one",
+        file=sys.stderr,
+    )
+    return 0.0
+
+
+def _is_seconds(value: object) -> bool:
+    """A wall time: a finite number ≥ 0 (not a boolean)."""
+    return (
+        isinstance(value, int | float)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and value >= 0
+    )
 
 
 def track_folders(tracker: Tracker, folders: Sequence[ExperimentFolder]) -> None:
@@ -982,6 +1119,7 @@ def run_experiment(
         with interrupts_deferred():  # the reports agree with each other: written together
             result.files = write_reports(result, plot=plot, painter=painter)
     finally:
+        folder.close()  # its lock: held until the reports are written
         if painter is not None:
             painter.close()
     return result
@@ -1072,11 +1210,9 @@ def _fingerprint(definition: str, domain: Domain, domain_text: str) -> dict[str,
     base = Path(domain.path).parent
     for key, value in env.params if env is not None else ():
         if isinstance(value, str) and value and "\0" not in value:
-            file = base / value
-            try:
-                if file.is_file() and file.stat().st_size <= MAX_DEFINITION_BYTES:
-                    parts += [key.encode("utf-8"), file.read_bytes()]
-            except OSError:
+            try:  # regular files only: a FIFO or /dev/zero is passed over, never read
+                parts += [key.encode("utf-8"), read_regular(base / value, MAX_DEFINITION_BYTES)]
+            except (OSError, ValueError):
                 continue
     return {
         "rltops": __version__,
@@ -1090,7 +1226,7 @@ def _check_same(folder: Path, existing: str, text: str, fingerprint: Mapping[str
     """Refuse to continue the runs in ``folder`` unless they depend on what this run would,
     naming what changed (a folder from before fingerprints: its definition text is compared)."""
     try:
-        old = json.loads((folder / FINGERPRINT).read_text(encoding="utf-8"))
+        old = json.loads(_read_record(folder / FINGERPRINT, MAX_SMALL_RECORD_BYTES))
     except FileNotFoundError:
         old = None
     except (OSError, ValueError, RecursionError):
@@ -1196,7 +1332,7 @@ def write_reports(
     spec = result.spec
     folder = result.out
     files = [folder / "trials.csv", folder / "summary.json", folder / "table.md"]
-    atomic_write_text(files[0], _trials_csv(result))
+    trials = _trials_csv(result)  # every report made before any is written
     rows = [config_summary(result, c) for c in spec.configs]
     unfinished = {r["config"]: spec.runs - int(r["runs"]) for r in rows if r["runs"] < spec.runs}
     summary: dict[str, Any] = {
@@ -1216,8 +1352,9 @@ def write_reports(
     ordering = ordering_check(result)
     if ordering:
         summary["ordering"] = ordering
-    atomic_write_text(files[1], json.dumps(summary, indent=2) + "\n")
-    atomic_write_text(files[2], _table(spec, rows, ratio, ordering))
+    texts = [trials, json.dumps(summary, indent=2) + "\n", _table(spec, rows, ratio, ordering)]
+    for path, text in zip(files, texts, strict=True):
+        atomic_write_text(path, text)
     # wall time apart: summary.json is the same bytes on every backend and worker count
     timing: dict[str, float] = {"seconds": round(result.earlier_seconds + result.seconds, 3)}
     if result.earlier_seconds:  # a resumed experiment: every session counts
@@ -1251,7 +1388,9 @@ def _trials_csv(result: ExperimentResult) -> str:
         for run in sorted(result.runs.get(c.name, []), key=_run_no):
             for i, ph in enumerate(run.phases):
                 head = io.StringIO()
-                csv.writer(head, lineterminator="\n").writerow((c.name, run.run, i, ph.goal))
+                csv.writer(head, lineterminator="\n").writerow(
+                    (csv_text(c.name), run.run, i, csv_text(ph.goal))
+                )
                 prefix = head.getvalue()[:-1] + ","
                 table.write(
                     "".join(
@@ -1402,12 +1541,14 @@ def _rows_table(rows: list[dict[str, Any]], columns: list[Column]) -> list[str]:
     for r in rows:
         if "first_20_mean" not in r:
             out.append(
-                f"| {r['config']} | {r['label']} | (no finished runs) |" + " |" * len(columns)
+                f"| {markdown_cell(r['config'])} | {markdown_cell(r['label'])} | "
+                "(no finished runs) |" + " |" * len(columns)
             )
             continue
         cells = " | ".join(cell(r) for _, cell in columns)
         out.append(
-            f"| {r['config']} | {r['label']} | {_fmt(r['first_20_mean'])} ± {_fmt(r['first_20_se'])} "
+            f"| {markdown_cell(r['config'])} | {markdown_cell(r['label'])} | "
+            f"{_fmt(r['first_20_mean'])} ± {_fmt(r['first_20_se'])} "
             f"| {cells} |"
         )
     return out
@@ -1465,7 +1606,12 @@ def _table(
     if any(n < spec.runs for n in finished):  # interrupted: say what the figures cover
         each = ", ".join(f"{r['config']} {int(r.get('runs', 0))}" for r in rows)
         runs = f"{spec.runs} runs per configuration asked for, finished: {each}"
-    out = [f"# {spec.title}", "", f"{runs}, seed {spec.seed}; steps are primitive actions.", ""]
+    out = [
+        f"# {markdown_cell(spec.title)}",
+        "",
+        f"{runs}, seed {spec.seed}; steps are primitive actions.",
+        "",
+    ]
     out += _rows_table(rows, _columns(spec, rows))
     out += _ratio_lines(ratio)
     out += _ordering_lines(ordering)

@@ -14,12 +14,15 @@ Ctrl-C are :mod:`rltops.studies.jobs`'s.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
 import io
 import json
 import os
+import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TypedDict, Unpack
@@ -29,10 +32,17 @@ import numpy as np
 from rltops.errors import UsageError
 from rltops.exec.continuous import GreedySuccess
 from rltops.exec.executor import ExecutorConfig, TrialRecord
-from rltops.fileio import atomic_write_text
+from rltops.fileio import (
+    MAX_SMALL_RECORD_BYTES,
+    atomic_write_text,
+    folder_lock,
+    read_regular_text,
+    writable_folder,
+)
 from rltops.learning import QLibrary
 from rltops.model import Domain, Goal
 from rltops.render.plots import plot_curve
+from rltops.studies.cells import csv_text
 from rltops.studies.job import LEARN, Job, JobResult, PhaseSpec, run_job
 from rltops.studies.jobs import (
     DEFAULT_BACKEND,
@@ -60,6 +70,7 @@ __all__ = [
     "default_jobs",  # lives in rltops.studies.jobs; still importable from here
     "learn",
     "library_dir",
+    "library_folder",
     "stop_pool",  # likewise
     "write_outputs",
 ]
@@ -143,10 +154,10 @@ def _load_library(root: str | None, run: int) -> QLibrary:
     if root is None:
         return QLibrary()
     base = Path(root)
-    if (base / "manifest.json").is_file():
+    if (base / "manifest.json").exists():  # not is_file: a FIFO there is refused by name
         return QLibrary.load(base)
     per_run = library_dir(base, run)
-    if (per_run / "manifest.json").is_file():
+    if (per_run / "manifest.json").exists():
         return QLibrary.load(per_run)
     if not base.exists():
         raise UsageError(f"cannot load Q-modules: {base} does not exist")
@@ -245,7 +256,10 @@ def learn(
     # throughput leave it out; a cold cache is announced first
     result.compile_seconds = compile_ahead([cfg.engine], [domain])
     label = f"{domain.name}:{goal_name}"
-    with progress_bar(label, runs * trials, options.get("progress"), unit="trial") as bar:
+    with (
+        library_folder(save, _save_fingerprint(sent, phases[0], seed)),
+        progress_bar(label, runs * trials, options.get("progress"), unit="trial") as bar,
+    ):
         finished: list[RunResult] = []
 
         def done(res: JobResult) -> None:
@@ -288,6 +302,66 @@ def _tracker(root: str | os.PathLike[str] | None, domain: Domain, goal: str) -> 
     return tracker
 
 
+SAVE_FINGERPRINT = "fingerprint.json"
+"""In a ``--save`` folder: what its ``run-NNN`` libraries were learnt from (hashed)."""
+
+_RUN_FOLDER = re.compile(r"run-\d{3,}")
+
+
+def _save_fingerprint(domain: DomainText, phase: PhaseSpec, seed: int) -> dict[str, str]:
+    """What a ``--save`` folder's libraries depend on: rltops and its draws, the domain's
+    canonical text, the goal, the learning settings, trials and seed (not the number of runs:
+    run ``r`` learns the same whatever the count)."""
+    from rltops import __version__
+    from rltops.exec.core import DRAWS
+
+    study = json.dumps(
+        [phase.goal, phase.trials, seed, asdict(phase.config)], sort_keys=True, default=str
+    )
+    return {
+        "study": "learn",
+        "rltops": __version__,
+        "draws": str(DRAWS),
+        "domain": hashlib.sha256(domain.text.encode("utf-8")).hexdigest(),
+        "settings": hashlib.sha256(study.encode("utf-8")).hexdigest(),
+    }
+
+
+@contextlib.contextmanager
+def library_folder(
+    save: str | os.PathLike[str] | None, fingerprint: dict[str, str]
+) -> Iterator[Path | None]:
+    """Hold a ``--save`` folder for a study (its lock: a second writer is refused, naming its
+    pid) and claim it: a folder whose ``run-NNN`` libraries another study wrote (another
+    domain, goal or settings, or no :data:`SAVE_FINGERPRINT` saying what wrote them) is
+    refused, as ``--out`` refuses another experiment's results, rather than mixed."""
+    if save is None:
+        yield None
+        return
+    folder = writable_folder(save, "--save")
+    with folder_lock(folder, "--save"):
+        marker = folder / SAVE_FINGERPRINT
+        runs = sorted(p.name for p in folder.iterdir() if _RUN_FOLDER.fullmatch(p.name))
+        try:
+            old: object = json.loads(read_regular_text(marker, MAX_SMALL_RECORD_BYTES))
+        except FileNotFoundError:
+            old = None
+        except (OSError, ValueError, RecursionError):
+            old = {}
+        if runs and old != fingerprint:
+            why = (
+                "with no record of what learnt them"
+                if old is None
+                else "learnt by another study (another domain, goal, settings or rltops)"
+            )
+            raise UsageError(
+                f"--save {folder} holds {len(runs)} Q-libraries ({runs[0]} …) {why}: new runs "
+                "would be mixed with them; use another --save, or remove them first"
+            )
+        atomic_write_text(marker, json.dumps(fingerprint, indent=2) + "\n")
+        yield folder
+
+
 def _start(load: str | os.PathLike[str] | None, run: int) -> QLibrary | None:
     """The library run ``run`` starts from: read here and sent, a worker needs no shared disk."""
     return None if load is None else _load_library(os.fspath(load), run)
@@ -304,7 +378,15 @@ def write_outputs(
     writer.writerow(["run", "trial", "steps", "capped", "successes", "failures", "tops_used"])
     for run in result.runs:
         writer.writerows(
-            (run.run, i, t.steps, int(t.capped), t.successes, t.failures, " ".join(t.tops_used))
+            (
+                run.run,
+                i,
+                t.steps,
+                int(t.capped),
+                t.successes,
+                t.failures,
+                csv_text(" ".join(t.tops_used)),
+            )
             for i, t in enumerate(run.trials, 1)
         )
     written = [folder / "trials.csv", folder / "summary.json", folder / "timing.json"]

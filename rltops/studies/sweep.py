@@ -53,10 +53,20 @@ from rltops.errors import RltopsError, UsageError
 from rltops.exec.settings import LEARNING, SettingError, check_params
 from rltops.exec.settings import SETTINGS as TABLE
 from rltops.exec.settings import setting as table_setting
-from rltops.fileio import atomic_write_text, writable_folder
+from rltops.fileio import (
+    LOCK_NAME,
+    FileRefused,
+    atomic_write_text,
+    folder_lock,
+    read_regular_text,
+    remove_leftovers,
+    writable_folder,
+)
 from rltops.learning.learners import ParamValue
 from rltops.resources import shipped_experiments, shipped_sweep, shipped_sweeps
+from rltops.studies.cells import csv_text, markdown_cell
 from rltops.studies.experiment import (
+    MAX_DEFINITION_BYTES,
     ExperimentFolder,
     ExperimentResult,
     ExperimentSpec,
@@ -66,6 +76,7 @@ from rltops.studies.experiment import (
     compile_folders,
     file_error,
     find_definition,
+    label_text,
     parse_experiment,
     read_definition,
     run_folders,
@@ -221,8 +232,8 @@ def parse_sweep(text: str, path: str = "<sweep>") -> SweepSpec:
         not isinstance(only, list) or not only or not all(isinstance(n, str) for n in only)
     ):
         raise file_error(path, "`only` must be a non-empty list of configuration names")
-    if not isinstance(data.get("title", ""), str):
-        raise file_error(path, f"title must be a string, not {data['title']!r}")
+    if "title" in data:
+        label_text(path, "title", data["title"])
     try:
         base = with_overrides(base, only=[str(n) for n in only] if only else None, **overrides)
     except RltopsError as exc:
@@ -484,6 +495,15 @@ class SweepResult:
     files: list[Path] = field(default_factory=list)
 
 
+def _read_marker(marker: Path) -> str:
+    """``sweep.toml`` of a results folder: a regular file, read within a bound (a FIFO or a
+    device there is a one-line error naming it)."""
+    try:
+        return read_regular_text(marker, MAX_DEFINITION_BYTES)
+    except (FileRefused, UnicodeDecodeError) as exc:
+        raise UsageError(f"{marker}: cannot be read back ({exc})") from None
+
+
 def _sweep_text(sweep: SweepSpec) -> str:
     """What identifies a sweep's results: its points (each point's folder records the rest)."""
     import tomli_w
@@ -528,48 +548,50 @@ def run_sweep(
             "start one with --out"
         )
     writable_folder(folder)
-    has_runs = any((folder / "points").glob("*/runs/*/run-*.json"))
-    if marker.is_file() and has_runs:  # with no finished run (a failed start) nothing to mix
-        if marker.read_text(encoding="utf-8") != text:
-            raise UsageError(f"{folder} holds results of a different sweep; use another --out")
-        if not resume:
-            raise UsageError(
-                f"{folder} already holds results: pass --resume {folder} to finish them"
-            )
-    elif not marker.is_file() and any(folder.iterdir()):
-        raise UsageError(f"{folder} holds files that are not a sweep's; use another --out")
-    atomic_write_text(marker, text)
-    folders = []
-    for i in range(len(sweep.points)):
-        where = sweep.point_dir(folder, i)
-        spec = _point_spec(sweep, i, sweep.settings(i), where)
-        folders.append(ExperimentFolder(spec, where, resume=resume, index=i))
-        folders[-1].track_as = f"point-{i:03d}"
-    if tracker is not None:
-        track_folders(tracker, folders)
-    total = sum(f.spec.runs * len(f.spec.configs) for f in folders)
-    start = time.perf_counter()
-    compiling = compile_folders(folders)  # before the bar: out of its ETA
-    with progress_bar(
-        sweep.name, total, progress, initial=sum(len(f.done) for f in folders)
-    ) as bar:
+    with folder_lock(folder, "--out"):  # held for the whole sweep: a second writer refused
+        remove_leftovers(folder)  # temporaries of a writer killed mid-write
+        has_runs = any((folder / "points").glob("*/runs/*/run-*.json"))
+        if marker.is_file() and has_runs:  # with no finished run (a failed start) nothing to mix
+            if _read_marker(marker) != text:
+                raise UsageError(f"{folder} holds results of a different sweep; use another --out")
+            if not resume:
+                raise UsageError(
+                    f"{folder} already holds results: pass --resume {folder} to finish them"
+                )
+        elif not marker.is_file() and any(p.name != LOCK_NAME for p in folder.iterdir()):
+            raise UsageError(f"{folder} holds files that are not a sweep's; use another --out")
+        atomic_write_text(marker, text)
+        folders = []
+        for i in range(len(sweep.points)):
+            where = sweep.point_dir(folder, i)
+            spec = _point_spec(sweep, i, sweep.settings(i), where)
+            folders.append(ExperimentFolder(spec, where, resume=resume, index=i, lock=False))
+            folders[-1].track_as = f"point-{i:03d}"
+        if tracker is not None:
+            track_folders(tracker, folders)
+        total = sum(f.spec.runs * len(f.spec.configs) for f in folders)
+        start = time.perf_counter()
+        compiling = compile_folders(folders)  # before the bar: out of its ETA
+        with progress_bar(
+            sweep.name, total, progress, initial=sum(len(f.done) for f in folders)
+        ) as bar:
 
-        def finished(_f: ExperimentFolder, rec: RunRecord) -> None:
-            bar.update(1)
-            if on_job is not None:
-                on_job(rec)
+            def finished(_f: ExperimentFolder, rec: RunRecord) -> None:
+                bar.update(1)
+                if on_job is not None:
+                    on_job(rec)
 
-        interrupted = run_folders(folders, dispatch, finished, tracker)
-    seconds = time.perf_counter() - start
-    results = [f.result(seconds, interrupted) for f in folders]
-    for res in results:
-        res.compile_seconds = compiling
-    with interrupts_deferred():  # the reports agree with each other: written together
+            interrupted = run_folders(folders, dispatch, finished, tracker)
+        seconds = time.perf_counter() - start
+        results = [f.result(seconds, interrupted) for f in folders]
         for res in results:
-            res.files = write_reports(res, plot=False)
-        result = SweepResult(sweep, folder, results, seconds, interrupted, compiling)
-        result.files = write_sweep_reports(result, plot=plot)
-    return result
+            res.compile_seconds = compiling
+        with interrupts_deferred():  # the reports agree with each other: written together
+            for res in results:
+                res.files = write_reports(res, plot=False)
+            result = SweepResult(sweep, folder, results, seconds, interrupted, compiling)
+            result.files = write_sweep_reports(result, plot=plot)
+        return result
 
 
 # ---------------------------------------------------------------------------
@@ -673,7 +695,7 @@ def _summary_md(result: SweepResult, rows: Sequence[Mapping[str, Value | None]])
     sweep = result.sweep
     axes = list(sweep.axes)
     lines = [
-        f"# {sweep.title}",
+        f"# {markdown_cell(sweep.title)}",
         "",
         f"Experiment {sweep.base.name}; {len(sweep.points)} points. Each cell: mean ± 95 % "
         "half-width over the runs (normal approximation); steps are primitive actions of the "
@@ -693,7 +715,8 @@ def _summary_md(result: SweepResult, rows: Sequence[Mapping[str, Value | None]])
     settings = [dict(sweep.points[i]) for i in range(len(sweep.points))]
     for k, (i, config, _values) in enumerate(groups["steps"]):
         runs = len(_values)
-        cells = [f"{i:03d}", *[_cell(settings[i].get(a)) for a in axes], config, str(runs)]
+        shown_settings = [markdown_cell(_cell(settings[i].get(a))) for a in axes]
+        cells = [f"{i:03d}", *shown_settings, markdown_cell(config), str(runs)]
         for m in shown:
             values = groups[m][k][2]
             if not values:
@@ -717,7 +740,9 @@ def write_sweep_reports(result: SweepResult, *, plot: bool = True) -> list[Path]
     writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: _cell(v) for k, v in row.items()})
+        writer.writerow(
+            {k: csv_text(v) if isinstance(v, str) else _cell(v) for k, v in row.items()}
+        )
     folder = result.out
     files = [folder / "results.csv", folder / "summary.md"]
     atomic_write_text(files[0], buf.getvalue())
