@@ -79,6 +79,7 @@ nav:
       - Learning: learning.md
       - Environments: environments.md
       - Continuous worlds: continuous.md
+      - Neural modules: deep.md
       - Gymnasium: gymnasium.md
       - Taxi: taxi.md
       - Settings: settings.md

@@ -29,12 +29,12 @@ from numba.core.errors import NumbaWarning
 from numba.extending import register_jitable
 
 from rltops.exec import kernel as loop
-from rltops.learning import rules
+from rltops.learning import exploration, rules
 
 __all__ = ["jit_entry"]
 
 
-for _fn in (*rules.JITTABLE, *loop.JITTABLE):
+for _fn in (*rules.JITTABLE, *exploration.JITTABLE, *loop.JITTABLE):
     register_jitable(inline="always" if _fn in loop.INLINE else "never")(_fn)
 
 

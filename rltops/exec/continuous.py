@@ -47,6 +47,7 @@ from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
 from rltops.exec.settings import LearnerName, MonolithicReward, Reselect
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
+from rltops.learning.exploration import ExplorationSchedule, count_offset, set_epsilon
 from rltops.learning.learners import learner_settings
 from rltops.learning.schema import StateTables
 from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
@@ -421,6 +422,11 @@ class ContinuousExecutor(Executor):
             raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
         if cfg.reselect is not Reselect.EVERY_STEP:
             raise UsageError("on a continuous world the plan executor re-reads the tree every step")
+        if cfg.count_bonus > 0:
+            raise UsageError(
+                "the count bonus counts visits of table entries; a continuous world's states "
+                "never repeat (use a decaying ε or Boltzmann exploration)"
+            )
         super().__init__(domain, goal, env, cfg, rng, tree)
         self.n_modules = len(self.tops)
         self.n_actions = len(env.actions)
@@ -433,6 +439,10 @@ class ContinuousExecutor(Executor):
         self._set_up_weights(pairs)
         self._set_up_streams()
         self._set_up_high_level()
+        schedule = cfg.exploration()
+        self._exploration: np.ndarray | None = None
+        if schedule != ExplorationSchedule(epsilon=cfg.epsilon):
+            self._exploration = schedule.state(self.n_modules, self.n_actions)
         self.modules: list[QModule | None] = [None] * self.n_modules
         self._signatures = [self._signature(t, self.codings[k]) for k, t in enumerate(self.tops)]
         self._ties_first = False
@@ -618,9 +628,9 @@ class ContinuousExecutor(Executor):
 
         def values(_state: Any, out: Any) -> None:
             out[:] = env.feature_values(holder[0])
-            row = out.tolist()
-            if not math.isfinite(sum(row)) and not all(map(math.isfinite, row)):  # NaN, ±inf
-                raise not_finite(features, out, steps[0])  # (one sum an observation: cheap)
+            if not math.isfinite(out.sum()):  # one sum per observation: NaN and ±inf carry
+                if not all(map(math.isfinite, out.tolist())):
+                    raise not_finite(features, out, steps[0])
 
         self._steps = steps
 
@@ -643,7 +653,11 @@ class ContinuousExecutor(Executor):
             assert self._kernel is not None
             step, label, values = jit_world(step, label, values, helpers=self._kernel[0].helpers)
         cf = self._config(learn=learn, cap=cap)
-        epsilons = np.asarray(eps, dtype=np.float64)
+        epsilons = self._exploration if learn and self._exploration is not None else None
+        if epsilons is None:  # constant ε: each module's, read afresh (as it always was)
+            epsilons = np.zeros(count_offset(self.n_modules, self.n_actions))
+            for k, e in enumerate(eps):
+                set_epsilon(epsilons, k, e, self.n_actions)
         width = L.OUT_SIZE + self.n_modules
         rows = np.zeros((n, width), dtype=np.int64)
         for i in range(n):

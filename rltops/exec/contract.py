@@ -37,6 +37,7 @@ from rltops.exec.settings import (
     MonolithicReward,
     ParamValue,
     Reselect,
+    ScheduleUnit,
     Starts,
     TreeMode,
     default,
@@ -49,6 +50,7 @@ from rltops.learning import (
     learner_class,
     require_off_policy,
 )
+from rltops.learning.exploration import ExplorationSchedule
 from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.netmodule import NetModule
@@ -117,6 +119,16 @@ class ExecutorConfig:
     trq: bool = _field("trq")
     """TRQ (docs/learning.md): plan values choose among tied nodes, goal-specific values
     let each behaviour prefer exits good for what follows it."""
+    epsilon_schedule: EpsilonSchedule = _field("epsilon_schedule")
+    """How ε changes as a module learns (docs/exploration.md): constant, linear, exponential."""
+    epsilon_per: ScheduleUnit = _field("epsilon_per")
+    epsilon_span: float = _field("epsilon_span")
+    epsilon_floor: float = _field("epsilon_floor")
+    temperature: float = _field("temperature")
+    """Above 0: Boltzmann action choice, cooled per TOP (``temperature_cooling``)."""
+    temperature_cooling: float = _field("temperature_cooling")
+    temperature_floor: float = _field("temperature_floor")
+    count_bonus: float = _field("count_bonus")
     engine: Engine = _field("engine")
     dqn_hidden: int = _field("dqn_hidden")
     """The neural engine's settings (docs/deep.md): network sizes, Adam, replay, targets."""
@@ -161,6 +173,27 @@ class ExecutorConfig:
         if self.trq and self.monolithic:
             raise UsageError("TRQ learns over a plan of TOPs; a monolithic learner has none")
         learner_settings(self.learner, **self.learner_kwargs())  # parameters checked now
+        self.exploration()  # the schedule's own rules (a floor above its start)
+        if self.trq and (self.temperature > 0 or self.count_bonus > 0):
+            raise UsageError(
+                "TRQ acts on its goal-specific values ε-greedily; Boltzmann exploration and "
+                "the count bonus run without --trq"
+            )
+
+    def exploration(self) -> ExplorationSchedule:
+        """The run's exploration schedule (:mod:`rltops.learning.exploration`)."""
+        return ExplorationSchedule(
+            epsilon=self.epsilon,
+            kind=str(self.epsilon_schedule),
+            per=str(self.epsilon_per),
+            span=self.epsilon_span,
+            floor=self.epsilon_floor,
+            temperature=self.temperature,
+            cooling=self.temperature_cooling,
+            temperature_floor=self.temperature_floor,
+            bonus=self.count_bonus,
+        )
+
 
     def _check_neural(self) -> None:
         """A neural learner's rules: its settings are the table's ``dqn_*``, not ``--param``."""

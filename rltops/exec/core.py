@@ -34,6 +34,7 @@ from rltops.errors import RltopsError, UsageError
 from rltops.exec import kernel as K
 from rltops.exec.settings import Engine
 from rltops.learning.arrays import Buffer, LearnerArrays
+from rltops.learning.exploration import count_offset, set_epsilon
 from rltops.learning.schema import StateTables
 from rltops.model import Atom, Top
 from rltops.planning import ActiveKind, Status, TRTree, progress
@@ -450,10 +451,17 @@ class Loop:
         return s
 
     def _control(
-        self, options: LoopOptions, *, cap: int, tabular: bool, epsilons: Sequence[float]
+        self,
+        options: LoopOptions,
+        *,
+        cap: int,
+        tabular: bool,
+        epsilons: Sequence[float],
+        exploration: Buffer | None = None,
     ) -> K.Control:
         """A batch's :class:`~rltops.exec.kernel.Control`: a fresh loop state, the configuration,
-        and each module's exploration."""
+        and each module's exploration (``exploration``: a schedule's state the batch carries on,
+        :mod:`rltops.learning.exploration`; else constant ``epsilons``)."""
         st = Buffer("q", K.ST_SIZE)
         st.py[K.ST_FRESH] = 1
         st.py[K.ST_STAMP] = self._stamp
@@ -471,12 +479,11 @@ class Loop:
         c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
         c[K.CF_CAP] = cap
         c[K.CF_TRQ] = int(options.trq)
-        fs = Buffer("d", K.FS_SIZE * self.n_modules)
-        for k, eps in enumerate(epsilons):
-            fs.py[k * K.FS_SIZE + K.FS_EPSILON] = eps
-            fs.py[k * K.FS_SIZE + K.FS_SCALE] = self.n_actions / eps if eps > 0 else 0.0
-            fs.py[k * K.FS_SIZE + K.FS_INV] = 1.0 / (1.0 - eps) if eps < 1 else 0.0
-        return K.Control(st, cf, fs)
+        if exploration is None:
+            exploration = Buffer("d", count_offset(self.n_modules, self.n_actions))
+            for k, eps in enumerate(epsilons):
+                set_epsilon(exploration.py, k, eps, self.n_actions)
+        return K.Control(st, cf, exploration)
 
     def _groups(self, batch: K.Batch, ctl: K.Control, *, compiled: bool) -> tuple[Any, ...]:
         """The kernel's argument groups over every buffer (:class:`~rltops.exec.kernel.Batch`
@@ -529,11 +536,13 @@ class Loop:
         cap: int,
         starts: Sequence[int],
         epsilons: Sequence[float],
+        exploration: Buffer | None = None,
         stepped: Any = None,
         on_step: Callable[[int, int, Any], None] | None = None,
     ) -> np.ndarray:
         """Run one trial from each of ``starts``, each module exploring with its ε of
-        ``epsilons``; one row per trial as :func:`rltops.exec.kernel.run_batch` writes it.
+        ``epsilons`` (or as the schedule's state ``exploration`` says, updated in place); one
+        row per trial as :func:`rltops.exec.kernel.run_batch` writes it.
 
         ``stepped``: the observation the world is in (one start): step it even if it has
         a table; ``on_step(step, top, observation)`` is then called before each action.
@@ -544,7 +553,9 @@ class Loop:
         out = Buffer("q", count * width)
         start_buf = Buffer("q", len(starts))
         start_buf.np[:] = np.asarray(starts, dtype=np.int64)
-        ctl = self._control(options, cap=cap, tabular=tabular, epsilons=epsilons)
+        ctl = self._control(
+            options, cap=cap, tabular=tabular, epsilons=epsilons, exploration=exploration
+        )
         if options.record and len(self.path_states.py) < cap + 1:
             self.path_states = Buffer("q", cap + 1)
             self.path_tops = Buffer("q", cap + 1)

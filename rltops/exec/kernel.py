@@ -32,6 +32,7 @@ and the learners' updates.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 from rltops.learning.rules import (
@@ -46,6 +47,16 @@ from rltops.learning.rules import (
     end_episode,
     observe,
     row_max,
+)
+from rltops.learning.exploration import (
+    XP_BONUS,
+    XS_TEMPERATURE,
+    boltzmann_index,
+    cool,
+    count_offset,
+    decay_after_episode,
+    decay_after_step,
+    scratch_offset,
 )
 
 __all__ = [
@@ -143,11 +154,12 @@ OUT_CAP = 4  # the cap in force at the end (an episode that ended itself lowers 
 OUT_USED = 5  # how many TOPs ran; their indices follow, in order
 OUT_SIZE = 6
 
-# floats fs[k * FS_SIZE + ...]: module k's exploration
+# floats fs[k * FS_SIZE + ...]: module k's exploration, then the schedule's parameters, scratch
+# and visit counts (rltops.learning.exploration's layout: FS_* are its XS_*)
 FS_EPSILON = 0
 FS_SCALE = 1  # n_actions / ε
 FS_INV = 2  # 1 / (1 − ε)
-FS_SIZE = 3
+FS_SIZE = 4
 
 
 # -- the kernel's arguments, grouped by meaning -------------------------------------------------
@@ -161,7 +173,7 @@ class Control(NamedTuple):
 
     st: Array  # the loop's state, ST_*
     cf: Array  # the configuration, CF_*
-    fs: Array  # each module's exploration, FS_*
+    fs: Array  # each module's exploration, FS_*, then its schedule (rltops.learning.exploration)
 
 
 class World(NamedTuple):
@@ -461,12 +473,48 @@ def _choose_action(
     scale = fs[k * FS_SIZE + FS_SCALE]
     inv = fs[k * FS_SIZE + FS_INV]
     u = uniforms[upos]
+    n_mod = cf[CF_N_MODULES]
+    temperature = fs[k * FS_SIZE + XS_TEMPERATURE]
+    if temperature > 0 or fs[n_mod * FS_SIZE + XP_BONUS] > 0:
+        a, coin = _scheduled_choice(fs, fb, base, n_a, u, (k, n_mod))
+        return a, coin, upos + 1
     coin = COIN_FIRED if u < eps else COIN_HELD
     if trq:
         a = act_trq(fb, gf, base, n_a, u, eps, scale, inv, ties_first)
     else:
         a = act(fb, base, n_a, u, eps, scale, inv, ties_first)
     return a, coin, upos + 1
+
+
+def _scheduled_choice(
+    fs: Array, fb: Array, base: int, n_a: int, u: float, who: tuple[int, int]
+) -> tuple[int, int]:
+    """Module ``k``'s Boltzmann or bonus-driven choice on its row at ``base`` (``who``: ``k``
+    and the number of modules): the values ``Q + c / √(1 + n)`` go to the scratch, the choice
+    is made on them with the one uniform ``u`` (softmax, or ε-greedy with random ties), the
+    pair's count goes up; the coin fires where ε fired or the action is not greedy on ``Q``."""
+    k, n_mod = who
+    w = scratch_offset(n_mod)
+    bonus = fs[n_mod * FS_SIZE + XP_BONUS]
+    counts = count_offset(n_mod, n_a) + base
+    for j in range(n_a):
+        fs[w + j] = fb[base + j]
+        if bonus > 0:
+            fs[w + j] += bonus / math.sqrt(1.0 + fs[counts + j])
+    temperature = fs[k * FS_SIZE + XS_TEMPERATURE]
+    if temperature > 0:
+        a = boltzmann_index(fs, w, n_a, u, temperature)
+    else:
+        eps = fs[k * FS_SIZE + FS_EPSILON]
+        scale = fs[k * FS_SIZE + FS_SCALE]
+        inv = fs[k * FS_SIZE + FS_INV]
+        a = act(fs, w, n_a, u, eps, scale, inv, False)
+    if bonus > 0:
+        fs[counts + a] += 1.0
+    fired = (temperature <= 0 and u < fs[k * FS_SIZE + FS_EPSILON]) or fb[base + a] < row_max(
+        fb, base, n_a
+    )
+    return a, COIN_FIRED if fired else COIN_HELD
 
 
 def _feed(
@@ -654,6 +702,8 @@ def run(
                 a, coin = pol, COIN_HELD
             else:
                 a, coin, upos = _choose_action(cf, fs, fb, ib, gf, proj, uniforms, s, k, upos)
+                if learn:
+                    decay_after_step(fs, n_mod, k)
             if record:
                 scratch.path_tops[steps] = k
             if not tabular:
@@ -680,6 +730,8 @@ def run(
         failures += 1 if r < 0 else 0
         if r != 0:
             cur = -1  # the TOP terminated
+            if learn:
+                cool(fs, n_mod, k)
         s = s2
         if record:
             scratch.path_states[steps] = s
@@ -757,6 +809,8 @@ def run_batch(
             st[ST_INDEX] = i
             return event
         _write_row(ctl, scratch, batch.out, i)
+        if ctl.cf[CF_LEARN] != 0:
+            decay_after_episode(ctl.fs, ctl.cf[CF_N_MODULES])
         i += 1
         st[ST_FRESH] = 1
     st[ST_INDEX] = i
@@ -777,6 +831,7 @@ JITTABLE = (
     _end_module,
     _switch,
     _track_option,
+    _scheduled_choice,
     _choose_action,
     _feed,
     _fan_out,

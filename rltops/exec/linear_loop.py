@@ -31,6 +31,16 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 from rltops.exec.kernel import explore_action, tie_rank
+from rltops.learning.exploration import (
+    XS_EPSILON,
+    XS_SIZE,
+    XS_TEMPERATURE,
+    boltzmann_index,
+    cool,
+    decay_after_episode,
+    decay_after_step,
+    scratch_offset,
+)
 from rltops.learning.linear import (
     COIN_FIRED,
     COIN_HELD,
@@ -38,6 +48,7 @@ from rltops.learning.linear import (
     best_actions,
     linear_end,
     linear_observe,
+    q_value,
 )
 from rltops.learning.tiles import tile_indices
 
@@ -133,7 +144,8 @@ class HighLevel(NamedTuple):
 
 
 class Control(NamedTuple):
-    """How the trial runs: the configuration (CF_*), each module's ε, the generator's state."""
+    """How the trial runs: the configuration (CF_*), each module's exploration (the schedule's
+    state, :mod:`rltops.learning.exploration`), the generator's state."""
 
     cf: Array
     eps: Array
@@ -193,10 +205,14 @@ def _code(coding: Coding, work: Work, m: int, n_actions: int, p: int) -> None:
 
 
 def _choose(ctl: Control, learners: Linear, work: Work, p: int, k: int, n: int) -> tuple[int, int]:
-    """The TOP executor: ε-greedy over module ``k``'s linear values, one uniform for it all."""
+    """The TOP executor: ε-greedy (or Boltzmann, where the module has a temperature) over
+    module ``k``'s linear values, one uniform for it all."""
     n_actions = ctl.cf[CF_N_ACTIONS]
-    eps = ctl.eps[k]
+    eps = ctl.eps[k * XS_SIZE + XS_EPSILON]
     u = uniform(ctl.rng)
+    temperature = ctl.eps[k * XS_SIZE + XS_TEMPERATURE]
+    if temperature > 0:
+        return _softmax(ctl, learners, work, p, k, n, u, temperature)
     if u < eps:
         return explore_action(u, n_actions / eps, n_actions), COIN_FIRED
     acts = work.acts
@@ -205,6 +221,23 @@ def _choose(ctl: Control, learners: Linear, work: Work, p: int, k: int, n: int) 
         return acts[0], COIN_HELD
     inv = 1.0 / (1.0 - eps)
     return acts[tie_rank(u, eps, inv, c)], COIN_HELD
+
+
+def _softmax(
+    ctl: Control, lr: Linear, work: Work, p: int, k: int, n: int, u: float, temperature: float
+) -> tuple[int, int]:
+    """Module ``k``'s Boltzmann choice on its linear values (into the schedule's scratch) with
+    the uniform ``u``; the coin fires where the action is not greedy."""
+    n_actions = ctl.cf[CF_N_ACTIONS]
+    w = scratch_offset(ctl.cf[CF_N_MODULES])
+    xs = ctl.eps
+    best = 0
+    for a in range(n_actions):
+        xs[w + a] = q_value(lr.w, work.tiles, p, k, n, a)
+        if xs[w + a] > xs[w + best]:
+            best = a
+    a = boltzmann_index(xs, w, n_actions, u, temperature)
+    return a, COIN_FIRED if xs[w + a] < xs[w + best] else COIN_HELD
 
 
 def _fed(cf: Array, high: HighLevel, h: int, m: int, k: int) -> bool:
@@ -310,6 +343,8 @@ def run_trial(
         if m == k or (learn and _fed(cf, high, h, m, k)):
             _code(coding, work, m, cf[CF_N_ACTIONS], p)
     a, coin = _choose(ctl, learners, work, p, k, coding.tilings[k])
+    if learn:
+        decay_after_step(ctl.eps, n_mod, k)
     steps = 0
     status = 0
     while True:
@@ -330,11 +365,15 @@ def run_trial(
         coin2 = COIN_HELD
         if not over:
             a2, coin2 = _choose(ctl, learners, work, q, k2, coding.tilings[k2])
+            if learn:
+                decay_after_step(ctl.eps, n_mod, k2)
         r_k = high.rew[h2 * n_mod + k]
         if r_k > 0:
             out[OUT_SUCCESSES] += 1
         elif r_k < 0:
             out[OUT_FAILURES] += 1
+        if r_k != 0 and learn:
+            cool(ctl.eps, n_mod, k)  # TOP k terminated
         if learn:
             _learn(ctl, high, coding, learners, work, p, (h, k, a, coin), (h2, k2, a2), over)
         if over:
@@ -344,8 +383,10 @@ def run_trial(
     out[OUT_STEPS] = steps
     out[OUT_STATUS] = status
     out[OUT_HIGH] = h2
+    if learn:
+        decay_after_episode(ctl.eps, n_mod)
     return status
 
 
-JITTABLE = (uniform, _code, _choose, _fed, _code_next, _learn, _ran)
+JITTABLE = (uniform, _code, _softmax, _choose, _fed, _code_next, _learn, _ran)
 """The loop's helpers the compiled engine registers with numba before compiling :func:`run_trial`."""

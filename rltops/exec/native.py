@@ -7,7 +7,7 @@ later ones load the machine code numba saved there.
 
 numba checks a cached function against its own source file only, not the
 files of the functions it calls; the folder is therefore named by a digest of
-the kernel's three source files, numba's version and the Python ABI, so an
+the kernel's source files, numba's version and the Python ABI, so an
 edited kernel or rule is never served from an old build:
 ``$NUMBA_CACHE_DIR/rltops-kernel-<digest>``, or
 ``~/.cache/rltops/kernel-<digest>`` (``$XDG_CACHE_HOME`` honoured).  This module
@@ -25,7 +25,12 @@ from pathlib import Path
 
 __all__ = ["cache_dir"]
 
-_SOURCES = ("rltops/learning/rules.py", "rltops/exec/kernel.py", "rltops/exec/compiled.py")
+_SOURCES = (
+    "rltops/learning/rules.py",
+    "rltops/learning/exploration.py",
+    "rltops/exec/kernel.py",
+    "rltops/exec/compiled.py",
+)
 
 
 def _package_root() -> Path:

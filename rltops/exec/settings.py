@@ -30,12 +30,14 @@ __all__ = [
     "STUDY",
     "Device",
     "Engine",
+    "EpsilonSchedule",
     "Fingerprint",
     "LearnerName",
     "MonolithicReward",
     "NEURAL_LEARNERS",
     "ParamValue",
     "Reselect",
+    "ScheduleUnit",
     "Setting",
     "SettingError",
     "Starts",
@@ -134,6 +136,26 @@ class Starts(enum.StrEnum):
     goal already holds is a trial of 0 steps."""
 
 
+class EpsilonSchedule(enum.StrEnum):
+    """How ε changes as a module learns (docs/exploration.md)."""
+
+    CONSTANT = "constant"
+    """ε stays where it is set: the paper's exploration."""
+    LINEAR = "linear"
+    """ε falls by the same amount each unit, reaching ``epsilon_floor`` after ``epsilon_span``."""
+    EXPONENTIAL = "exponential"
+    """ε halves every ``epsilon_span`` units, never below ``epsilon_floor``."""
+
+
+class ScheduleUnit(enum.StrEnum):
+    """What a unit of ε decay is."""
+
+    EPISODE = "episode"
+    """Each learning trial (episode) that ends: every module's ε decays together."""
+    STEP = "step"
+    """Each step a module acts in: its own ε decays."""
+
+
 class SettingError(UsageError):
     """A setting's value outside its kind or range: one line, ``NAME must be …, got …``."""
 
@@ -200,7 +222,7 @@ class Setting:
         if self.low is None and self.high is None:
             return f"{noun} (finite)"
         if self.high is None:
-            return f"{noun} ≥ {_num(self.low)}"
+            return f"{noun} {'>' if self.low_open else '≥'} {_num(self.low)}"
         left = "(" if self.low_open else "["
         right = ")" if self.high_open else "]"
         return f"{noun} in {left}{_num(self.low)}, {_num(self.high)}{right}"
@@ -266,6 +288,7 @@ def check_params(value: Any, where: str = "params") -> tuple[tuple[str, ParamVal
 
 
 _A = Fingerprint.ALWAYS
+_C = Fingerprint.CHANGED
 LEARNING: tuple[Setting, ...] = (
     # the order is the fingerprinted definition's (keep it: resumable folders depend on it)
     Setting("learner", "choice", str(LearnerName.C_TRACE),
@@ -300,6 +323,29 @@ LEARNING: tuple[Setting, ...] = (
     Setting("initial_q", "float", 0.0,
             "where fresh modules' Q-values start (0, the paper's; 1 is optimism)",
             fingerprint=Fingerprint.CHANGED),
+    Setting("epsilon_schedule", "choice", str(EpsilonSchedule.CONSTANT),
+            "how ε changes: constant (the paper's), or decaying linearly or exponentially "
+            "to epsilon_floor", enum_type=EpsilonSchedule, fingerprint=_C),
+    Setting("epsilon_per", "choice", str(ScheduleUnit.EPISODE),
+            "a unit of ε decay: each episode (every module), or each step a module acts "
+            "(its own)", enum_type=ScheduleUnit, fingerprint=_C),
+    Setting("epsilon_span", "float", 1000.0,
+            "units of decay: linear, until ε reaches the floor; exponential, ε's half-life",
+            low=0.0, low_open=True, fingerprint=_C),
+    Setting("epsilon_floor", "float", 0.0,
+            "the least ε a decaying schedule reaches (at most epsilon)",
+            low=0.0, high=1.0, fingerprint=_C),
+    Setting("temperature", "float", 0.0,
+            "above 0: Boltzmann (softmax) action choice at this starting temperature "
+            "instead of ε-greedy", low=0.0, fingerprint=_C),
+    Setting("temperature_cooling", "float", 1.0,
+            "the factor a module's temperature is multiplied by each time its TOP terminates",
+            low=0.0, high=1.0, low_open=True, fingerprint=_C),
+    Setting("temperature_floor", "float", 0.0,
+            "the least temperature cooling reaches", low=0.0, fingerprint=_C),
+    Setting("count_bonus", "float", 0.0,
+            "c of a count-based bonus: a module acts on Q(s, a) + c / sqrt(1 + n(s, a)), "
+            "n its visits of the pair", low=0.0, fingerprint=_C),
     Setting("engine", "choice", str(Engine.AUTO),
             "the trial loop's engine: compiled (numba) where it can run, or python; "
             "identical results", enum_type=Engine, fingerprint=Fingerprint.NEVER),
