@@ -78,7 +78,8 @@ def reach_fraction_of_actions(
     steps_to_goal = [-1] * grid.n_states
     reached = 0
     for start in cells:
-        cell, path = start, []
+        cell = start
+        path: list[int] = []
         while len(path) <= cap and steps_to_goal[cell] < 0:
             if condition_holds(goal, grid.state_atoms(cell), facts):
                 steps_to_goal[cell] = 0
