@@ -90,17 +90,8 @@ goal before it) is cut and ends in a digest of the whole name, so every file nam
 255 bytes a file system allows and stays distinct."""
 
 
-MAX_FILE_STEM = 120
-"""The longest stem of a module's file name: a longer one (a ground TOP of long constants, its
-goal before it) is cut and ends in a digest of the whole name, so every file name fits the
-255 bytes a file system allows and stays distinct."""
-
-
 def _file_name(top: str, taken: set[str], suffix: str = ".npz") -> str:
     base = _SAFE.sub("_", top).strip("._") or "module"
-    if len(base) > MAX_FILE_STEM:  # short names keep their file names: old libraries unchanged
-        digest = hashlib.sha256(top.encode("utf-8")).hexdigest()[:16]
-        base = f"{base[: MAX_FILE_STEM - 17]}-{digest}"
     if len(base) > MAX_FILE_STEM:  # short names keep their file names: old libraries unchanged
         digest = hashlib.sha256(top.encode("utf-8")).hexdigest()[:16]
         base = f"{base[: MAX_FILE_STEM - 17]}-{digest}"
@@ -600,6 +591,8 @@ def _network_entries(
     networks: dict[str, NetModule], taken: set[str], files: dict[str, bytes]
 ) -> list[dict[str, Any]]:
     """Manifest entries of neural modules (sorted by TOP), their safetensors files in ``files``."""
+    if not networks:  # a library of tables only needs no safetensors (a core install lacks it)
+        return []
     from safetensors.numpy import save
 
     entries = []
