@@ -33,6 +33,7 @@ from rltops.exec.settings import (
     LEARNING,
     NEURAL_LEARNERS,
     Device,
+    EpsilonSchedule,
     LearnerName,
     MonolithicReward,
     ParamValue,
@@ -193,7 +194,6 @@ class ExecutorConfig:
             temperature_floor=self.temperature_floor,
             bonus=self.count_bonus,
         )
-
 
     def _check_neural(self) -> None:
         """A neural learner's rules: its settings are the table's ``dqn_*``, not ``--param``."""

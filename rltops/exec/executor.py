@@ -235,7 +235,9 @@ def _refuse_linear_only(cfg: ExecutorConfig) -> None:
         )
 
 
-def _exploration_state(cfg: ExecutorConfig, n_mod: int, n_actions: int, pairs: int) -> Buffer | None:
+def _exploration_state(
+    cfg: ExecutorConfig, n_mod: int, n_actions: int, pairs: int
+) -> Buffer | None:
     """The exploration schedule's state the learning trials carry on (None: the paper's constant
     ε-greedy exploration, each module's ε read afresh for every batch, as it always was)."""
     schedule = cfg.exploration()
@@ -322,7 +324,9 @@ class PlanExecutor(Executor):
             projection=projection,
         )
         self.engine = self._loop.engine
-        self._exploration = _exploration_state(cfg, len(self.tops), n_actions, sum(sizes) * n_actions)
+        self._exploration = _exploration_state(
+            cfg, len(self.tops), n_actions, sum(sizes) * n_actions
+        )
 
     def _set_up_streams(self) -> None:
         """Three streams fixed by the run's generator: trials, greedy ties, resets of a
@@ -522,9 +526,13 @@ class PlanExecutor(Executor):
             s = self._loop.observe(obs)
             parts.append(
                 self._loop.batch(
-                    self._learn, self._stream, cap=cap, starts=[s], epsilons=self._epsilons(),
+                    self._learn,
+                    self._stream,
+                    cap=cap,
+                    starts=[s],
+                    epsilons=self._epsilons(),
                     exploration=self._exploration,
-                )  # fmt: skip
+                )
             )
         width = K.OUT_SIZE + len(self.tops)
         return self._batch(np.concatenate(parts) if parts else np.zeros((0, width), np.int64))
@@ -803,9 +811,7 @@ class PlanExecutor(Executor):
             g = self._trq.goal_values.floats.np[base : base + n_a]
             tied = np.flatnonzero(g == g.max())
             row = np.where(g == g.max(), row, -np.inf)
-            return self.tops[k].name, tuple(
-                int(a) for a in tied if row[a] == row[tied].max()
-            )
+            return self.tops[k].name, tuple(int(a) for a in tied if row[a] == row[tied].max())
         return self.tops[k].name, tuple(int(a) for a in np.flatnonzero(row == row.max()))
 
     def greedy_module(self, k: int) -> QModule:

@@ -35,6 +35,16 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from rltops.learning.exploration import (
+    XP_BONUS,
+    XS_TEMPERATURE,
+    boltzmann_index,
+    cool,
+    count_offset,
+    decay_after_episode,
+    decay_after_step,
+    scratch_offset,
+)
 from rltops.learning.rules import (
     COIN_FIRED,
     COIN_HELD,
@@ -47,16 +57,6 @@ from rltops.learning.rules import (
     end_episode,
     observe,
     row_max,
-)
-from rltops.learning.exploration import (
-    XP_BONUS,
-    XS_TEMPERATURE,
-    boltzmann_index,
-    cool,
-    count_offset,
-    decay_after_episode,
-    decay_after_step,
-    scratch_offset,
 )
 
 __all__ = [

@@ -56,8 +56,8 @@ __all__ = [
     "XS_TEMPERATURE",
     "ExplorationSchedule",
     "boltzmann_index",
-    "count_offset",
     "cool",
+    "count_offset",
     "decay_after_episode",
     "decay_after_step",
     "set_epsilon",
@@ -104,10 +104,8 @@ def _decay(xs: Array, k: int, p: int) -> None:
     floor = xs[p + XP_FLOOR]
     if eps <= floor:
         return
-    if xs[p + XP_KIND] == KIND_LINEAR:
-        eps = eps - xs[p + XP_RATE]
-    else:
-        eps = eps * xs[p + XP_RATE]
+    linear = xs[p + XP_KIND] == KIND_LINEAR
+    eps = eps - xs[p + XP_RATE] if linear else eps * xs[p + XP_RATE]
     set_epsilon(xs, k, max(eps, floor), int(xs[p + XP_N_ACTIONS]))
 
 
@@ -205,7 +203,9 @@ class ExplorationSchedule:
 
     def __post_init__(self) -> None:
         if self.kind not in ("constant", "linear", "exponential"):
-            raise UsageError(f"epsilon_schedule must be constant, linear or exponential, got {self.kind!r}")
+            raise UsageError(
+                f"epsilon_schedule must be constant, linear or exponential, got {self.kind!r}"
+            )
         if self.per not in ("step", "episode"):
             raise UsageError(f"epsilon_per must be step or episode, got {self.per!r}")
         if self.kind != "constant" and self.floor > self.epsilon:
@@ -222,7 +222,11 @@ class ExplorationSchedule:
     @property
     def decays(self) -> bool:
         """Whether anything changes as the run learns (else the state can be rebuilt at will)."""
-        return self.kind != "constant" or (self.temperature > 0 and self.cooling != 1.0) or self.bonus > 0
+        return (
+            self.kind != "constant"
+            or (self.temperature > 0 and self.cooling != 1.0)
+            or self.bonus > 0
+        )
 
     def rate(self) -> float:
         """The number a unit of decay applies: subtracted (linear) or multiplied (exponential)."""

@@ -52,7 +52,9 @@ def _run(domain: rltops.Domain, engine: Engine, **kw: Any) -> tuple[Any, ...]:
 
 
 @pytest.mark.skipif(compiled_unavailable() is not None, reason="numba is missing")
-@pytest.mark.parametrize("kw", SCHEDULES, ids=lambda kw: ",".join(f"{k}={v}" for k, v in kw.items()))
+@pytest.mark.parametrize(
+    "kw", SCHEDULES, ids=lambda kw: ",".join(f"{k}={v}" for k, v in kw.items())
+)
 def test_engines_agree_with_every_schedule(rooms: rltops.Domain, kw: dict[str, Any]) -> None:
     python = _run(rooms, Engine.PYTHON, **kw)
     compiled = _run(rooms, Engine.COMPILED, **kw)

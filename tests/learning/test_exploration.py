@@ -91,7 +91,7 @@ def test_choose_for_other_engines() -> None:
 
 
 def test_a_floor_above_the_start_is_refused() -> None:
-    with pytest.raises(UsageError, match="epsilon_floor .0.2. is above epsilon .0.1."):
+    with pytest.raises(UsageError, match=r"epsilon_floor \(0.2\) is above epsilon \(0.1\)"):
         ExplorationSchedule(kind="linear", floor=0.2)
     with pytest.raises(UsageError, match="temperature_floor"):
         ExplorationSchedule(temperature=0.1, temperature_floor=0.5)
