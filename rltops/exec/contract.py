@@ -143,6 +143,7 @@ class ExecutorConfig:
     dqn_tau: float = _field("dqn_tau")
     dqn_n_step: int = _field("dqn_n_step")
     dqn_grad_clip: float = _field("dqn_grad_clip")
+    dqn_cnn: bool = _field("dqn_cnn")
     dqn_shared_torso: bool = _field("dqn_shared_torso")
     device: Device = _field("device")
 

@@ -211,3 +211,33 @@ def test_what_the_neural_engine_does_not_run_is_refused(five_rooms: Domain) -> N
         if torch.cuda.is_available():
             raise UsageError("no CUDA device (skipped: this machine has one)")
         executor(five_rooms, dataclasses.replace(TINY, device="cuda"))
+
+
+def test_a_shared_torso_learns_one_minibatch_and_saves_whole_networks(
+    tmp_path: Path, five_rooms: Domain
+) -> None:
+    shared = dataclasses.replace(TINY, dqn_shared_torso=True)
+    ex = executor(five_rooms, shared, rng=0)
+    assert ex.net.params["fc0.weight"].shape[0] == 1 and ex.net.params["fc1.weight"].shape[0] == 8
+    ex.trials(2)
+    assert ex.learner.updates > 0
+    modules = [m for m in ex.library.networks()]
+    torso = modules[0].params["fc0.weight"]
+    assert all(np.array_equal(m.params["fc0.weight"], torso) for m in modules)  # one torso, copied
+    heads = [m.params["fc1.weight"] for m in modules]
+    assert not np.array_equal(heads[0], heads[1])  # a head each
+    ex.library.save(tmp_path / "lib")
+    separate = executor(
+        five_rooms, library=QLibrary.load(tmp_path / "lib"), rng=1
+    )  # whole networks
+    assert separate.trials(1)
+    mixed = QLibrary.load(tmp_path / "lib")
+    other = executor(five_rooms, rng=7)  # another run's go24, its own torso
+    other_go24 = other.library.network("go24")
+    if other_go24 is None:
+        other._make([t.name for t in other.tops].index("go24"))
+        other_go24 = other.library.network("go24")
+    assert other_go24 is not None
+    mixed.add(other_go24)
+    with pytest.raises(ModuleMismatchError, match="have different torsos"):
+        executor(five_rooms, shared, library=mixed, rng=1)

@@ -44,6 +44,9 @@ class Batch:
     next_img: torch.Tensor | None
     active: torch.Tensor
     """K floats: 1 for a module that learns from this batch, 0 for padding."""
+    weight: torch.Tensor | None = None
+    """K × B: which rows each module learns from (one minibatch shared by every module, a
+    shared torso's); None: every row of its own minibatch."""
 
 
 class DoubleDQN:
@@ -78,17 +81,25 @@ class DoubleDQN:
         one forward of the online network over s and s' together, one of the target's."""
         net = self.online
         rows = batch.vec.shape[1]
-        vec = torch.cat([batch.vec, batch.next_vec], dim=1)
+        lead = max(batch.vec.shape[0], batch.next_vec.shape[0])  # 1: one minibatch for all
+        vec = torch.cat([batch.vec.expand(lead, -1, -1), batch.next_vec.expand(lead, -1, -1)], 1)
         img = None
         if batch.img is not None and batch.next_img is not None:
-            img = torch.cat([batch.img, batch.next_img], dim=1)
-        q_all = net.forward(vec, img)
-        taken = q_all[:, :rows].gather(2, batch.action.unsqueeze(2)).squeeze(2)
+            shape = (lead, -1, -1, -1, -1)
+            img = torch.cat([batch.img.expand(*shape), batch.next_img.expand(*shape)], dim=1)
+        q_all = net.forward(vec, img)  # K × 2B × actions (a shared torso's heads broadcast)
+        k_mod = q_all.shape[0]
+        action = batch.action.expand(k_mod, -1).unsqueeze(2)
+        taken = q_all[:, :rows].gather(2, action).squeeze(2)
         with torch.no_grad():
             best = q_all[:, rows:].argmax(dim=2, keepdim=True)
             value = net.forward(batch.next_vec, batch.next_img, self.target.flat)
             y = batch.returns + batch.discount * value.gather(2, best).squeeze(2)
-        loss = F.smooth_l1_loss(taken, y, reduction="none").mean(dim=1)
+        huber = F.smooth_l1_loss(taken, y, reduction="none")
+        if batch.weight is None:
+            loss = huber.mean(dim=1)
+        else:
+            loss = (huber * batch.weight).sum(dim=1) / batch.weight.sum(dim=1).clamp(min=1.0)
         return loss * batch.active
 
     def update(self, batch: Batch) -> torch.Tensor:

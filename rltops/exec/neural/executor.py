@@ -119,7 +119,7 @@ class NeuralExecutor(Executor):
         self.n_modules = len(self.tops)
         self.n_actions = len(env.actions)
         space, self._raw = observation_reader(env)
-        self.encoder = Encoder(space)
+        self.encoder = Encoder(space, cnn=cfg.dqn_cnn)
         self.step_cost = cfg.monolithic_reward is MonolithicReward.STEP_COST
         self._set_up_high_level()
         self._set_up_networks()
@@ -447,29 +447,41 @@ class NeuralExecutor(Executor):
         """One update of every module that has transitions to learn from; their losses (K)."""
         cfg = self.config
         allowed = np.array([k not in self._policies for k in range(self.n_modules)])
-        index, active = self.replay.sample(self._sample_rng, cfg.dqn_batch, allowed)
+        weight = None
+        if self.net.shared:  # one minibatch, one torso pass, K heads
+            rows, weight = self.replay.sample_shared(self._sample_rng, cfg.dqn_batch, allowed)
+            active = weight.any(axis=1)
+            index = np.broadcast_to(rows, weight.shape)
+        else:
+            index, active = self.replay.sample(self._sample_rng, cfg.dqn_batch, allowed)
         if not active.any():
             return np.zeros(self.n_modules)
-        batch = self._batch_tensors(index, active)
+        batch = self._batch_tensors(index, active, weight)
         return self.learner.update(batch).to("cpu").numpy()
 
-    def _batch_tensors(self, index: np.ndarray, active: np.ndarray) -> Batch:
-        """The relabelled minibatch of every module as tensors (K × B)."""
+    def _batch_tensors(
+        self, index: np.ndarray, active: np.ndarray, weight: np.ndarray | None
+    ) -> Batch:
+        """The relabelled minibatch of every module as tensors (K × B; with ``weight``, one
+        minibatch for all: its observations 1 × B, each module's rows marked K × B)."""
         cfg, rp, dev = self.config, self.replay, self.device
         ns = rp.n_step(index, active, cfg.dqn_n_step, cfg.gamma, step_cost=self.step_cost)
+        rows = index[:1] if weight is not None else index
+        last = ns.last[:1] if weight is not None and (ns.last == ns.last[:1]).all() else ns.last
         img = nimg = None
         if self.encoder.image_shape is not None:
-            img = torch.from_numpy(rp.img[index]).to(dev)
-            nimg = torch.from_numpy(rp.next_img[ns.last]).to(dev)
+            img = torch.from_numpy(rp.img[rows]).to(dev)
+            nimg = torch.from_numpy(rp.next_img[last]).to(dev)
         return Batch(
-            vec=torch.from_numpy(rp.vec[index]).to(dev),
+            vec=torch.from_numpy(rp.vec[rows]).to(dev),
             img=img,
-            action=torch.from_numpy(rp.action[index]).to(dev),
+            action=torch.from_numpy(rp.action[rows]).to(dev),
             returns=torch.from_numpy(ns.returns.astype(np.float32)).to(dev),
             discount=torch.from_numpy(ns.discount.astype(np.float32)).to(dev),
-            next_vec=torch.from_numpy(rp.next_vec[ns.last]).to(dev),
+            next_vec=torch.from_numpy(rp.next_vec[last]).to(dev),
             next_img=nimg,
             active=torch.from_numpy(active.astype(np.float32)).to(dev),
+            weight=None if weight is None else torch.from_numpy(weight.astype(np.float32)).to(dev),
         )
 
     def trial_batch(self, n: int) -> TrialBatch:

@@ -213,6 +213,18 @@ class Replay:
                 active[k] = True
         return index, active
 
+    def sample_shared(
+        self, rng: np.random.Generator, batch: int, allowed: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One minibatch for every TOP (a shared torso's): ``batch`` positions uniformly among
+        those any allowed TOP learns from (B), and which TOP learns from each (K × B)."""
+        learns = self.learns[: self.size] & allowed
+        where = np.flatnonzero(learns.any(axis=1))
+        if not where.size:
+            return np.zeros(batch, dtype=np.int64), np.zeros((self.n_modules, batch), dtype=bool)
+        index = where[rng.integers(where.size, size=batch)]
+        return index, learns[index].T.copy()
+
     def n_step(
         self, index: np.ndarray, active: np.ndarray, n: int, gamma: float, *, step_cost: bool
     ) -> NStep:

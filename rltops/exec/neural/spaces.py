@@ -230,8 +230,10 @@ class Encoder:
     """A space's encoder: an observation to the float32 vector and the uint8 C×H×W image
     (or None) a network takes; ``describe()`` is what a saved module records."""
 
-    def __init__(self, space: Space) -> None:
+    def __init__(self, space: Space, *, cnn: bool = True) -> None:
+        """``cnn``: an image leaf goes to the CNN (else it is flattened into the vector)."""
         self.space = space
+        self._flattened = False
         leaves: list[_Leaf] = []
         offset = 0
         self.image_shape: tuple[int, int, int] | None = None
@@ -239,7 +241,9 @@ class Encoder:
         """What the image's values are divided by on the way into the CNN."""
         self._image: _Leaf | None = None
         for path, leaf in _leaves(space):
-            if isinstance(leaf, Box) and leaf.image:
+            if isinstance(leaf, Box) and leaf.image and not cnn:
+                self._flattened = True
+            elif isinstance(leaf, Box) and leaf.image:
                 if self._image is not None:
                     raise UsageError(
                         f"observation space {space.describe()} has two images; the neural "
@@ -263,7 +267,7 @@ class Encoder:
 
     def describe(self) -> str:
         """The encoder as text (``onehot(104)``, ``dict(direction: onehot(4), image: …)``)."""
-        return self.space.describe()
+        return self.space.describe() + (", images flattened" if self._flattened else "")
 
     def encode(self, observation: Any) -> tuple[np.ndarray, np.ndarray | None]:
         """``(vector, image)``: float32 of :attr:`width`, and uint8 C×H×W or None."""
