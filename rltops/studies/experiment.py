@@ -525,7 +525,9 @@ def read_definition(path: Path) -> str:
     try:
         if path.stat().st_size > MAX_DEFINITION_BYTES:
             raise UsageError(f"{path}: larger than {MAX_DEFINITION_BYTES:,} bytes")
-        data = path.read_bytes()
+        data = read_regular(path, MAX_DEFINITION_BYTES)  # a FIFO or a device: refused unread
+    except FileRefused as exc:
+        raise UsageError(str(exc)) from None
     except OSError as exc:
         raise UsageError(f"cannot read {path}: {exc.strerror or exc}") from None
     try:

@@ -21,6 +21,7 @@ import io
 import json
 import os
 import re
+import sys
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -333,8 +334,9 @@ def library_folder(
 ) -> Iterator[Path | None]:
     """Hold a ``--save`` folder for a study (its lock: a second writer is refused, naming its
     pid) and claim it: a folder whose ``run-NNN`` libraries another study wrote (another
-    domain, goal or settings, or no :data:`SAVE_FINGERPRINT` saying what wrote them) is
-    refused, as ``--out`` refuses another experiment's results, rather than mixed."""
+    domain, goal or settings: its :data:`SAVE_FINGERPRINT` differs) is refused, as ``--out``
+    refuses another experiment's results, rather than mixed; libraries with no such record
+    (saved by an earlier rltops) are said so on stderr, and the folder is claimed."""
     if save is None:
         yield None
         return
@@ -348,15 +350,18 @@ def library_folder(
             old = None
         except (OSError, ValueError, RecursionError):
             old = {}
-        if runs and old != fingerprint:
-            why = (
-                "with no record of what learnt them"
-                if old is None
-                else "learnt by another study (another domain, goal, settings or rltops)"
+        if runs and old is None:  # saved by an rltops that kept no record: said, not refused
+            print(
+                f"WARNING: --save {folder} holds {len(runs)} Q-libraries ({runs[0]} …) with no "
+                "record of what learnt them (saved before rltops kept one): this study's runs "
+                "replace theirs, any others stay beside them",
+                file=sys.stderr,
             )
+        elif runs and old != fingerprint:
             raise UsageError(
-                f"--save {folder} holds {len(runs)} Q-libraries ({runs[0]} …) {why}: new runs "
-                "would be mixed with them; use another --save, or remove them first"
+                f"--save {folder} holds {len(runs)} Q-libraries ({runs[0]} …) learnt by another "
+                "study (another domain, goal, settings or rltops): new runs would be mixed with "
+                "them; use another --save, or remove them first"
             )
         atomic_write_text(marker, json.dumps(fingerprint, indent=2) + "\n")
         yield folder

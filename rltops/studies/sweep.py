@@ -58,6 +58,7 @@ from rltops.fileio import (
     FileRefused,
     atomic_write_text,
     folder_lock,
+    is_regular,
     read_regular_text,
     remove_leftovers,
     writable_folder,
@@ -458,7 +459,7 @@ def _with_layout(domain_path: str, layout: str, sweep: SweepSpec, folder: Path) 
     target = folder / "domain.tops"
     folder.mkdir(parents=True, exist_ok=True)
     text = format_domain(changed)
-    if not target.is_file() or target.read_text(encoding="utf-8") != text:
+    if not is_regular(target) or read_regular_text(target, MAX_DEFINITION_BYTES) != text:
         atomic_write_text(target, text)
     return target.resolve()
 

@@ -535,8 +535,10 @@ def test_save_over_another_studys_library_is_refused(
         line = one_line(capsys.readouterr().err)
         assert f"--save {lib} holds 3 Q-libraries" in line and "another study" in line
     (tmp_path / "lib" / "fingerprint.json").unlink()  # an older folder: nothing says who wrote it
-    assert main(save) == 1
-    assert "with no record of what learnt them" in capsys.readouterr().err
+    capsys.readouterr()
+    assert main([*save, "--seed", "7"]) == 0  # said loudly, and the folder claimed
+    assert "WARNING: --save" in capsys.readouterr().err
+    assert main(save) == 1  # now it is the seed-7 study's
     assert main([*LEARN, "--no-eval", "--save", str(tmp_path / "fresh")]) == 0
 
 
