@@ -41,8 +41,9 @@ Three markdown tables, every figure measured in this run, 5 seeds each by defaul
 
 3. **throughput**: environment steps per second with learning on the local-view world, one
    process, torch on one thread: SB3 DQN with the zoo settings of row 1 and with SB3's own
-   defaults, measured after ``learning_starts``; :func:`neural_throughput_rows` is where the
-   neural engine's K = 1 and K = 8 concurrent modules are measured.
+   defaults, measured after ``learning_starts``; the neural engine's K = 1 and K = 8
+   concurrent modules in SB3's default shape (:func:`neural_throughput_rows`: the view
+   flattened into a 64 × 64 MLP as SB3's, or through the CNN; 8 networks or a shared torso).
 
 Deviations from the zoo, all for this machine's budget (2 shared cores, no GPU): the step
 budget replaces ``n_timesteps`` (1.2e5 for DQN's MountainCar-v0 entry — the default
@@ -464,18 +465,58 @@ SB3_DEFAULTS: dict[str, Any] = {}
 """SB3's own DQN defaults (batch 32, train_freq 4, one gradient step, 64 × 64 MLP)."""
 
 
+NEURAL_AS_SB3: dict[str, Any] = {
+    "dqn_hidden": 64,
+    "dqn_layers": 2,
+    "dqn_batch": 32,
+    "dqn_train_every": 4,
+    "dqn_learning_starts": 100,
+}
+"""The neural engine in SB3's default DQN shape (a 64 × 64 MLP, a batch of 32 every 4 steps,
+learning from step 100), for part 3's rows beside SB3's defaults."""
+
+NEURAL_THROUGHPUT_ROWS: dict[str, dict[str, Any]] = {
+    "RL-TOPs neural, K = 1 (monolithic), MLP": {"monolithic": True, "dqn_cnn": False},
+    "RL-TOPs neural, K = 8 concurrent, MLP, 8 networks": {"concurrent": True, "dqn_cnn": False},
+    "RL-TOPs neural, K = 8 concurrent, MLP, shared torso": {
+        "concurrent": True, "dqn_cnn": False, "dqn_shared_torso": True,
+    },
+    "RL-TOPs neural, K = 1 (monolithic), CNN": {"monolithic": True},
+    "RL-TOPs neural, K = 8 concurrent, CNN, 8 networks": {"concurrent": True},
+    "RL-TOPs neural, K = 8 concurrent, CNN, shared torso": {
+        "concurrent": True, "dqn_shared_torso": True,
+    },
+}  # fmt: skip
+"""Part 3's neural rows: one module (the monolithic learner) and K = 8 concurrent modules
+(the five rooms' eight TOPs), each in SB3's default shape (:data:`NEURAL_AS_SB3`), with the
+view flattened into the MLP as SB3's MlpPolicy does, or through the CNN."""
+
+
+def neural_throughput(settings: dict[str, Any], steps: int, seed: int) -> float:
+    """The neural engine's environment steps per second with learning on the local view,
+    measured as SB3's are: after ``learning_starts`` + 1,000 steps, over ``steps`` more."""
+    cfg = neural_config(step_cap=STEP_CAP, **{**NEURAL_AS_SB3, **settings})
+    domain = rltops.load(VIEW_DOMAIN)
+    executor = make_executor(domain, "room4", view_world(), cfg, rng=seed)
+    while executor.steps_total < cfg.dqn_learning_starts + 1000:  # type: ignore[attr-defined]
+        executor.trial()
+    first = executor.steps_total  # type: ignore[attr-defined]
+    start = time.perf_counter()
+    while executor.steps_total - first < steps:  # type: ignore[attr-defined]
+        executor.trial()
+    return (executor.steps_total - first) / (time.perf_counter() - start)  # type: ignore[attr-defined]
+
+
 def neural_throughput_rows(steps: int, seeds: Sequence[int]) -> dict[str, list[float] | str]:
-    """The hook for the neural engine's rows of part 3: environment steps per second with
-    learning for K = 1 and K = 8 concurrent modules on the local view (the neural engine
-    fills these in; until then they print why they are missing)."""
+    """The neural engine's rows of part 3: environment steps per second with learning for
+    K = 1 and K = 8 concurrent modules on the local view (:data:`NEURAL_THROUGHPUT_ROWS`)."""
     try:
         neural_config()
     except NotAvailable as why:
-        reason = str(why)
-        return {"RL-TOPs neural, K = 1": reason, "RL-TOPs neural, K = 8 concurrent": reason}
+        return {row: str(why) for row in NEURAL_THROUGHPUT_ROWS}
     return {
-        "RL-TOPs neural, K = 1": "not measured yet (neural_throughput_rows)",
-        "RL-TOPs neural, K = 8 concurrent": "not measured yet (neural_throughput_rows)",
+        row: [neural_throughput(settings, steps, s) for s in seeds]
+        for row, settings in NEURAL_THROUGHPUT_ROWS.items()
     }
 
 
