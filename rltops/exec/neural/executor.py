@@ -450,7 +450,7 @@ class NeuralExecutor(Executor):
         weight = None
         if self.net.shared:  # one minibatch, one torso pass, K heads
             rows, weight = self.replay.sample_shared(self._sample_rng, cfg.dqn_batch, allowed)
-            active = weight.any(axis=1)
+            active = np.asarray(weight.any(axis=1), dtype=bool)
             index = np.broadcast_to(rows, weight.shape)
         else:
             index, active = self.replay.sample(self._sample_rng, cfg.dqn_batch, allowed)
