@@ -264,6 +264,10 @@ def run_run(args: argparse.Namespace) -> int:
         env = filmed_environment(domain, video)
     else:
         env = make_environment(domain)
+    if library.networks():  # neural modules (--learner dqn): any world they were learnt in
+        from rltops.cli.neural_run import run_neural
+
+        return run_neural(args, domain, goal, library, env)
     if is_continuous(env):
         from rltops.cli.continuous_run import run_continuous
 

@@ -32,6 +32,10 @@ def test_learn_with_dqn_saves_and_loads_networks(
     manifest = json.loads(saved.read_text())
     assert manifest["version"] == 2 and all("network" in m for m in manifest["modules"])
     assert main([*args, "--load", str(saved.parent)]) == 0
+    capsys.readouterr()
+    code = main(["run", rooms, "--goal", "room4", "--load", str(saved.parent), "--max-steps", "20"])
+    ran = capsys.readouterr().out
+    assert code in (0, 1) and "steps with neural modules:" in ran and "go" in ran
     wider = [*args, "--dqn-hidden", "16", "--load", str(saved.parent)]
     assert main(wider) == 1
     assert "was learnt by another network" in capsys.readouterr().err

@@ -275,6 +275,10 @@ class NeuralExecutor(Executor):
             "batch": cfg.dqn_batch,
             "target_every": cfg.dqn_target_every,
             "tau": cfg.dqn_tau,
+            "hidden": cfg.dqn_hidden,
+            "layers": cfg.dqn_layers,
+            "cnn": cfg.dqn_cnn,
+            "shared_torso": cfg.dqn_shared_torso,
         }
 
     def _sync(self) -> None:
