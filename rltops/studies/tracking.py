@@ -113,24 +113,25 @@ def _trial_scalars(
 ) -> list[_Scalar]:
     """One phase's scalars per trial (step: the trial's number in ``trials.csv``)."""
     out: list[_Scalar] = []
-    explore = _exploration(spec)
+    explore = [(f"{group}/{k}", v) for k, v in _exploration(spec).items()]
     tops = sorted({name for t in trials for name in t.tops_used})
+    acted = [(name, f"{group}/acted.{clean_tag(name)}") for name in tops]
+    steps_tag, capped_tag = f"{group}/steps", f"{group}/capped"
+    reward_tag, successes_tag = f"{group}/reward", f"{group}/successes"
+    failures_tag, used_tag = f"{group}/failures", f"{group}/tops_used"
     for n, (steps, capped) in enumerate(zip(phase.steps, phase.capped, strict=True), 1):
-        out.append(_Scalar(f"{group}/steps", float(steps), n))
-        out.append(_Scalar(f"{group}/capped", 1.0 if capped else 0.0, n))
-        out.extend(_Scalar(f"{group}/{k}", v, n) for k, v in explore.items())
+        out.append(_Scalar(steps_tag, float(steps), n))
+        out.append(_Scalar(capped_tag, 1.0 if capped else 0.0, n))
+        out.extend(_Scalar(tag, v, n) for tag, v in explore)
         if not trials:
             continue
         t = trials[n - 1]
-        out.append(_Scalar(f"{group}/reward", float(t.successes - t.failures), n))
-        out.append(_Scalar(f"{group}/successes", float(t.successes), n))
-        out.append(_Scalar(f"{group}/failures", float(t.failures), n))
-        out.append(_Scalar(f"{group}/tops_used", float(len(t.tops_used)), n))
+        out.append(_Scalar(reward_tag, float(t.successes - t.failures), n))
+        out.append(_Scalar(successes_tag, float(t.successes), n))
+        out.append(_Scalar(failures_tag, float(t.failures), n))
+        out.append(_Scalar(used_tag, float(len(t.tops_used)), n))
         used = set(t.tops_used)
-        out.extend(
-            _Scalar(f"{group}/acted.{clean_tag(name)}", 1.0 if name in used else 0.0, n)
-            for name in tops
-        )
+        out.extend(_Scalar(tag, 1.0 if name in used else 0.0, n) for name, tag in acted)
     return out
 
 
