@@ -224,6 +224,7 @@ def test_a_cold_cache_is_announced_and_timed_for_real(tmp_path: Path) -> None:
 # -- no test depends on wall time ----------------------------------------------------------
 
 WAITS = {"run", "communicate", "wait", "check_output", "check_call", "Popen", "join"}
+WAITS |= {"NotebookClient"}  # nbclient's per-cell timeout: a wait on a kernel
 """Calls whose ``timeout=`` is how long a test waits for a process: a cap against a hang."""
 FLOOR = 600
 """The least such cap, in seconds: ten times and more what the slowest of them takes on a
