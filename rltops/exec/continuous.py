@@ -628,9 +628,9 @@ class ContinuousExecutor(Executor):
 
         def values(_state: Any, out: Any) -> None:
             out[:] = env.feature_values(holder[0])
-            if not math.isfinite(out.sum()):  # one sum per observation: NaN and ±inf carry
-                if not all(map(math.isfinite, out.tolist())):
-                    raise not_finite(features, out, steps[0])
+            row = out.tolist()
+            if not math.isfinite(sum(row)) and not all(map(math.isfinite, row)):  # NaN, ±inf
+                raise not_finite(features, out, steps[0])  # (one sum an observation: cheap)
 
         self._steps = steps
 
