@@ -146,6 +146,73 @@ def policy_value(
     return float(start @ v)
 
 
+LANDMARKS = ((0, 0), (0, 4), (4, 0), (4, 3))
+"""Taxi's R, G, Y, B cells (row, column)."""
+
+
+def decomposition_optimum(table: tuple[np.ndarray, ...], rainy: bool, gamma: float = 0.9) -> float:
+    """The exact expected return of the RL-TOPs plan with every TOP optimal for its own schema:
+    ``goto(l)`` maximising E[γ^T] of reaching ``l`` (value iteration over the taxi's 25 cells,
+    the moves' outcomes read from ``P``), pick-up and drop-off where the tree runs them.  What
+    the decomposition and its discount cost against the optimum, learning apart."""
+    import gymnasium as gym
+
+    env: Any = gym.make("Taxi-v4", is_rainy=rainy).unwrapped
+    moves: list[list[list[tuple[float, int]]]] = []
+    for cell in range(25):
+        s = env.encode(cell // 5, cell % 5, 0, 1)
+        moves.append(
+            [[(p, 5 * env.decode(s2)[0] + env.decode(s2)[1]) for p, s2, _r, _d in env.P[s][a]]
+             for a in range(6)]
+        )  # fmt: skip
+    values = []
+    for row, col in LANDMARKS:
+        goal, v = 5 * row + col, np.zeros(25)
+        for _ in range(1000):
+            q = np.array(
+                [[sum(p * (1.0 if c2 == goal else gamma * v[c2]) for p, c2 in moves[c][a])
+                  for a in range(6)] for c in range(25)]
+            )  # fmt: skip
+            v = q.max(axis=1)
+        values.append(q)
+    policy = np.zeros((500, 6))
+    for s in range(500):
+        row, col, passenger, destination = env.decode(s)
+        target = passenger if passenger < 4 else destination
+        if (row, col) == LANDMARKS[target]:
+            policy[s, 4 if passenger < 4 else 5] = 1.0
+        else:
+            q = values[target][5 * row + col]
+            best = np.flatnonzero(q == q.max())
+            policy[s, best] = 1.0 / len(best)
+    return policy_value(table, policy)
+
+
+def optimal_on_evaluation(rainy: bool, episodes: int, seed: int) -> float:
+    """The optimal (stationary, value-iteration) policy's mean return over the very evaluation
+    episodes the greedy curves use (same seeded starts and rain): their yardstick, since a
+    fixed set of episodes has a mean of its own."""
+    table = taxi_table(rainy)
+    sa, p, s2, r, done, start = table
+    n_s = len(start)
+    n_a = (int(sa.max()) + 1) // n_s
+    v = np.zeros(n_s)
+    for _ in range(HORIZON):
+        q = np.bincount(sa, weights=p * (r + np.where(done, 0.0, v[s2])), minlength=n_s * n_a)
+        v = q.reshape(n_s, n_a).max(axis=1)
+    best = q.reshape(n_s, n_a).argmax(axis=1)
+    domain = rltops.loads(domain_text("plain", rainy), name=str(ROOT / "domains" / "taxi.tops"))
+    env: Any = make_environment(domain)
+    goal = domain.goals[0].condition
+    total = 0.0
+    for j in range(episodes):
+        obs = env.reset(np.random.default_rng([seed, j]), avoid=goal)
+        while not env.episode_over:
+            obs = env.step(int(best[env.state_index(obs)]))
+        total += env.episode_return
+    return total / max(episodes, 1)
+
+
 # -- one run ----------------------------------------------------------------------------------
 
 
@@ -341,7 +408,11 @@ def main() -> None:
     for rainy in worlds:
         world = "rainy" if rainy else "deterministic"
         best = optimum(taxi_table(rainy))
+        plan = decomposition_optimum(taxi_table(rainy), rainy)
         print(f"optimum, {world} Taxi, {HORIZON}-step cap: {best:.4f} per episode", flush=True)
+        print(f"the plan with every TOP optimal for its schema (γ = 0.9): {plan:.4f}", flush=True)
+        fixed = optimal_on_evaluation(rainy, args.eval_episodes, args.seed)
+        print(f"the optimal policy over the {args.eval_episodes} evaluation episodes: {fixed:.4f}")
         head = ["| episodes |", "| ---: |"]
         cols: list[list[str]] = [[f"| {m:,} |"] for m in marks]
         for name, overrides in chosen:

@@ -47,7 +47,14 @@ from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
 from rltops.exec.settings import LearnerName, MonolithicReward, Reselect
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
-from rltops.learning.exploration import ExplorationSchedule, count_offset, set_epsilon
+from rltops.learning.exploration import (
+    XS_EPSILON,
+    XS_SIZE,
+    XS_TEMPERATURE,
+    ExplorationSchedule,
+    count_offset,
+    set_epsilon,
+)
 from rltops.learning.learners import learner_settings
 from rltops.learning.schema import StateTables
 from rltops.learning.tiles import DEFAULT_TILINGS, TileCoding
@@ -689,6 +696,18 @@ class ContinuousExecutor(Executor):
     def _reset(self) -> Any:
         goal = self.goal.condition
         return self.env.reset(self._reset_rng, avoid=goal)
+
+    def exploring(self) -> dict[str, tuple[float, float]]:
+        """Each TOP's exploration now, (ε, temperature): where its schedule has brought it
+        (docs/exploration.md); the configuration's ε and temperature under constant ε."""
+        if self._exploration is None:
+            eps = self._epsilons()
+            return {t.name: (eps[k], 0.0) for k, t in enumerate(self.tops)}
+        xs = self._exploration
+        return {
+            t.name: (float(xs[k * XS_SIZE + XS_EPSILON]), float(xs[k * XS_SIZE + XS_TEMPERATURE]))
+            for k, t in enumerate(self.tops)
+        }
 
     def trial_batch(self, n: int) -> TrialBatch:
         """Run ``n`` learning trials; their figures as arrays."""

@@ -169,3 +169,28 @@ def test_five_rooms_greedy_reaches_the_goal_from_every_start(
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
     assert summary, summary
     assert np.isfinite(float(text.split("path/BFS length ratio")[1].split()[0]))
+
+
+@pytest.mark.slow  # the linear loop compiled afresh (numba does not cache it)
+@pytest.mark.numba
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"epsilon_schedule": "linear", "epsilon_span": 4.0},
+        {"epsilon_schedule": "exponential", "epsilon_per": "step", "epsilon_span": 500.0},
+        {"temperature": 0.5, "temperature_cooling": 0.9, "temperature_floor": 0.01},
+    ],
+    ids=["linear", "exponential-per-step", "boltzmann"],
+)
+def test_the_linear_loop_agrees_on_both_engines_with_a_schedule(kw: dict[str, Any]) -> None:
+    from rltops.exec.factory import make_executor
+
+    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
+    results = []
+    for engine in (Engine.PYTHON, Engine.COMPILED):
+        cfg = ExecutorConfig(engine=engine, step_cap=3000, **kw)
+        ex = make_executor(domain, "over_the_hill", make_environment(domain), cfg, rng=1)
+        steps = ex.trial_batch(6).steps.tolist()
+        results.append((steps, ex.w.copy(), ex.exploring()))  # type: ignore[attr-defined]
+    (sa, wa, xa), (sb, wb, xb) = results
+    assert sa == sb and np.array_equal(wa, wb) and xa == xb
