@@ -107,7 +107,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "default: on for a task, off otherwise)",
     )
     p.add_argument(
-        "--timeout", type=seconds, default=None, metavar="S", help="stop planning after S seconds"
+        "--timeout",
+        type=seconds,
+        default=None,
+        metavar="S",
+        help="stop grounding, planning, and --render's Graphviz, each after S seconds",
     )
     p.add_argument(
         "--max-nodes",
