@@ -129,12 +129,33 @@ def run_learn(args: argparse.Namespace) -> int:
         return _learn(args)
 
 
+def _library_to_load(load_from: str | None, domain: Any) -> str | None:
+    """``--load``'s folder, said how many of its first library's Q-modules match the domain;
+    ``None`` (and a loud warning) when none does: learning then starts from zero tables."""
+    from rltops.learning import QLibrary
+    from rltops.studies import library_dir
+
+    if load_from is None:
+        return None
+    base = Path(load_from)
+    first = base if (base / "manifest.json").exists() else library_dir(base, 0)
+    if (first / "manifest.json").exists() and not library_matches(
+        domain, QLibrary.load(first), first
+    ):
+        print(
+            f"WARNING: none of the Q-modules in {first} is for a TOP of {domain.name} in its "
+            "world (saved for another domain?): learning starts from zero tables",
+            file=sys.stderr,
+        )
+        return None  # as it says: none of its modules is adopted
+    return load_from
+
+
 def _learn(args: argparse.Namespace) -> int:
     """:func:`run_learn` once its folder locks can be held."""
     from rltops.exec.settings import STUDY
     from rltops.lang import load
-    from rltops.learning import QLibrary
-    from rltops.studies import learn, library_dir, write_outputs
+    from rltops.studies import learn, write_outputs
 
     backend, address = backend_options(args)
     study = {s.name: s.default for s in STUDY} | given_settings(args, STUDY)
@@ -145,19 +166,7 @@ def _learn(args: argparse.Namespace) -> int:
     goal = goal_name(domain, args.goal)
     config = _config(args)
     _check_outputs(args)
-    load_from = args.load
-    if args.load is not None:
-        base = Path(args.load)
-        first = base if (base / "manifest.json").exists() else library_dir(base, 0)
-        if (first / "manifest.json").exists() and not library_matches(
-            domain, QLibrary.load(first), first
-        ):
-            print(
-                f"WARNING: none of the Q-modules in {first} is for a TOP of {domain.name} in its "
-                "world (saved for another domain?): learning starts from zero tables",
-                file=sys.stderr,
-            )
-            load_from = None  # as it says: none of its modules is adopted
+    load_from = _library_to_load(args.load, domain)
     result = learn(
         domain,
         goal,
