@@ -27,6 +27,18 @@ def blocks() -> Domain:
     return rltops.load(DOMAINS / "blocks.tops")
 
 
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernel_loaded() -> None:
+    """The compiled kernel loaded (compiled into numba's cache first, once per machine) before any
+    test runs: no test pays the cold compile, nor sees its one line on stderr, by running first
+    (the tests of that line use a cache of their own, tests/robustness/test_new_user.py)."""
+    if importlib.util.find_spec("numba") is None:
+        return
+    from rltops.exec.core import Engine, preload
+
+    preload([Engine.COMPILED])
+
+
 def pytest_runtest_setup(item: pytest.Item) -> None:
     """Skip a test marked ``numba`` (the compiled engine) where numba is not installed."""
     if item.get_closest_marker("numba") is not None and importlib.util.find_spec("numba") is None:

@@ -257,7 +257,9 @@ def test_progress_bar_on_stderr_only_when_asked(
     domain: rltops.Domain, capsys: pytest.CaptureFixture[str]
 ) -> None:
     learn(domain, "room4", trials=5, runs=2, seed=0, evaluate=False)
-    assert capsys.readouterr().err == ""  # stderr is not a terminal here
+    err = capsys.readouterr().err  # stderr is not a terminal here: no bar
+    compiling = "rltops: compiling the learning kernel"  # a cold cache's one line, not a bar
+    assert [line for line in err.splitlines() if not line.startswith(compiling)] == []
     learn(domain, "room4", trials=5, runs=2, seed=0, evaluate=False, progress=True)
     err = capsys.readouterr().err
     assert "five_rooms:room4" in err and "10/10" in err
