@@ -9,6 +9,7 @@ import numpy as np
 
 from rltops.errors import UsageError
 from rltops.exec import ExecutorConfig, make_executor
+from rltops.exec.settings import LearnerName
 from rltops.learning import QLibrary
 from rltops.model import Domain
 
@@ -20,7 +21,7 @@ def saved_config(library: QLibrary) -> ExecutorConfig:
     learner each module records: its layers, units, CNN and torso)."""
     learnt = library.networks()[0].learner
     return ExecutorConfig(
-        learner="dqn",
+        learner=LearnerName.DQN,
         epsilon=0.0,
         dqn_hidden=int(learnt.get("hidden", 64)),
         dqn_layers=int(learnt.get("layers", 2)),

@@ -208,6 +208,12 @@ class ExecutorConfig:
             raise UsageError("TRQ runs on tables; the neural engine (--learner dqn) has no TRQ")
         if self.concurrent and self.monolithic:
             raise UsageError("concurrent learning needs TOPs; a monolithic learner has one module")
+        if self.count_bonus > 0:
+            raise UsageError(
+                "the count bonus counts a table's (state, action) pairs; a network has none "
+                "(--learner dqn runs ε schedules and Boltzmann choice)"
+            )
+        self.exploration()  # the schedule's own rules
 
     @property
     def neural(self) -> bool:

@@ -241,3 +241,18 @@ def test_a_shared_torso_learns_one_minibatch_and_saves_whole_networks(
     mixed.add(other_go24)
     with pytest.raises(ModuleMismatchError, match="have different torsos"):
         executor(five_rooms, shared, library=mixed, rng=1)
+
+
+def test_an_epsilon_schedule_decays_the_networks_exploration(five_rooms: Domain) -> None:
+    from rltops.learning.exploration import XS_EPSILON, XS_SIZE
+
+    cfg = dataclasses.replace(
+        TINY, epsilon=0.5, epsilon_schedule="linear", epsilon_per="episode", epsilon_span=4.0
+    )
+    ex = executor(five_rooms, cfg, rng=0)
+    ex.trials(2)
+    assert [ex._xs[k * XS_SIZE + XS_EPSILON] for k in range(8)] == [0.25] * 8
+    hot = executor(five_rooms, dataclasses.replace(TINY, temperature=0.5), rng=0)
+    assert hot.trials(1)  # Boltzmann choice on the network's values
+    with pytest.raises(UsageError, match="count bonus counts a table"):
+        ExecutorConfig(learner="dqn", count_bonus=0.1)

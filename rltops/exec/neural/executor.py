@@ -46,6 +46,7 @@ from rltops.exec.neural.replay import Conditions, Replay
 from rltops.exec.neural.spaces import Encoder, observation_reader
 from rltops.exec.settings import LearnerName, MonolithicReward, Reselect, Starts
 from rltops.learning import ModuleSignature, QLibrary
+from rltops.learning.exploration import XS_EPSILON, XS_SIZE, XS_TEMPERATURE
 from rltops.learning.netmodule import NetModule
 from rltops.learning.schema import StateTables
 from rltops.model import Atom, Domain, Goal, Top
@@ -134,6 +135,9 @@ class NeuralExecutor(Executor):
             for t in self.tops
         ]
         self._policies: dict[int, ObservationPolicy] = {}
+        self.exploration = cfg.exploration()
+        """ε (or the temperature) per module as the run learns (rltops/learning/exploration.py)."""
+        self._xs = self.exploration.state(self.n_modules, self.n_actions)
         self.steps_total = 0
         """Environment steps of learning trials so far (the replay's clock)."""
         self.adopt(self.library if library is None else library)
@@ -359,12 +363,18 @@ class NeuralExecutor(Executor):
         return int(ties[int(stream.next() * len(ties))]) if len(ties) > 1 else int(ties[0])
 
     def _act(self, k: int, observation: Any, encoded: Encoded) -> int:
-        """ε-greedy: one uniform number decides (``u < ε`` explores, ``u / ε`` picks)."""
-        eps = self.config.epsilon if k not in self._policies else 0.0
+        """The exploration schedule's choice with one uniform number: ε-greedy (``u < ε``
+        explores, ``u / ε`` picks; the network is not even asked) or Boltzmann's."""
+        if k in self._policies:
+            return self._greedy(k, observation, encoded, None)
         u = self._stream.next()
-        if u < eps:
-            return min(int(u / eps * self.n_actions), self.n_actions - 1)
-        return self._greedy(k, observation, encoded, None)
+        xs = self._xs
+        hot = xs[k * XS_SIZE + XS_TEMPERATURE] > 0
+        if not hot and u < xs[k * XS_SIZE + XS_EPSILON]:
+            values = np.zeros(self.n_actions)
+        else:
+            values = self._values(k, encoded)
+        return self.exploration.choose(xs, k, values, u)[0]
 
     # -- trials -----------------------------------------------------------------------------
 
@@ -410,6 +420,10 @@ class NeuralExecutor(Executor):
             outcome = int(after.rew[k])
             successes += outcome > 0
             failures += outcome < 0
+            if learn:
+                self.exploration.after_step(self._xs, self.n_modules, k)
+                if outcome != 0:
+                    self.exploration.after_termination(self._xs, self.n_modules, k)
             ended = episodic and env.episode_over
             if learn:
                 terminated = bool(episodic and env.terminated)
@@ -503,6 +517,7 @@ class NeuralExecutor(Executor):
         else:
             observation = self._start()
         record, _states, _end = self._run_trial(observation, learn=True, cap=self.config.step_cap)
+        self.exploration.after_episode(self._xs, self.n_modules)
         self._trials_run += 1
         self._sync()
         return record
