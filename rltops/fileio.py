@@ -336,29 +336,34 @@ def folder_lock(folder: str | os.PathLike[str], what: str = "--out") -> Iterator
 
 
 _LEFTOVER = re.compile(
-    r"\.(?P<name>.+?)\.(?:old\.)?[a-z0-9_]{8}(?:\.tmp)?|\.rltops-check\.[a-z0-9_]{8}"
+    r"\.(?:run-\d{3,}|[\w.-]+\.(?:csv|json|md|png|svg|gif|mp4|toml|tops|txt))"
+    r"\.(?:old\.)?[a-z0-9_]{8}(?:\.tmp)?|\.rltops-check\.[a-z0-9_]{8}"
 )
 """Names of the temporary entries :func:`atomic_write_bytes`, :func:`atomic_write_folder` and
-:func:`writable_folder` make beside their targets (``.NAME.XXXXXXXX.tmp``, ``.NAME.XXXXXXXX``,
-``.NAME.old.XXXXXXXX``)."""
+:func:`writable_folder` make beside what rltops writes (``.trials.csv.XXXXXXXX.tmp``, a
+library's ``.run-000.XXXXXXXX`` and ``.run-000.old.XXXXXXXX``, ``.rltops-check.XXXXXXXX``):
+only such names, so nothing else of a folder is ever taken."""
 
 
-def remove_leftovers(folder: str | os.PathLike[str]) -> list[Path]:
-    """Remove, anywhere under ``folder``, the temporary files and folders an atomic write left
-    when its process was killed (SIGKILL) mid-write; the removed paths.  Call it only while
-    holding :func:`folder_lock`, so no live writer's temporary is taken."""
+def remove_leftovers(folder: str | os.PathLike[str], depth: int = 2) -> list[Path]:
+    """Remove the temporary files and folders an atomic write left in ``folder`` (and in its
+    subfolders down to ``depth`` levels, hidden ones never entered) when its process was
+    killed (SIGKILL) mid-write; the removed paths.  Call it only while holding
+    :func:`folder_lock`, so no live writer's temporary is taken."""
     removed: list[Path] = []
-    for root, dirs, files in os.walk(folder):
+    top = os.path.normpath(folder)
+    for root, dirs, files in os.walk(top):
         here = Path(root)
+        level = 0 if root == top else len(Path(root).relative_to(top).parts)
         for name in [*files, *dirs]:
-            if name == LOCK_NAME or not _LEFTOVER.fullmatch(name):
+            if not _LEFTOVER.fullmatch(name):
                 continue
             path = here / name
             if path.is_dir() and not path.is_symlink():
                 shutil.rmtree(path, ignore_errors=True)
-                dirs.remove(name)
             else:
                 with contextlib.suppress(FileNotFoundError):
                     path.unlink()
             removed.append(path)
+        dirs[:] = [d for d in dirs if level < depth and not d.startswith(".")]
     return removed

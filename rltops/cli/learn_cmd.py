@@ -106,7 +106,7 @@ def library_matches(domain: Any, library: Any, where: Any) -> int:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Every folder ``learn`` writes, made and checked writable before any learning."""
-    from rltops.fileio import folder_lock, writable_folder
+    from rltops.fileio import folder_lock, remove_leftovers, writable_folder
 
     for option, value in (("--out", args.out), ("--save", args.save)):
         if value is not None:
@@ -119,6 +119,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
             writable_folder(value, option)
             if option == "--out":  # held until the outputs are written: a second writer refused
                 args.held_locks.enter_context(folder_lock(value, option))
+                remove_leftovers(value, depth=0)  # what a learn killed mid-write left
 
 
 def run_learn(args: argparse.Namespace) -> int:

@@ -38,6 +38,7 @@ from rltops.fileio import (
     atomic_write_text,
     folder_lock,
     read_regular_text,
+    remove_leftovers,
     writable_folder,
 )
 from rltops.learning import QLibrary
@@ -342,6 +343,7 @@ def library_folder(
         return
     folder = writable_folder(save, "--save")
     with folder_lock(folder, "--save"):
+        remove_leftovers(folder, depth=0)  # a save killed mid-write left its staging folder
         marker = folder / SAVE_FINGERPRINT
         runs = sorted(p.name for p in folder.iterdir() if _RUN_FOLDER.fullmatch(p.name))
         try:

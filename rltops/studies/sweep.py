@@ -550,7 +550,7 @@ def run_sweep(
         )
     writable_folder(folder)
     with folder_lock(folder, "--out"):  # held for the whole sweep: a second writer refused
-        remove_leftovers(folder)  # temporaries of a writer killed mid-write
+        remove_leftovers(folder, depth=4)  # temporaries of a writer killed mid-write
         has_runs = any((folder / "points").glob("*/runs/*/run-*.json"))
         if marker.is_file() and has_runs:  # with no finished run (a failed start) nothing to mix
             if _read_marker(marker) != text:

@@ -511,8 +511,15 @@ def test_leftover_temporaries_are_removed_on_resume(finished: Path, tmp_path: Pa
     for path in folders:
         (path / "run-000").mkdir(parents=True)
         (path / "run-000" / "go24.npz").write_bytes(b"half")
-    kept = [out / ".gitignore", out / "notes.txt", out / "runs" / ".x.tmp"]
+    kept = [
+        out / ".gitignore",
+        out / "notes.txt",
+        out / "runs" / ".x.tmp",
+        out / ".cache" / ".trials.csv.a1b2c3d4.tmp",  # hidden folders are never entered
+        out / "qlib" / "a" / "run-000" / "deep" / ".trials.csv.a1b2c3d4.tmp",  # nor deep ones
+    ]
     for path in kept:
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("mine", encoding="utf-8")
     run_experiment(load_experiment(str(definition)), out, resume=True, plot=False)
     assert not any(p.exists() for p in leftovers + folders)
@@ -540,6 +547,11 @@ def test_save_over_another_studys_library_is_refused(
     assert "WARNING: --save" in capsys.readouterr().err
     assert main(save) == 1  # now it is the seed-7 study's
     assert main([*LEARN, "--no-eval", "--save", str(tmp_path / "fresh")]) == 0
+    staging = tmp_path / "fresh" / ".run-000.k3j4h5g6"  # a save killed before its swap
+    (staging / "go24.npz").parent.mkdir(parents=True)
+    (staging / "go24.npz").write_bytes(b"half")
+    assert main([*LEARN, "--no-eval", "--save", str(tmp_path / "fresh")]) == 0
+    assert not staging.exists()
 
 
 # -- 6. report injection -----------------------------------------------------------------------
