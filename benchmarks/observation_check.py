@@ -1,8 +1,9 @@
 """What the NaN/±inf check of every observation costs (issue 30): side by side in one run.
 
 Gymnasium's MountainCar-v0 wrapped as rltops wraps it (``ContinuousGymnasiumEnv``, the
-labeller left out), stepped ``--steps`` times with the check on and off, interleaved
-``--repeat`` times (best of each, the cyclic collector paused), and the check alone on a
+labeller left out), stepped in blocks of ``--steps`` with the check on and off, the blocks
+alternating ``--repeat`` times (best block of each, the cyclic collector paused: on a
+loaded machine only many short alternating blocks compare), and the check alone on a
 2-value observation.  The check is one Python sum of the observation's values per step
 (``GymnasiumEnv._check_finite``); the same sum guards a bins grid's ``cell`` and the
 continuous executor's feature values.
@@ -46,8 +47,8 @@ def _steps(env: ContinuousGymnasiumEnv, n: int) -> float:
 def main() -> None:
     """Print the markdown table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=50_000)
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=5_000)
+    parser.add_argument("--repeat", type=int, default=40)
     args = parser.parse_args()
     features = [RealFeature("position", -1.2, 0.6), RealFeature("velocity", -0.07, 0.07)]
     env = ContinuousGymnasiumEnv(
