@@ -376,9 +376,7 @@ def _check_replaceable(folder: Path) -> None:
         names = [p.name for p in folder.iterdir()]
     except OSError as exc:
         raise QLibraryError(f"cannot save a Q-library to {folder}: {exc}") from None
-    foreign = [
-        n for n in names if n != MANIFEST and not n.endswith((".npz", NETWORK_SUFFIX))
-    ]
+    foreign = [n for n in names if n != MANIFEST and not n.endswith((".npz", NETWORK_SUFFIX))]
     if foreign or (names and MANIFEST not in names):
         raise QLibraryError(
             f"cannot save a Q-library to {folder}: it holds other files "
