@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import hashlib
 import io
 import json
@@ -202,6 +203,9 @@ class LearnOptions(TypedDict, total=False):
     tensorboard: str | os.PathLike[str] | None
     """Log each run to TensorBoard in ``tensorboard/learn/run-NNN`` as it finishes, and the
     TR-tree once (:mod:`rltops.studies.tracking`, the ``track`` extra)."""
+    learner: str
+    """The learner, over the configuration's (``learn(domain, goal, learner="dqn")``: the
+    neural engine, docs/deep.md)."""
 
 
 def _checked(domain: Domain, goal: str | Goal, trials: int, runs: int) -> str:
@@ -234,6 +238,8 @@ def learn(
     stops it: the finished runs are returned, ``interrupted`` set.
     """
     cfg = config or ExecutorConfig()
+    if "learner" in options:
+        cfg = dataclasses.replace(cfg, learner=options["learner"])  # type: ignore[arg-type]
     goal_name = _checked(domain, goal, trials, runs)
     load, save = options.get("load"), options.get("save")
     keep = options.get("keep_libraries", True)

@@ -3,6 +3,7 @@ modules saved and loaded again (``--save``/``--load``), and the library API."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -51,3 +52,6 @@ def test_the_library_api_learns_with_networks() -> None:
     assert result.steps.shape == (1, 2)
     library = result.runs[0].library
     assert library.networks() and all(m.signature.network for m in library.networks())
+    tiny = dataclasses.replace(config, learner="c-trace")
+    again = rltops.learn(rooms, "room4", tiny, trials=2, runs=1, seed=0, learner="dqn")
+    assert again.steps.tolist() == result.steps.tolist()  # learner= is the config's learner
