@@ -7,6 +7,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("torch", reason="the neural engine needs torch (rltops[deep])")
@@ -55,3 +56,20 @@ def test_the_library_api_learns_with_networks() -> None:
     tiny = dataclasses.replace(config, learner="c-trace")
     again = rltops.learn(rooms, "room4", tiny, trials=2, runs=1, seed=0, learner="dqn")
     assert again.steps.tolist() == result.steps.tolist()  # learner= is the config's learner
+
+
+@pytest.mark.slow  # two worker processes, each importing torch
+def test_the_same_seed_gives_the_same_steps_whatever_the_jobs() -> None:
+    rooms = rltops.load(ROOT / "domains" / "five_rooms.tops")
+    config = ExecutorConfig(
+        learner="dqn", step_cap=30, dqn_hidden=8, dqn_layers=1, dqn_learning_starts=10,
+        dqn_batch=4, concurrent=True,
+    )  # fmt: skip
+    one = rltops.learn(rooms, "room4", config, trials=3, runs=2, seed=1, jobs=1)
+    two = rltops.learn(rooms, "room4", config, trials=3, runs=2, seed=1, jobs=2)
+    assert one.steps.tolist() == two.steps.tolist()
+    for a, b in zip(one.runs, two.runs, strict=True):
+        for m in a.library.networks():
+            other = b.library.network(m.signature.top)
+            assert other is not None
+            assert all(np.array_equal(m.params[n], other.params[n]) for n in m.params)
