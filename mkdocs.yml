@@ -82,6 +82,7 @@ nav:
       - Neural modules: deep.md
       - Gymnasium: gymnasium.md
       - Taxi: taxi.md
+      - Exploration schedules: exploration.md
       - Settings: settings.md
       - Experiments: experiments.md
       - Sweeps: sweeps.md
