@@ -233,7 +233,7 @@ class ExplorationSchedule:
         if self.kind == "linear":
             return (self.epsilon - self.floor) / self.span
         if self.kind == "exponential":
-            return 0.5 ** (1.0 / self.span)
+            return float(0.5 ** (1.0 / self.span))
         return 1.0
 
     def state(self, n_modules: int, n_actions: int, counts: int = 0) -> np.ndarray:
