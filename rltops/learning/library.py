@@ -542,16 +542,18 @@ def _entry(entry: dict[str, Any], path: Path) -> tuple[ModuleSignature, str, str
     return sig, file, entry["sha256"]
 
 
-def _read_table(file: Path, digest: str, sig: ModuleSignature) -> np.ndarray:
-    want_bytes = 8 * sig.n_states * sig.n_actions
+def _read_module_file(
+    file: Path, digest: str, sig: ModuleSignature, limit: int, what: str
+) -> bytes:
+    """A module file's bytes: a regular file of at most ``limit`` bytes (``what`` it should
+    hold says why not) whose checksum is the manifest's; a FIFO or a device is refused unread."""
     try:
         size = file.stat().st_size
-        if size > want_bytes + _NPZ_OVERHEAD:  # never read a huge file into memory to find out
+        if size > limit:  # never read a huge file into memory to find out
             raise QLibraryError(
-                f"{file} is corrupt: {size:,} bytes for a {sig.n_states} × {sig.n_actions} "
-                f"table (Q-module {sig.top!r})"
+                f"{file} is corrupt: {size:,} bytes for {what} (Q-module {sig.top!r})"
             )
-        data = read_regular(file, want_bytes + _NPZ_OVERHEAD)  # a FIFO, a device: refused
+        data = read_regular(file, limit)
     except FileNotFoundError:
         raise QLibraryError(f"{file} is missing (listed in the manifest for {sig.top!r})") from None
     except FileRefused as exc:
@@ -563,6 +565,18 @@ def _read_table(file: Path, digest: str, sig: ModuleSignature) -> np.ndarray:
             f"{file} is truncated or corrupt: its checksum does not match the manifest "
             f"(Q-module {sig.top!r}, {len(data)} bytes)"
         )
+    return data
+
+
+def _read_table(file: Path, digest: str, sig: ModuleSignature) -> np.ndarray:
+    want_bytes = 8 * sig.n_states * sig.n_actions
+    data = _read_module_file(
+        file,
+        digest,
+        sig,
+        want_bytes + _NPZ_OVERHEAD,
+        f"a {sig.n_states} × {sig.n_actions} table",
+    )
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as npz:
             if "q" not in npz.files:
@@ -644,23 +658,9 @@ def _read_network(
             "read only from safetensors, never from a pickle"
         )
     want_bytes = sum(4 * math.prod(s) for s in shapes.values())
-    try:
-        size = file.stat().st_size
-        if size > want_bytes + _NPZ_OVERHEAD:
-            raise QLibraryError(
-                f"{file} is corrupt: {size:,} bytes for {want_bytes:,} bytes of parameters "
-                f"(Q-module {sig.top!r})"
-            )
-        data = file.read_bytes()
-    except FileNotFoundError:
-        raise QLibraryError(f"{file} is missing (listed in the manifest for {sig.top!r})") from None
-    except OSError as exc:
-        raise QLibraryError(f"cannot read {file}: {exc}") from None
-    if hashlib.sha256(data).hexdigest() != digest:
-        raise QLibraryError(
-            f"{file} is truncated or corrupt: its checksum does not match the manifest "
-            f"(Q-module {sig.top!r}, {len(data)} bytes)"
-        )
+    data = _read_module_file(
+        file, digest, sig, want_bytes + _NPZ_OVERHEAD, f"{want_bytes:,} bytes of parameters"
+    )
     from safetensors.numpy import load
 
     try:

@@ -49,7 +49,7 @@ def definition(top: str = "", phase: str = "", config: str = "") -> str:
         (definition(top='[paper]\nnote = "x"\n'), "unknown key(s) in paper: note"),
         (
             definition(config="learner = 5\n"),
-            "configs[0].learner must be one of c-trace, q, q-lambda, sarsa-lambda, got 5",
+            "configs[0].learner must be one of c-trace, q, q-lambda, sarsa-lambda, dqn, got 5",
         ),
         (definition(top="title = 5\n"), "title must be a string"),
         (definition(top="runs = 2.5\n"), "runs must be a whole number"),
