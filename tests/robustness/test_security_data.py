@@ -377,9 +377,14 @@ def test_two_live_writers_and_a_killed_one(tmp_path: Path) -> None:
                 break
             assert first.poll() is None, first.communicate()
             time.sleep(0.05)
-        second = run([*base, "--out", str(out)], tmp_path)
+        # --resume gets past the "already holds results" check (which, once the first has
+        # written its fingerprint, refuses a plain --out before the lock is asked for)
+        second = run([*base, "--resume", str(out)], tmp_path)
         assert second.code == 1
         assert f"in use by another rltops (pid {first.pid})" in one_line(second.err)
+        plain = run([*base, "--out", str(out)], tmp_path)  # refused either way, never mixed in
+        assert plain.code == 1
+        assert f"(pid {first.pid})" in plain.err or "already holds results" in plain.err
         while not any((out / "runs").glob("a/run-*.json")) and time.monotonic() < deadline:
             time.sleep(0.05)
         os.killpg(first.pid, signal.SIGKILL)
