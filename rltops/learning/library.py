@@ -401,18 +401,10 @@ def _entries(
         files[file] = data
         entries.append(
             {
-                "top": sig.top,
-                "pre": sig.pre,
-                "post": sig.post,
-                "environment": sig.environment,
-                "state_space": sig.state_space,
-                "n_states": sig.n_states,
-                "actions": list(sig.actions),
+                **_signature_fields(sig),
                 **({"features": list(sig.features)} if sig.features else {}),
                 **({"tiling": sig.tiling} if sig.tiling else {}),
-                "learner": dict(module.learner),
-                "file": file,
-                "sha256": hashlib.sha256(data).hexdigest(),
+                **_saved_fields(module.learner, file, data),
             }
         )
     return entries
@@ -599,6 +591,24 @@ def _read_table(file: Path, digest: str, sig: ModuleSignature) -> np.ndarray:
     return array
 
 
+def _signature_fields(sig: ModuleSignature) -> dict[str, Any]:
+    """A manifest entry's first fields, what a module of either kind was learnt for."""
+    return {
+        "top": sig.top,
+        "pre": sig.pre,
+        "post": sig.post,
+        "environment": sig.environment,
+        "state_space": sig.state_space,
+        "n_states": sig.n_states,
+        "actions": list(sig.actions),
+    }
+
+
+def _saved_fields(learner: dict[str, Any], file: str, data: bytes) -> dict[str, Any]:
+    """A manifest entry's last fields: the learner's record, the file and its checksum."""
+    return {"learner": dict(learner), "file": file, "sha256": hashlib.sha256(data).hexdigest()}
+
+
 def _network_entries(
     networks: dict[str, NetModule], taken: set[str], files: dict[str, bytes]
 ) -> list[dict[str, Any]]:
@@ -616,18 +626,10 @@ def _network_entries(
         files[file] = data
         entries.append(
             {
-                "top": sig.top,
-                "pre": sig.pre,
-                "post": sig.post,
-                "environment": sig.environment,
-                "state_space": sig.state_space,
-                "n_states": sig.n_states,
-                "actions": list(sig.actions),
+                **_signature_fields(sig),
                 "network": sig.network,
                 "tensors": {k: list(v) for k, v in module.shapes().items()},
-                "learner": dict(module.learner),
-                "file": file,
-                "sha256": hashlib.sha256(data).hexdigest(),
+                **_saved_fields(module.learner, file, data),
             }
         )
     return entries
