@@ -765,9 +765,10 @@ class PlanExecutor(Executor):
         goal = np.flatnonzero(self._tables.goal.np[: self.env.n_states]).tolist()
         return list(env.distances_to(goal))
 
-    def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:
-        """The active TOP's name and its greedy action for ``observation``; None at the goal."""
-        check_ties(ties)
+    def _acting(self, observation: Any) -> tuple[int, int, int] | None:
+        """For ``observation``: the active TOP, its fixed policy action (< 0: none) and where its
+        module's Q-row starts (the state as that module sees it); None at the goal or where no
+        TOP applies."""
         s = self._loop.observe(observation)
         if self._tables.goal.py[s]:
             return None
@@ -775,13 +776,21 @@ class PlanExecutor(Executor):
         if k < 0:
             return None
         n = self.env.n_states
-        policy_action = self._loop.policy_actions.py[k * n + s]
+        seen = self._loop.projection.py[k * n + s]
+        base = self._arrays.offsets[k] + seen * len(self.env.actions)
+        return k, self._loop.policy_actions.py[k * n + s], base
+
+    def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:
+        """The active TOP's name and its greedy action for ``observation``; None at the goal."""
+        check_ties(ties)
+        acting = self._acting(observation)
+        if acting is None:
+            return None
+        k, policy_action, base = acting
         if policy_action >= 0:
             return self.tops[k].name, policy_action
         first = ties == "first"
         u = 0.0 if first else self._eval_stream.next()  # the loop's own greedy rule (ε = 0)
-        seen = self._loop.projection.py[k * n + s]  # state s as module k sees it
-        base = self._arrays.offsets[k] + seen * len(self.env.actions)
         n_a = len(self.env.actions)
         if self._trq is not None:
             q, g = self._arrays.floats.py, self._trq.goal_values.floats.py
@@ -794,18 +803,13 @@ class PlanExecutor(Executor):
         """The active TOP's name and every greedy action of its module for ``observation``
         (the ties the loop breaks at random); None at the goal or where no TOP applies.  What
         an exact evaluation of the greedy policy weighs uniformly (benchmarks/taxi_maxq.py)."""
-        s = self._loop.observe(observation)
-        if self._tables.goal.py[s]:
+        acting = self._acting(observation)
+        if acting is None:
             return None
-        k = self._choose(s)
-        if k < 0:
-            return None
-        n = self.env.n_states
-        policy_action = self._loop.policy_actions.py[k * n + s]
+        k, policy_action, base = acting
         if policy_action >= 0:
             return self.tops[k].name, (policy_action,)
         n_a = len(self.env.actions)
-        base = self._arrays.offsets[k] + self._loop.projection.py[k * n + s] * n_a
         row = self._arrays.floats.np[base : base + n_a]
         if self._trq is not None:  # TRQ: the goal-specific row, its ties broken by the module's
             g = self._trq.goal_values.floats.np[base : base + n_a]
