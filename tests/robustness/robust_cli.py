@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import resource
+import signal
 import subprocess
 import sys
 import time
@@ -21,6 +22,9 @@ CPU_SECONDS = 60
 
 
 def _limits() -> None:
+    # a child of a process that ignores Ctrl-C inherits SIG_IGN through exec (Python then keeps
+    # it ignored); the signal tests need the default disposition, whatever ran pytest
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY, MEMORY))
     resource.setrlimit(resource.RLIMIT_CPU, (CPU_SECONDS, CPU_SECONDS))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
