@@ -34,6 +34,8 @@ _COMMANDS = (
     "hexapod_cmd",
     "convert_cmd",
     "export_cmd",
+    "traces_cmd",
+    "induce_cmd",
 )
 
 
