@@ -12,10 +12,19 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from rltops.cli.args import add_ground_limit, goal_name, natural, positive, seconds
+from rltops.cli.args import (
+    add_ground_limit,
+    add_setting_flags,
+    given_settings,
+    goal_name,
+    natural,
+    positive,
+    seconds,
+)
 from rltops.errors import CommandLineError
 from rltops.model import Domain, format_condition
 from rltops.planning import (
@@ -34,6 +43,7 @@ from rltops.render.dot import MAX_DRAWN_NODES
 
 if TYPE_CHECKING:
     from rltops.lang.pddl import PddlTask
+    from rltops.learning.top_stats import TopStatistics
 
 DEFAULT_MAX_NODES = 100_000
 DEFAULT_TASK_MAX_NODES = 2_000_000
@@ -148,6 +158,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="FILE",
         help="also write a task's plan to FILE, one (action arg ...) per line",
     )
+    p.add_argument(
+        "--stats",
+        metavar="RUN_DIR",
+        help="execution statistics (a run, results or library folder, or a top_stats.json): "
+        "show each node's TOP's success rate and mean duration in the text and the picture",
+    )
+    add_setting_flags(p, "planning", "PLANNING")
     add_ground_limit(p)
     p.set_defaults(func=run)
 
@@ -173,20 +190,29 @@ def _is_task(args: argparse.Namespace) -> bool:
     return args.init is not None
 
 
-def _json(tree: TRTree, start: State | None, plan: list[str] | None) -> str:
+def _json(
+    tree: TRTree,
+    start: State | None,
+    plan: list[str] | None,
+    stats: Mapping[str, TopStatistics] | None = None,
+) -> str:
     nodes: list[dict[str, Any]] = []
     for n in tree.nodes():
         top = tree.top(n)
-        nodes.append(
-            {
-                "id": n,
-                "depth": tree.depth(n),
-                "cost": tree.cost(n),
-                "condition": [str(lit) for lit in sorted(tree.condition(n))],
-                "parent": tree.parent(n),
-                "top": top.name if top is not None else None,
-            }
-        )
+        node: dict[str, Any] = {
+            "id": n,
+            "depth": tree.depth(n),
+            "cost": tree.cost(n),
+            "condition": [str(lit) for lit in sorted(tree.condition(n))],
+            "parent": tree.parent(n),
+            "top": top.name if top is not None else None,
+        }
+        if stats is not None and top is not None:
+            seen = stats.get(top.name)
+            node["success_rate"] = None if seen is None else seen.success_rate
+            node["mean_duration"] = None if seen is None else seen.mean_duration
+            node["attempts"] = 0 if seen is None else seen.attempts
+        nodes.append(node)
     doc: dict[str, Any] = {
         "domain": tree.domain.name,
         "goal": tree.goal_name,
@@ -198,6 +224,8 @@ def _json(tree: TRTree, start: State | None, plan: list[str] | None) -> str:
         "stats": tree.result.stats.as_dict(),
         "nodes": nodes,
     }
+    if tree.costs is not None:
+        doc["costs"] = dict(sorted(tree.costs.items()))
     if start is not None:
         act = tree.active(start)
         doc["from"] = sorted(str(a) for a in start)
@@ -220,7 +248,18 @@ def run(args: argparse.Namespace) -> int:
     for option, target in (("--render", args.render), ("--plan-out", args.plan_out)):
         if target:
             writable_file(target, option)  # before any work: an unwritable place is one line
+    planning = given_settings(args, _planning_settings())
+    learnt_cost: str = planning.get("learnt_cost", "declared")
+    if learnt_cost != "declared" and args.stats is None:
+        raise CommandLineError(
+            f"--learnt-cost {learnt_cost} prices the TOPs from execution statistics: "
+            "give --stats RUN_DIR"
+        )
     if _is_task(args):
+        if args.stats is not None:
+            raise CommandLineError(
+                "--stats and --learnt-cost apply to a .tops domain's tree, not to a task"
+            )
         return _run_task(args)
     if args.plan_out:
         raise CommandLineError("--plan-out writes a task's plan: give a PDDL problem or --init")
@@ -243,9 +282,24 @@ def run(args: argparse.Namespace) -> int:
         raise CommandLineError(f"--search {args.search} grows lazy trees only: add --mode lazy")
     if args.compare:
         raise CommandLineError("--compare applies to tasks: give a PDDL problem or --init")
+    stats = None
+    costs = None
+    if args.stats is not None:
+        from rltops.learning.costs import learnt_costs
+        from rltops.learning.top_stats import load_statistics
+
+        stats = load_statistics(args.stats)
+        if learnt_cost != "declared":
+            if args.search == "bfs":
+                raise CommandLineError(
+                    "--search bfs ignores the TOPs' costs: learnt costs need --search astar "
+                    "(the default with --learnt-cost)"
+                )
+            costs = learnt_costs(domain.tops, stats, learnt_cost)
     tree = build_tree(
         domain,
         goal,
+        costs=costs,
         mode=mode,
         initial=start,
         max_nodes=args.max_nodes or DEFAULT_MAX_NODES,
@@ -282,24 +336,52 @@ def run(args: argparse.Namespace) -> int:
             print(f"rltops: the goal {goal} ({where}) already holds", file=sys.stderr)
 
     if args.format == "json":
-        out = _json(tree, start, plan)
+        out = _json(tree, start, plan, stats)
     elif args.format == "dot":
         from rltops.render import to_dot
 
-        out = to_dot(tree, highlight=highlight)
+        out = to_dot(tree, highlight=highlight, stats=stats)
     elif plan is not None:
         out = "".join(f"{name}\n" for name in plan)
     else:
         from rltops.render import render_text
 
-        out = render_text(tree)
+        out = render_text(tree, stats=stats)
+        if stats is not None and costs is not None:
+            out += _cost_lines(domain, stats, costs, learnt_cost)
 
     if args.render:
         from rltops.render import save
 
-        save(tree, args.render, highlight=highlight, **_drawing(args))
+        save(tree, args.render, highlight=highlight, stats=stats, **_drawing(args))
     sys.stdout.write(out)
     return 0
+
+
+def _planning_settings() -> tuple[Any, ...]:
+    from rltops.exec.settings import PLANNING
+
+    return PLANNING
+
+
+_COST_READING = {
+    "duration": "mean steps of its successful executions",
+    "failure": "-log of its success rate, (s + 1) / (s + f + 2)",
+}
+
+
+def _cost_lines(
+    domain: Domain, stats: Mapping[str, TopStatistics], costs: Mapping[str, float], kind: str
+) -> str:
+    """The learnt cost of each ground TOP, one per line, its fallback marked (docs/models.md)."""
+    lines = [f"learnt costs ({kind}: {_COST_READING[kind]}):"]
+    width = max((len(t.name) for t in domain.tops), default=0)
+    for top in domain.tops:
+        seen = stats.get(top.name)
+        evidence = seen is not None and (seen.successes if kind == "duration" else seen.decided)
+        note = "" if evidence else "  (no evidence: fallback)"
+        lines.append(f"  {top.name:<{width}}  {costs[top.name]:.3f}{note}")
+    return "".join(f"{line}\n" for line in lines)
 
 
 def _is_pddl_task(args: argparse.Namespace) -> bool:

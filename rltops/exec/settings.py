@@ -27,13 +27,16 @@ __all__ = [
     "LEARNING",
     "MAX_STEP_CAP",
     "NEURAL_LEARNERS",
+    "PLANNING",
     "SETTINGS",
     "STUDY",
+    "TABLE",
     "Device",
     "Engine",
     "EpsilonSchedule",
     "Fingerprint",
     "LearnerName",
+    "LearntCost",
     "MonolithicReward",
     "ParamValue",
     "Reselect",
@@ -156,6 +159,17 @@ class ScheduleUnit(enum.StrEnum):
     """Each step a module acts in: its own ε decays."""
 
 
+class LearntCost(enum.StrEnum):
+    """What the planner prices a TOP by (:mod:`rltops.learning.costs`, docs/models.md)."""
+
+    DECLARED = "declared"
+    """The ``.tops`` file's ``cost`` (1 unless declared): no statistics read."""
+    DURATION = "duration"
+    """The mean length in primitive steps of the TOP's successful executions."""
+    FAILURE = "failure"
+    """``−log`` of its success rate, Laplace-smoothed: ``(s + 1) / (s + f + 2)``."""
+
+
 class SettingError(UsageError):
     """A setting's value outside its kind or range: one line, ``NAME must be …, got …``."""
 
@@ -173,14 +187,15 @@ class Fingerprint(enum.StrEnum):
 
 
 Kind = Literal["float", "int", "bool", "choice", "params"]
-Scope = Literal["learning", "study"]
+Scope = Literal["learning", "study", "planning"]
 
 
 @dataclass(frozen=True)
 class Setting:
     """One setting: its name (``snake_case`` in files, ``--kebab-case`` as a flag), kind,
     default, range and help; ``scope``: learning settings are ``ExecutorConfig`` fields and may be
-    set per phase, study settings (runs, trials, seed) shape the whole study."""
+    set per phase, study settings (runs, trials, seed) shape the whole study, planning settings
+    shape how ``rltops plan`` prices the tree."""
 
     name: str
     kind: Kind
@@ -398,9 +413,20 @@ STUDY: tuple[Setting, ...] = (
 """The study settings: how many runs and trials, and the seed."""
 
 SETTINGS: tuple[Setting, ...] = LEARNING + STUDY
+"""The learning and study settings: what experiments, sweeps and ``rltops learn`` take."""
+
+PLANNING: tuple[Setting, ...] = (
+    Setting("learnt_cost", "choice", str(LearntCost.DECLARED),
+            "what the planner prices each TOP by: its declared cost, or (with --stats) its "
+            "mean duration or -log of its smoothed success rate", scope="planning",
+            enum_type=LearntCost, fingerprint=Fingerprint.NEVER),
+)  # fmt: skip
+"""The planning settings (``rltops plan``, ``rltops.plan``): not a learning run's."""
+
+TABLE: tuple[Setting, ...] = SETTINGS + PLANNING
 """The whole table (docs/settings.md is generated from it: ``rltops settings``)."""
 
-_BY_NAME = {s.name: s for s in SETTINGS}
+_BY_NAME = {s.name: s for s in SETTINGS}  # the planning ones are not a run's: PLANNING
 _ALIASES = {"params": "learner_params"}
 """Files and sweeps write ``params``; the config field is ``learner_params``."""
 
@@ -423,7 +449,7 @@ def table_rows() -> list[dict[str, str]]:
     """The table as rows (name, flag, kind and range, default, fingerprint, help): for the
     docs and ``rltops settings``."""
     rows = []
-    for s in SETTINGS:
+    for s in TABLE:
         rows.append(
             {
                 "name": s.key,

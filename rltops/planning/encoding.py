@@ -10,7 +10,7 @@ other module of the planner touches the bits.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 from rltops.model import Atom, Domain, Literal, Top
@@ -91,6 +91,8 @@ class CodedTop:
     pre: frozenset[int]
     exclusive: dict[int, int]  # exclusive group -> the atom code the TOP makes true
     index: int = 0  # position in Engine.tops
+    cost: float = 1
+    """What one execution costs a plan: the TOP's declared ``cost``, or the override given."""
 
 
 class Engine:
@@ -98,11 +100,14 @@ class Engine:
 
     :meth:`regress` is :func:`~rltops.planning.regression.regress` on codes (same rules; the
     tests check one against the other).  Planner conditions hold no static literals (goals
-    are normalised and pre-images are dynamic), so no facts are needed.
+    are normalised and pre-images are dynamic), so no facts are needed.  ``costs`` overrides
+    the declared cost of the ground TOPs it names (learnt costs, docs/models.md).
     """
 
-    def __init__(self, domain: Domain) -> None:
+    def __init__(self, domain: Domain, costs: Mapping[str, float] | None = None) -> None:
         self.domain = domain
+        self.priced = bool(costs)
+        """Whether some TOP's cost was overridden (the heuristics then read the overrides)."""
         self._functional = domain.functional
         self.atom_codes: dict[Atom, int] = {}
         """Atom -> its code, for every atom some TOP or the goal mentions."""
@@ -134,7 +139,8 @@ class Engine:
             pre = self.encode(pre_lits)
             excl = {g: atom_of(c) for c in made for g in asserted_groups[c]}
             i = len(self.tops)
-            self.tops.append(CodedTop(top, made, pre, excl, i))
+            cost = top.cost if costs is None else costs.get(top.name, top.cost)
+            self.tops.append(CodedTop(top, made, pre, excl, i, cost))
             for c in made:  # each list stays in TOP order
                 self._by_code.setdefault(c, []).append(i)
             for g in excl:

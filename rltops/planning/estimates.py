@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 from rltops.model import Atom, Domain
 from rltops.planning.choices import Heuristic
@@ -98,7 +99,7 @@ class Estimates:
         self.cost: list[float] | None = None
         """Atom code -> its cost (math.inf: unreachable); ``None``: no heuristic."""
         self._pair: list[list[float]] | None = None  # h²: atom code x atom code -> cost
-        self._support: list[tuple[int, frozenset[int]] | None] = []  # FF: (cost, pre atoms)
+        self._support: list[tuple[float, frozenset[int]] | None] = []  # FF: (cost, pre atoms)
         self.mutex: list[frozenset[int]] | None = None
         """Atom code -> the atom codes it is mutex with (:data:`UNREACHABLE`: never holds)."""
         self.top_dead: list[bool] = []
@@ -132,6 +133,8 @@ class Estimates:
         """Atom (pair) costs and h² mutexes from ``initial``, indexed by atom code."""
         engine = self._engine
         ops = operators_of((t.top for t in engine.tops), self._domain.static_predicates)
+        if engine.priced:  # learnt costs: the heuristics price what g prices, so stay admissible
+            ops = [replace(op, cost=t.cost) for op, t in zip(ops, engine.tops, strict=True)]
         atoms = engine.atoms
         if heuristic in ("add", "max"):
             table = atom_costs(ops, initial, heuristic)
@@ -199,7 +202,9 @@ class Estimates:
         self.cost = [self._pair[c][c] for c in range(len(atoms))]
         self.h = self._h_pairs
 
-    def _supporter(self, op: Operator | None, initial: State) -> tuple[int, frozenset[int]] | None:
+    def _supporter(
+        self, op: Operator | None, initial: State
+    ) -> tuple[float, frozenset[int]] | None:
         """An atom's best supporter as (cost, codes of its pre-image atoms); None: initial."""
         if op is None:
             return None

@@ -41,11 +41,18 @@ def checked_options(
     timeout: float | None,
     mutexes: bool,
     has_initial: bool,
+    priced: bool = False,
 ) -> Options:
-    """The options with their defaults (A* for a lazy tree given a start, else breadth-first;
-    the search's own heuristic, ``blind`` without a start); refuses what cannot be built."""
+    """The options with their defaults (A* for a lazy tree given a start, or for any tree
+    whose TOP costs were overridden, else breadth-first; the search's own heuristic, ``blind``
+    without a start); refuses what cannot be built."""
     if search is None:
-        search = "astar" if mode == "lazy" and has_initial else "bfs"
+        search = "astar" if priced or (mode == "lazy" and has_initial) else "bfs"
+    elif priced and canonical(search) == "bfs":
+        raise UsageError(
+            "breadth-first search ignores the TOPs' costs: learnt costs need search='astar' "
+            "(or gbfs)"
+        )
     if heuristic is None and (default := default_heuristic(search)) is not None:
         heuristic = default if has_initial else "blind"
     if mode not in ("universal", "lazy"):

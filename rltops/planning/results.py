@@ -173,7 +173,7 @@ class Outcomes:
         """A visible node already covered the requested state: nothing was added."""
         return self.result(Status.SOLVED, "the state is covered")
 
-    def covered(self, depth: int, cost: int, added: int) -> BuildResult:
+    def covered(self, depth: int, cost: float, added: int) -> BuildResult:
         """The requested state is covered by a node at ``depth`` (``added`` nodes were shown)."""
         priced = "" if cost == depth else f", cost {cost:g}"
         return self.result(Status.SOLVED, f"covered at depth {depth}{priced} (+{added} nodes)")

@@ -45,7 +45,7 @@ class SearchSpace:
         # one entry per generated node, indexed by id
         self.code: list[frozenset[int]] = []
         self.depth: list[int] = []
-        self.g: list[int] = []
+        self.g: list[float] = []
         """Cost-to-go: the costs of the TOPs from the node to the root."""
         self.parent: list[int] = []
         self.top: list[Top | None] = []
@@ -63,7 +63,7 @@ class SearchSpace:
         return len(self.code)
 
     def new(
-        self, code: frozenset[int], depth: int, parent: int, top: Top | None, g: int = 0
+        self, code: frozenset[int], depth: int, parent: int, top: Top | None, g: float = 0
     ) -> int:
         """Record a generated node and put it on the frontier; its id."""
         node = len(self.code)
@@ -106,7 +106,7 @@ class SearchSpace:
             ) or (guided and math.isinf(estimates.h(child))):
                 self.pruned += 1
                 continue
-            child_g = g + top.top.cost
+            child_g = g + top.cost
             if self._subsumption.has_subset_of(child, child_g if bounded else math.inf):
                 continue
             if self.max_depth is not None and depth >= self.max_depth:

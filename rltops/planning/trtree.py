@@ -10,7 +10,8 @@ Graph schema (``tree.graph`` / ``tree.to_networkx()``, built on demand)
   (breadth-first unless a best-first search grew the tree), so they are stable
   across processes and, breadth-first, a lower id never has a greater depth;
 * node attributes: ``condition`` (``frozenset[Literal]``), ``depth`` (``int``,
-  number of TOPs to the root), ``cost`` (``int``, the cost-to-go) and ``id``
+  number of TOPs to the root), ``cost`` (the cost-to-go: an ``int``, a ``float`` with
+  learnt costs) and ``id``
   (the node's own id, for exports that lose keys);
 * edge ``(child, parent)`` attribute ``top``: the ground :class:`~rltops.model.Top`.
 
@@ -40,12 +41,14 @@ them): ``rltops.render.Picture(tree)`` shows a tree as SVG in Jupyter.
 from __future__ import annotations
 
 import bisect
+import math
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from enum import Enum
 from typing import TYPE_CHECKING
 
+from rltops.errors import UsageError
 from rltops.model import Atom, Domain, Goal, Literal, Top, format_condition
 from rltops.planning.choices import HEURISTICS as HEURISTICS
 from rltops.planning.choices import Heuristic, Mode, Search
@@ -120,8 +123,9 @@ class Activation:
     depth: int | None = None
     candidates: tuple[int, ...] = ()
     candidate_tops: tuple[Top, ...] = ()
-    cost: int | None = None
-    """The node's cost-to-go: the summed costs of the TOPs from it to the root."""
+    cost: float | None = None
+    """The node's cost-to-go: the summed costs of the TOPs from it to the root (an int
+    with the declared costs, a float with learnt ones)."""
 
     @property
     def covered(self) -> bool:
@@ -156,7 +160,9 @@ class TRTree:
         timeout: float | None = None,
         mutexes: bool = False,
         initial: Iterable[Atom] | None = None,
+        costs: Mapping[str, float] | None = None,
     ) -> None:
+        costs = checked_costs(costs)
         options = checked_options(
             mode=mode,
             search=search,
@@ -166,8 +172,11 @@ class TRTree:
             timeout=timeout,
             mutexes=mutexes,
             has_initial=initial is not None,
+            priced=costs is not None,
         )
         self.domain = domain
+        self.costs: Mapping[str, float] | None = costs
+        """The cost per ground TOP name that overrode the declared ones (learnt costs), or None."""
         self.mode: Mode = options.mode
         self.max_nodes = max_nodes
         self.max_depth = max_depth
@@ -179,7 +188,7 @@ class TRTree:
         self.goal_name = goal_name or format_condition(self.goal)
         start = time.perf_counter()
         with paused_gc():
-            engine = Engine(domain)
+            engine = Engine(domain, costs)
         self._engine = engine
         self._by_cost = options.strategy.by_cost
         # the visible tree (the search's other nodes only prune)
@@ -393,8 +402,9 @@ class TRTree:
         """How many TOPs separate the node from the goal."""
         return self._space.depth[node]
 
-    def cost(self, node: int) -> int:
-        """The node's cost-to-go: the summed costs of the TOPs on its path to the root."""
+    def cost(self, node: int) -> float:
+        """The node's cost-to-go: the summed costs of the TOPs on its path to the root (an
+        int with the declared costs, a float with learnt ones)."""
         return self._space.g[node]
 
     def parent(self, node: int) -> int | None:
@@ -443,7 +453,7 @@ class TRTree:
                         break
         else:  # best-first: the least cost-to-go, then the shallowest
             g = space.g
-            key: tuple[int, int] | None = None
+            key: tuple[float, int] | None = None
             for n in self._visible:
                 mine = (g[n], depths[n])
                 if (key is None or mine <= key) and holds_in(code[n], state):
@@ -467,6 +477,24 @@ class TRTree:
             f"<TRTree {self.domain.name} {self._outcomes.goal_text()} {self.mode}: "
             f"{s.nodes} nodes, depth {s.depth}, {self.result.status.value}>"
         )
+
+
+def checked_costs(costs: Mapping[str, float] | None) -> dict[str, float] | None:
+    """Cost overrides as a plain dict (``None`` for none given), each a finite number ≥ 0, or
+    a one-line :class:`~rltops.errors.UsageError` naming the TOP."""
+    if costs is None:
+        return None
+    out: dict[str, float] = {}
+    for name, value in costs.items():
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+            or value < 0
+        ):
+            raise UsageError(f"the cost of TOP {name} must be a finite number ≥ 0, got {value!r}")
+        out[str(name)] = value
+    return out
 
 
 def _insert_sorted(items: list[int], item: int) -> None:
@@ -498,6 +526,7 @@ def build_tree(
     heuristic: Heuristic | None = None,
     timeout: float | None = None,
     mutexes: bool = False,
+    costs: Mapping[str, float] | None = None,
 ) -> TRTree:
     """Plan a TR-tree for ``goal`` (a goal name, a :class:`Goal` or literals).
 
@@ -520,6 +549,9 @@ def build_tree(
     ``initial`` satisfies (an unreachable atom or an h² mutex pair); the plan
     from ``initial`` stays the same, the tree just gets smaller.  ``timeout``
     (seconds, per build or ``grow``) stops the search with status ``TIMEOUT``.
+    ``costs`` (ground TOP name -> a finite cost ≥ 0) overrides the declared costs of the TOPs
+    it names, e.g. :func:`rltops.learning.costs.learnt_costs` from execution statistics
+    (docs/models.md); the search is then A* unless told (breadth-first ignores costs).
     """
     name, condition = _goal_of(domain, goal)
     start = None if initial is None else frozenset(initial)
@@ -535,6 +567,7 @@ def build_tree(
         timeout=timeout,
         mutexes=mutexes,
         initial=start,
+        costs=costs,
     )
     tree.build(start)
     return tree

@@ -31,6 +31,7 @@ from types import FrameType
 from rltops.errors import RltopsError, UsageError
 from rltops.fileio import atomic_write_bytes, atomic_write_text
 from rltops.planning.trtree import TRTree
+from rltops.render.stats import Statistics, penwidth, stats_text, success_color
 
 __all__ = ["FORMATS", "MAX_DRAWN_NODES", "Picture", "render_bytes", "save", "to_dot"]
 
@@ -52,11 +53,20 @@ def _attrs(pairs: list[tuple[str, str]]) -> str:
     return "[" + ", ".join(f"{k}={v}" for k, v in pairs) + "]"
 
 
-def to_dot(tree: TRTree, *, highlight: int | None = None, title: str | None = None) -> str:
+def to_dot(
+    tree: TRTree,
+    *,
+    highlight: int | None = None,
+    title: str | None = None,
+    stats: Statistics | None = None,
+) -> str:
     """DOT source for ``tree``; ``highlight`` fills that node and draws its path to the root in red.
 
     Node names are ``n<id>`` with the graph schema's stable ids, and nodes and
-    edges are written in id order, so the text is deterministic.
+    edges are written in id order, so the text is deterministic.  ``stats`` (execution
+    statistics by TOP name) labels each edge with its TOP's success rate and mean duration,
+    its line as wide and as green as the TOP is successful (grey, dashed: never seen); a
+    tree planned with learnt costs shows each node's cost-to-go.
     """
     if highlight is not None and highlight not in tree:
         raise UsageError(f"cannot highlight node {highlight}: it is not in the tree")
@@ -73,6 +83,8 @@ def to_dot(tree: TRTree, *, highlight: int | None = None, title: str | None = No
     ]
     for n in tree.nodes():
         label = "\n".join(str(lit) for lit in sorted(tree.condition(n))) or "true"
+        if tree.costs is not None:
+            label += f"\ncost {tree.cost(n):.3g}"
         attrs = [("label", _quote(label))]
         if n == tree.root:
             attrs.append(("peripheries", "2"))
@@ -89,10 +101,21 @@ def to_dot(tree: TRTree, *, highlight: int | None = None, title: str | None = No
         parent = tree.parent(n)
         if top is None or parent is None:
             continue
-        attrs = [("label", _quote(top.name))]
-        if n in path:
-            attrs += [("color", _quote(PATH_COLOR)), ("fontcolor", _quote(PATH_COLOR))]
-            attrs.append(("penwidth", "2"))
+        if stats is None:
+            attrs = [("label", _quote(top.name))]
+            if n in path:
+                attrs += [("color", _quote(PATH_COLOR)), ("fontcolor", _quote(PATH_COLOR))]
+                attrs.append(("penwidth", "2"))
+        else:
+            seen = stats.get(top.name)
+            rate = None if seen is None else seen.success_rate
+            attrs = [("label", _quote(f"{top.name}\n{stats_text(seen)}"))]
+            attrs.append(("color", _quote(PATH_COLOR if n in path else success_color(rate))))
+            attrs.append(("penwidth", f"{penwidth(rate):.2f}"))
+            if n in path:
+                attrs.append(("fontcolor", _quote(PATH_COLOR)))
+            if seen is None or seen.attempts == 0:
+                attrs.append(("style", "dashed"))
         lines.append(f"  n{n} -> n{parent} {_attrs(attrs)};")
     lines.append("}")
     return "\n".join(lines) + "\n"
@@ -193,11 +216,13 @@ def save(
     title: str | None = None,
     timeout: float | None = None,
     max_nodes: int = MAX_DRAWN_NODES,
+    stats: Statistics | None = None,
 ) -> None:
     """Write the tree to ``path`` atomically; the suffix (.dot/.svg/.png/.pdf) picks the format.
 
     A drawn format is refused for a tree of more than ``max_nodes`` nodes before ``dot``
-    starts, and ``dot`` is stopped after ``timeout`` seconds (see :func:`render_bytes`)."""
+    starts, and ``dot`` is stopped after ``timeout`` seconds (see :func:`render_bytes`);
+    ``stats`` annotates the edges as :func:`to_dot` says."""
     target = Path(path)
     fmt = target.suffix.lower().lstrip(".")
     if fmt not in FORMATS:
@@ -208,7 +233,7 @@ def save(
             f"{max_nodes:,} Graphviz is given to lay out (--render-max-nodes N to raise it, "
             "or write a .dot file)"
         )
-    source = to_dot(tree, highlight=highlight, title=title)
+    source = to_dot(tree, highlight=highlight, title=title, stats=stats)
     if fmt == "dot":
         atomic_write_text(target, source)
     else:

@@ -43,7 +43,8 @@ class Operator:
     pre: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
-    cost: int = 1
+    cost: float = 1
+    """What applying it costs: a TOP's declared ``cost`` (an int), or a learnt one (a float)."""
 
 
 def operators_of(tops: Iterable[Top], static: frozenset[str] = frozenset()) -> list[Operator]:
@@ -92,7 +93,7 @@ def reachable_atoms(operators: Iterable[Operator], initial: Iterable[Atom]) -> f
 
 def atom_costs(
     operators: Iterable[Operator], initial: Iterable[Atom], kind: HeuristicKind = "add"
-) -> dict[Atom, int]:
+) -> dict[Atom, float]:
     """h_add or h_max cost of every reachable atom from ``initial``.
 
     ``cost(p) = 0`` for initial atoms, else the least ``cost(o) + agg(cost(pre))``
@@ -106,7 +107,7 @@ def atom_costs(
 
 def best_supporters(
     operators: Iterable[Operator], initial: Iterable[Atom], kind: HeuristicKind = "add"
-) -> tuple[dict[Atom, int], dict[Atom, Operator]]:
+) -> tuple[dict[Atom, float], dict[Atom, Operator]]:
     """:func:`atom_costs` and, for each reachable non-initial atom, the operator that set its
     cost (its *best supporter*, the first to reach the least cost): what FF's relaxed plans
     are extracted from."""
@@ -115,14 +116,14 @@ def best_supporters(
 
 def _atom_costs(
     operators: Iterable[Operator], initial: Iterable[Atom], kind: HeuristicKind
-) -> tuple[dict[Atom, int], dict[Atom, Operator]]:
+) -> tuple[dict[Atom, float], dict[Atom, Operator]]:
     if kind not in ("add", "max"):
         raise ValueError(f"unknown heuristic {kind!r} (heuristics: add, max)")
     ops = list(operators)
-    cost: dict[Atom, int] = {}
-    best: dict[Atom, int] = {}
+    cost: dict[Atom, float] = {}
+    best: dict[Atom, float] = {}
     support: dict[Atom, int] = {}
-    heap: list[tuple[int, int, Atom]] = []
+    heap: list[tuple[float, int, Atom]] = []
     tie = 0
     for a in set(initial):
         best[a] = 0
@@ -131,7 +132,7 @@ def _atom_costs(
     heapq.heapify(heap)
     waiting: dict[Atom, list[int]] = {}
     missing = [len(op.pre) for op in ops]
-    acc = [0] * len(ops)
+    acc: list[float] = [0] * len(ops)
     for i, op in enumerate(ops):
         for a in op.pre:
             waiting.setdefault(a, []).append(i)

@@ -25,7 +25,7 @@ class Nodes(Protocol):
 
     code: list[frozenset[int]]
     depth: list[int]
-    g: list[int]
+    g: list[float]
     estimates: Estimates
 
     def first_holding(self, state: frozenset[int], nodes: Iterable[int]) -> int | None:
