@@ -75,7 +75,8 @@ _DTYPES = (
     (_I8, _I1, _I1, _I1),  # World: table, goal, pre, rew
     (_I8, _I8, _F8),  # Plan: active, choices, pv
     (_F8, _I8, _F8, _I8, _I8, _I8, _I1, _I1),  # Modules: fb, ib, gf, gi, proj, policy, frozen, made
-    (_I8, _I8, _I8, _I8, _I8),  # Scratch: used, used_mark, visited, path_states, path_tops
+    (_I8, _I8, _I8, _I8, _I8, _I8),  # Scratch: used, used_mark, visited, path_states, path_tops,
+    # segments
 )
 """Each group's arrays' dtypes, in the order of its fields (the buffers :mod:`rltops.exec.core`
 allocates): the one signature ``_entry`` is compiled for."""

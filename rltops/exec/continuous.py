@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -350,6 +350,11 @@ class _Episode:
     """Where the episode ended."""
 
 
+def _same_ids(ids: np.ndarray) -> np.ndarray:
+    """The continuous loop records high-level ids already."""
+    return ids
+
+
 class _HighLevel:
     """Goal, active TOP, pre-images and reinforcement per high-level state, grown as met."""
 
@@ -606,6 +611,7 @@ class ContinuousExecutor(Executor):
         cf[L.CF_CAP] = cap
         cf[L.CF_TIES_FIRST] = int(self._ties_first)
         cf[L.CF_STEP_COST] = int(self.config.monolithic_reward is MonolithicReward.STEP_COST)
+        cf[L.CF_STATS] = int(learn and not self.config.monolithic)
         return cf
 
     def _world(
@@ -667,6 +673,9 @@ class ContinuousExecutor(Executor):
                 set_epsilon(epsilons, k, e, self.n_actions)
         width = L.OUT_SIZE + self.n_modules
         rows = np.zeros((n, width), dtype=np.int64)
+        stats = cf[L.CF_STATS] != 0
+        segments = np.zeros((cap + 1) * K.SEG_SIZE if stats else K.SEG_SIZE, dtype=np.int64)
+        n_segments = np.zeros(1, dtype=np.int64)
         for i in range(n):
             obs = reset()
             if state is None:
@@ -679,8 +688,14 @@ class ContinuousExecutor(Executor):
                          self._tilings, self._memory, self._woff),
                 L.Linear(self.w, self.lp, self.li, self._tkey, self._tval, self._tlen,
                          self._pos, self._seg, self._ret),
-                L.Work(self._x, self._coords, self._acts, self._tiles), rows[i],
+                L.Work(self._x, self._coords, self._acts, self._tiles, segments, n_segments),
+                rows[i],
             )  # fmt: skip
+            if stats:
+                m = int(n_segments[0])
+                self.executions.add_rows(
+                    segments[: m * K.SEG_SIZE].reshape(m, K.SEG_SIZE), state_ids=_same_ids
+                )
             if status == L.STATUS_UNCOVERED and learn:  # greedy: the episode failed (capped)
                 raise RltopsError(
                     "no TOP of the plan applies in the high-level state met "
@@ -696,6 +711,11 @@ class ContinuousExecutor(Executor):
     def _reset(self) -> Any:
         goal = self.goal.condition
         return self.env.reset(self._reset_rng, avoid=goal)
+
+    def _high_level_atoms(self, h: Hashable) -> frozenset[Atom]:
+        """The atoms of the high-level state of id ``h`` (the loop's ids)."""
+        assert isinstance(h, int)
+        return self._high.distinct[h]
 
     def exploring(self) -> dict[str, tuple[float, float]]:
         """Each TOP's exploration now, (ε, temperature): where its schedule has brought it

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import enum
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +43,7 @@ from rltops.exec.settings import (
     TreeMode,
     default,
 )
+from rltops.exec.statistics import ExecutionLog
 from rltops.learning import (
     ModuleMismatchError,
     ModuleSignature,
@@ -55,7 +56,8 @@ from rltops.learning.exploration import ExplorationSchedule
 from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.netmodule import NetModule
-from rltops.model import Domain, Goal, Top
+from rltops.learning.top_stats import StatisticsTable
+from rltops.model import Atom, Domain, Goal, Top
 from rltops.planning import TRTree, build_tree
 
 __all__ = [
@@ -397,6 +399,8 @@ class Executor(ABC):
         )
         self.tops, self.tree = plan_modules(domain, self.goal, config, tree)
         self._trials_run = 0
+        self.executions = ExecutionLog(self.tops)
+        """Each TOP's executions in the learning trials (none for the monolithic baseline)."""
 
     # -- what it can do ---------------------------------------------------------------------
 
@@ -425,6 +429,16 @@ class Executor(ABC):
     def trial(self, *, start: int | None = None) -> TrialRecord:
         """One learning trial from a random start (or from state ``start``, where
         :attr:`Capabilities.every_state`)."""
+
+    def statistics(self) -> StatisticsTable:
+        """What each TOP's executions in this executor's learning trials did, counted
+        (:mod:`rltops.learning.top_stats`): the same for the same seed on every engine."""
+        return self.executions.table(self._high_level_atoms)
+
+    def _high_level_atoms(self, h: Hashable) -> frozenset[Atom]:
+        """The atoms of a high-level state as :attr:`executions` keys it (here: the atoms)."""
+        assert isinstance(h, frozenset)
+        return h
 
     @property
     def trials_run(self) -> int:

@@ -62,6 +62,10 @@ Results of another version are never mixed: an experiment folder records it."""
 UNIFORM_BLOCK = 4096
 """Uniform numbers drawn from a run's generator at a time (any size gives the same stream)."""
 
+SEGMENT_BLOCK = 4096
+"""Executions the loop records before it hands them to Python (any size gives the same
+statistics)."""
+
 
 def compiled_unavailable() -> str | None:
     """Why the compiled engine cannot run on this machine (numba missing), or None."""
@@ -260,6 +264,11 @@ class TRPolicy:
             self._cands[atoms] = got
         return got
 
+    def state_ids(self, states: np.ndarray) -> np.ndarray:
+        """The high-level ids (as :meth:`high_level_states` orders them) of seen ``states``."""
+        ids: np.ndarray = self._state_id[states]
+        return ids
+
     def high_level_states(self) -> tuple[frozenset[Atom], ...]:
         """The high-level states met so far, in the order of their ids."""
         return tuple(self._distinct)
@@ -365,6 +374,8 @@ class LoopOptions:
     record: bool = False
     stop_on_repeat: bool = False
     trq: bool = False
+    stats: bool = False
+    """Record each TOP's executions for :attr:`Loop.on_segments` (learning trials)."""
 
 
 class Loop:
@@ -410,6 +421,10 @@ class Loop:
         self.visited = Buffer("q", n_states)
         self.path_states = Buffer("q", 1)
         self.path_tops = Buffer("q", 1)
+        self.segments = Buffer("q", SEGMENT_BLOCK * K.SEG_SIZE)
+        self.on_segments: Callable[[np.ndarray], None] | None = None
+        """Given each block of recorded executions (rows of ``SEG_SIZE`` ints, a copy) by a
+        batch run with ``LoopOptions(stats=True)``: the executor's statistics."""
         if trq is not None:
             self._trq = (trq.goal_values.floats, trq.goal_values.ints, trq.plan_values)
         else:
@@ -479,6 +494,7 @@ class Loop:
         c[K.CF_STOP_ON_REPEAT] = int(options.stop_on_repeat)
         c[K.CF_CAP] = cap
         c[K.CF_TRQ] = int(options.trq)
+        c[K.CF_STATS] = int(options.stats and self.on_segments is not None)
         if exploration is None:
             exploration = Buffer("d", count_offset(self.n_modules, self.n_actions))
             for k, eps in enumerate(epsilons):
@@ -518,7 +534,12 @@ class Loop:
                     self.made,
                 ),
                 K.Scratch(
-                    self.used, self.used_mark, self.visited, self.path_states, self.path_tops
+                    self.used,
+                    self.used_mark,
+                    self.visited,
+                    self.path_states,
+                    self.path_tops,
+                    self.segments,
                 ),
             )
             if compiled:
@@ -577,6 +598,8 @@ class Loop:
                 self.policy.resolve(stp[K.ST_S])
             elif event == K.NEED_NEXT_ACTIVE:
                 self.policy.resolve(stp[K.ST_NEXT])
+            elif event == K.NEED_FLUSH:
+                self._flush(stp)
             elif event == K.NEED_STEP:
                 if on_step is not None:
                     on_step(stp[K.ST_STEPS], stp[K.ST_TOP], obs)
@@ -588,4 +611,12 @@ class Loop:
             else:
                 raise RltopsError(f"no TOP of the plan applies in low-level state {stp[K.ST_S]}")
         self._stamp = stp[K.ST_STAMP]
+        self._flush(stp)
         return out.np.reshape(count, width)
+
+    def _flush(self, stp: Any) -> None:
+        """Hand the executions recorded so far to :attr:`on_segments`; the buffer starts over."""
+        n = int(stp[K.ST_SEGS])
+        if n and self.on_segments is not None:
+            self.on_segments(self.segments.np[: n * K.SEG_SIZE].reshape(n, K.SEG_SIZE).copy())
+        stp[K.ST_SEGS] = 0

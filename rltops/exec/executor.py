@@ -14,7 +14,7 @@ trial loop of :mod:`rltops.exec.kernel` on the engine its configuration names
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from functools import partial
 from typing import Any
 
@@ -342,7 +342,14 @@ class PlanExecutor(Executor):
             concurrent=cfg.concurrent,
             keep_running=cfg.reselect is Reselect.ON_TERMINATION,
             trq=cfg.trq,
+            stats=not cfg.monolithic,
         )
+        self._loop.on_segments = partial(self.executions.add_rows, state_ids=self._policy.state_ids)
+
+    def _high_level_atoms(self, h: Hashable) -> frozenset[Atom]:
+        """The atoms of the high-level state of id ``h`` (the tree's policy numbers them)."""
+        assert isinstance(h, int)
+        return self._policy.high_level_states()[h]
 
     @classmethod
     def runs(cls, env: Any) -> bool:

@@ -20,8 +20,16 @@ leaves everything needed to resume in ``st``:
     the new state in ``st[ST_NEXT]`` (its tables filled in), resume.
 ``UNCOVERED``
     no node of the tree (even grown) applies in ``st[ST_S]``.
+``NEED_FLUSH``
+    the segment buffer (``Scratch.segments``) is nearly full: read its executions, resume.
 ``DONE``
     the goal holds, the tree says the goal is achieved, or the step cap hit.
+
+With ``cf[CF_STATS]`` set the loop also records each execution of a TOP (a segment: from
+the step the tree hands it control to its +1, its −1, or its interruption) as one row of
+``SEG_SIZE`` integers — the TOP, the state it started in, the state it ended in, the
+outcome, the primitive steps — in ``Scratch.segments``; Python turns them into execution
+statistics (:mod:`rltops.exec.statistics`).  Nothing the trial draws or learns depends on it.
 
 Each step: the active TOP from the table (re-read every step, or kept until it
 terminates), one uniform number for the TOP executor's ε-greedy choice with
@@ -64,6 +72,7 @@ __all__ = [
     "CF_KEEP_RUNNING",
     "CF_LEARN",
     "CF_RECORD",
+    "CF_STATS",
     "CF_STOP_ON_REPEAT",
     "CF_TABULAR",
     "CF_TIES_FIRST",
@@ -74,9 +83,19 @@ __all__ = [
     "FS_SCALE",
     "GOAL",
     "NEED_ACTIVE",
+    "NEED_FLUSH",
     "NEED_NEXT_ACTIVE",
     "NEED_STEP",
     "NEED_UNIFORMS",
+    "SEG_END",
+    "SEG_FAILURE",
+    "SEG_INTERRUPTED",
+    "SEG_LENGTH",
+    "SEG_OUTCOME",
+    "SEG_SIZE",
+    "SEG_START",
+    "SEG_SUCCESS",
+    "SEG_TOP",
     "UNCOVERED",
     "UNKNOWN",
     "Batch",
@@ -88,6 +107,7 @@ __all__ = [
     "act",
     "act_trq",
     "exit_value",
+    "record_segment",
     "run",
     "run_batch",
 ]
@@ -99,6 +119,7 @@ NEED_ACTIVE = 2
 NEED_STEP = 3
 UNCOVERED = 4
 NEED_NEXT_ACTIVE = 5  # TRQ: the state a step led to needs its active node before learning
+NEED_FLUSH = 6  # the segment buffer is nearly full: Python reads it, resumes
 
 # active-table codes (>= 0: a TOP's index)
 GOAL = -1
@@ -125,7 +146,10 @@ ST_COIN = 15  # what the acting module's ε coin did in the step under way
 ST_OPT_H = 16  # TRQ: the high-level state the running behaviour (option) started in
 ST_OPT_K = 17  # TRQ: its TOP (-1: none)
 ST_OPT_T = 18  # TRQ: its primitive steps so far
-ST_SIZE = 19
+ST_SEGS = 19  # segments recorded in Scratch.segments since Python last read them
+ST_SEG_S0 = 20  # the state the running TOP's execution started in
+ST_SEG_T0 = 21  # the trial's step it started at
+ST_SIZE = 22
 
 PHASE_CHOOSE = 0
 PHASE_AWAIT = 1
@@ -143,7 +167,20 @@ CF_RECORD = 8
 CF_STOP_ON_REPEAT = 9
 CF_CAP = 10  # primitive steps per trial (or greedy path) at most
 CF_TRQ = 11  # TRQ: choose among tied nodes by plan values, act on goal-specific values
-CF_SIZE = 12
+CF_STATS = 12  # record each TOP's executions (segments) in Scratch.segments
+CF_SIZE = 13
+
+# one recorded execution (segment) of a TOP: SEG_SIZE ints in Scratch.segments
+SEG_TOP = 0
+SEG_START = 1  # the low-level state it started in
+SEG_END = 2  # the low-level state it ended in
+SEG_OUTCOME = 3  # SEG_SUCCESS, SEG_FAILURE or SEG_INTERRUPTED
+SEG_LENGTH = 4  # primitive steps
+SEG_SIZE = 5
+SEG_SUCCESS = 0
+SEG_FAILURE = 1
+SEG_INTERRUPTED = 2
+SEG_PER_STEP = 3  # at most this many segments end between two choices (and the trial's end)
 
 # run_batch's output, one row of OUT_SIZE + n_modules per trial
 OUT_STEPS = 0
@@ -214,6 +251,7 @@ class Scratch(NamedTuple):
     visited: Array  # visited[s] == this trial's stamp: s was visited (stop_on_repeat)
     path_states: Array  # the recorded path's states (record)
     path_tops: Array  # the TOP acting at each recorded step
+    segments: Array  # CF_STATS: the executions recorded (SEG_* rows), ST_SEGS of them
 
 
 class Batch(NamedTuple):
@@ -661,6 +699,18 @@ def _learn(
         _feed(cf, fb, ib, proj, k, tr, float(r), r != 0, coin)
 
 
+def record_segment(seg: Array, n: int, row: tuple[int, int, int, int, int]) -> int:
+    """Record one execution ``row`` = (TOP, start, end, outcome, steps) as segment ``n``;
+    returns how many are recorded."""
+    base = n * SEG_SIZE
+    seg[base + SEG_TOP] = row[0]
+    seg[base + SEG_START] = row[1]
+    seg[base + SEG_END] = row[2]
+    seg[base + SEG_OUTCOME] = row[3]
+    seg[base + SEG_LENGTH] = row[4]
+    return n + 1
+
+
 def run(
     ctl: Control, world: World, plan: Plan, mods: Modules, scratch: Scratch, uniforms: Array
 ) -> int:
@@ -679,10 +729,17 @@ def run(
     s, cur, steps, cap, phase = st[ST_S], st[ST_CUR], st[ST_STEPS], st[ST_CAP], st[ST_PHASE]
     upos, n_used, k, a, coin = st[ST_UPOS], st[ST_USED], st[ST_TOP], st[ST_ACTION], st[ST_COIN]
     successes, failures = st[ST_SUCCESSES], st[ST_FAILURES]
+    stats = cf[CF_STATS] != 0
+    seg = scratch.segments
+    seg_room = len(seg) // SEG_SIZE - SEG_PER_STEP
+    nseg, s0, t0 = st[ST_SEGS], st[ST_SEG_S0], st[ST_SEG_T0]
     event = DONE
     while True:
         if phase == PHASE_CHOOSE:
             # nothing below changes any state until the last possible return to Python
+            if stats and nseg > seg_room:
+                event = NEED_FLUSH
+                break
             if goal[s] != 0 or steps >= cap:
                 break
             k = _next_top(cf, active, pv, choices, s, cur)
@@ -694,6 +751,10 @@ def run(
                 event = NEED_UNIFORMS
                 break
             if k != cur:
+                if stats:
+                    if cur >= 0:
+                        nseg = record_segment(seg, nseg, (cur, s0, s, SEG_INTERRUPTED, steps - t0))
+                    s0, t0 = s, steps
                 n_used = _switch(ctl, mods, scratch, k, cur, n_used)
                 cur = k
             if trq_learn:
@@ -732,6 +793,9 @@ def run(
             cur = -1  # the TOP terminated
             if learn:
                 cool(fs, n_mod, k)
+            if stats:
+                outcome = SEG_SUCCESS if r > 0 else SEG_FAILURE
+                nseg = record_segment(seg, nseg, (k, s0, s2, outcome, steps - t0))
         s = s2
         if record:
             scratch.path_states[steps] = s
@@ -740,7 +804,10 @@ def run(
                 break
             scratch.visited[s] = st[ST_STAMP]
     if event == DONE:
+        if stats and cur >= 0:  # the trial ended while the TOP ran: interrupted
+            nseg = record_segment(seg, nseg, (cur, s0, s, SEG_INTERRUPTED, steps - t0))
         _finish(ctl, world, plan, mods, s, cur)
+    st[ST_SEGS], st[ST_SEG_S0], st[ST_SEG_T0] = nseg, s0, t0
     st[ST_S], st[ST_CUR], st[ST_STEPS], st[ST_CAP], st[ST_PHASE] = s, cur, steps, cap, phase
     st[ST_UPOS], st[ST_USED], st[ST_TOP], st[ST_ACTION], st[ST_COIN] = upos, n_used, k, a, coin
     st[ST_SUCCESSES], st[ST_FAILURES] = successes, failures
@@ -840,6 +907,7 @@ JITTABLE = (
     _learn_goal,
     _no_top_event,
     _finish,
+    record_segment,
     run,
     _start_trial,
     _write_row,

@@ -30,7 +30,14 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from rltops.exec.kernel import explore_action, tie_rank
+from rltops.exec.kernel import (
+    SEG_FAILURE,
+    SEG_INTERRUPTED,
+    SEG_SUCCESS,
+    explore_action,
+    record_segment,
+    tie_rank,
+)
 from rltops.learning.exploration import (
     XS_EPSILON,
     XS_SIZE,
@@ -59,6 +66,7 @@ __all__ = [
     "CF_N_ACTIONS",
     "CF_N_MODULES",
     "CF_SIZE",
+    "CF_STATS",
     "CF_STEP_COST",
     "CF_TIES_FIRST",
     "OUT_CAPPED",
@@ -82,7 +90,8 @@ CF_CONCURRENT = 3
 CF_CAP = 4
 CF_TIES_FIRST = 5
 CF_STEP_COST = 6  # every module's reward is −1 per step, terminal at the goal (flat baseline)
-CF_SIZE = 7
+CF_STATS = 7  # record each TOP's executions in Work.segments (rltops.exec.statistics)
+CF_SIZE = 8
 
 OUT_STEPS = 0
 OUT_CAPPED = 1
@@ -174,6 +183,8 @@ class Work(NamedTuple):
     coords: Array
     acts: Array
     tiles: Array
+    segments: Array  # CF_STATS: the trial's executions, rows of the kernel's SEG_SIZE ints
+    n_segments: Array  # [0]: how many the trial recorded (at most one per step)
 
 
 class Linear(NamedTuple):
@@ -347,6 +358,9 @@ def run_trial(
         decay_after_step(ctl.eps, n_mod, k)
     steps = 0
     status = 0
+    stats = cf[CF_STATS] != 0
+    work.n_segments[0] = 0
+    seg_h, seg_t = h, 0  # where and when the running TOP's execution started
     while True:
         over_flag = step_fn(state, a)
         steps += 1
@@ -374,6 +388,13 @@ def run_trial(
             out[OUT_FAILURES] += 1
         if r_k != 0 and learn:
             cool(ctl.eps, n_mod, k)  # TOP k terminated
+        if stats and (r_k != 0 or over or k2 != k):  # its execution ends here
+            outcome = SEG_SUCCESS if r_k > 0 else SEG_FAILURE if r_k < 0 else SEG_INTERRUPTED
+            record_segment(
+                work.segments, work.n_segments[0], (k, seg_h, h2, outcome, steps - seg_t)
+            )
+            work.n_segments[0] += 1
+            seg_h, seg_t = h2, steps
         if learn:
             _learn(ctl, high, coding, learners, work, p, (h, k, a, coin), (h2, k2, a2), over)
         if over:

@@ -242,6 +242,8 @@ class Execution:
     """Atoms true where it ended."""
     pre: tuple[tuple[str, bool], ...] = ()
     """Its declared pre-image: (atom, positive) per literal."""
+    count: int = 1
+    """How many identical executions this one stands for (an engine's log counts them)."""
 
 
 def _literal_text(atom: str, positive: bool) -> str:
@@ -300,42 +302,47 @@ class StatisticsTable(Mapping[str, TopStatistics]):
             by_top.setdefault(execution.top, []).append(execution)
         table: dict[str, TopStatistics] = {}
         for top, runs in by_top.items():
-            outcomes = Counter(r.outcome for r in runs)
+            outcomes: Counter[str] = Counter()
             failure_atoms: Counter[str] = Counter()
             durations: Counter[int] = Counter()
             changed: Counter[str] = Counter()
             started_without: Counter[str] = Counter()
             succeeded_without: Counter[str] = Counter()
             for run in runs:
-                if run.outcome not in OUTCOMES or run.duration < 0:
+                if run.outcome not in OUTCOMES or run.duration < 0 or run.count < 1:
                     raise StatisticsError(
-                        f"execution of {top}: outcome {run.outcome!r}, duration {run.duration}"
+                        f"execution of {top}: outcome {run.outcome!r}, duration {run.duration}, "
+                        f"count {run.count}"
                     )
+                n = run.count
+                outcomes[run.outcome] += n
                 unmet = [
                     _literal_text(atom, positive)
                     for atom, positive in run.pre
                     if (atom in run.start) != positive
                 ]
-                started_without.update(unmet)
+                started_without.update(dict.fromkeys(unmet, n))
                 if run.outcome == "failure":
-                    failure_atoms.update(
+                    left = (
                         _literal_text(atom, positive)
                         for atom, positive in run.pre
                         if (atom in run.end) != positive
                     )
+                    failure_atoms.update(dict.fromkeys(left, n))
                 elif run.outcome == "success":
-                    succeeded_without.update(unmet)
-                    durations[run.duration] += 1
-                    changed.update(signed(a, True) for a in run.end - run.start)
-                    changed.update(signed(a, False) for a in run.start - run.end)
+                    succeeded_without.update(dict.fromkeys(unmet, n))
+                    durations[run.duration] += n
+                    gained = (signed(a, True) for a in run.end - run.start)
+                    lost = (signed(a, False) for a in run.start - run.end)
+                    changed.update(dict.fromkeys((*gained, *lost), n))
             table[top] = TopStatistics(
-                attempts=len(runs),
+                attempts=sum(r.count for r in runs),
                 successes=outcomes["success"],
                 failures=outcomes["failure"],
                 interrupted=outcomes["interrupted"],
                 failure_atoms=dict(sorted(failure_atoms.items())),
                 durations=dict(sorted(durations.items())),
-                steps=sum(r.duration for r in runs),
+                steps=sum(r.duration * r.count for r in runs),
                 changed=dict(sorted(changed.items())),
                 started_without=dict(sorted(started_without.items())),
                 succeeded_without=dict(sorted(succeeded_without.items())),

@@ -81,6 +81,8 @@ class _High:
     goal: bool
     active: int
     rew: np.ndarray
+    atoms: frozenset[Atom] = frozenset()
+    """Its atoms (what the execution statistics record)."""
 
 
 @dataclass(frozen=True)
@@ -312,7 +314,9 @@ class NeuralExecutor(Executor):
         found = self._high.get(atoms)
         if found is None:
             goal, _pre, rew = self._tables.row(atoms)
-            found = _High(self.conditions.bits(atoms), bool(goal), K.GOAL, rew.astype(np.int64))
+            found = _High(
+                self.conditions.bits(atoms), bool(goal), K.GOAL, rew.astype(np.int64), atoms
+            )
             self._high[atoms] = found
             if not goal:
                 found.active = self._active(atoms)
@@ -397,11 +401,20 @@ class NeuralExecutor(Executor):
         used: list[int] = []
         states = [env.state_index(observation)] if tabular else [-1]
         capped = False
+        stats = learn and not self.config.monolithic
+        running = -1  # the TOP whose execution is recorded, from seg_start at step seg_t
+        seg_start, seg_t = high.atoms, 0
         while not high.goal:
             if steps >= cap:
                 capped = True
                 break
             k = high.active
+            if stats and k != running:
+                if running >= 0:
+                    self.executions.add(
+                        running, seg_start, high.atoms, K.SEG_INTERRUPTED, steps - seg_t
+                    )
+                running, seg_start, seg_t = k, high.atoms, steps
             if k not in used:
                 used.append(k)
                 if learn:
@@ -424,6 +437,10 @@ class NeuralExecutor(Executor):
                 self.exploration.after_step(self._xs, self.n_modules, k)
                 if outcome != 0:
                     self.exploration.after_termination(self._xs, self.n_modules, k)
+            if stats and outcome != 0:
+                code = K.SEG_SUCCESS if outcome > 0 else K.SEG_FAILURE
+                self.executions.add(k, seg_start, after.atoms, code, steps - seg_t)
+                running = -1
             ended = episodic and env.episode_over
             if learn:
                 terminated = bool(episodic and env.terminated)
@@ -434,6 +451,8 @@ class NeuralExecutor(Executor):
             if ended:
                 capped = not high.goal
                 break
+        if stats and running >= 0:  # the trial ended while the TOP ran: interrupted
+            self.executions.add(running, seg_start, high.atoms, K.SEG_INTERRUPTED, steps - seg_t)
         names = tuple(self.tops[k].name for k in used)
         return TrialRecord(steps, capped, names, successes, failures), states, observation
 
