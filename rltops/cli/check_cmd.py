@@ -20,7 +20,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="validate .tops files",
         description="Parse, resolve and ground each file; print a summary or every error found.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE", help=".tops domain files")
+    p.add_argument(
+        "files",
+        nargs="+",
+        metavar="FILE",
+        help=".tops domain files (or one PDDL domain with --problem)",
+    )
     p.add_argument(
         "--env",
         action="store_true",
@@ -28,6 +33,36 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "predicate (the hexapod's starts PyBullet)",
     )
     add_ground_limit(p)
+    g = p.add_argument_group("checking against experience (docs/contradictions.md)")
+    g.add_argument(
+        "--against",
+        metavar="RUN_DIR|TRACES",
+        help="report where executions contradict the domain: a run's, an `rltops learn --out` "
+        "results or a --save library folder, a top_stats.json, or a traces file (.jsonl); "
+        "exit 1 when there is a contradiction",
+    )
+    g.add_argument(
+        "--problem", metavar="PDDL", help="a PDDL problem to ground a PDDL domain FILE with"
+    )
+    g.add_argument(
+        "--share",
+        type=float,
+        default=None,
+        help="an undeclared change is a side effect above this share of successes (default 0.5)",
+    )
+    g.add_argument(
+        "--min-successes",
+        type=int,
+        default=None,
+        help="successes needed before side effects, unseen effects and unneeded pre-image "
+        "conjuncts are reported (default 5)",
+    )
+    g.add_argument(
+        "--min-attempts",
+        type=int,
+        default=None,
+        help="decided executions needed before `never reached` (default 5)",
+    )
     p.set_defaults(func=run)
 
 
@@ -35,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     """``rltops check``: load each file, print a summary or its errors; 1 if any failed."""
     from rltops.lang import load
 
+    if args.against is not None or args.problem is not None:
+        return _against(args)
     failed = False
     for path in args.files:
         try:
@@ -63,6 +100,64 @@ def run(args: argparse.Namespace) -> int:
                 continue
         print(f"{path}: ok — domain {domain.name}: {counts}")
     return 1 if failed else 0
+
+
+def _load_any(path: str, problem: str | None, max_ground_tops: int) -> Domain:
+    """A ``.tops`` domain, or a PDDL domain grounded with its problem."""
+    if path.lower().endswith(".pddl"):
+        from rltops.errors import UsageError
+        from rltops.lang.pddl.task import load_pddl
+
+        if problem is None:
+            raise UsageError(f"{path}: a PDDL domain is checked with its problem: add --problem")
+        return load_pddl(path, problem, max_ground_tops=max_ground_tops).domain
+    from rltops.lang import load
+
+    return load(path, max_ground_tops=max_ground_tops)
+
+
+def _against(args: argparse.Namespace) -> int:
+    """``check FILE --against EVIDENCE``: the contradiction report; 1 if any (or an error)."""
+    from rltops.errors import UsageError
+    from rltops.studies.contradictions import (
+        ReportSettings,
+        contradictions,
+        load_evidence,
+        render_report,
+        unmatched,
+    )
+
+    base = ReportSettings()
+    share = base.side_effect_share if args.share is None else args.share
+    successes = base.min_successes if args.min_successes is None else args.min_successes
+    attempts = base.min_attempts if args.min_attempts is None else args.min_attempts
+    try:
+        if len(args.files) != 1 or args.against is None:
+            raise UsageError(
+                "--against and --problem check one domain FILE against one RUN_DIR|TRACES"
+            )
+        if not 0.0 <= share < 1.0 or successes < 1 or attempts < 1:
+            raise UsageError("--share is in [0, 1); --min-successes and --min-attempts are ≥ 1")
+        path = args.files[0]
+        domain = _load_any(path, args.problem, args.max_ground_tops)
+        table, what = load_evidence(args.against, domain)
+    except RltopsError as exc:
+        print(str(exc), file=sys.stderr)
+        return 1
+    settings = ReportSettings(share, successes, attempts)
+    found = contradictions(table, domain, settings)
+    if found:
+        print(render_report(found))
+    others = unmatched(table, domain)
+    if others:
+        print(
+            f"rltops: note: {len(others)} TOP(s) counted are not in {domain.name} "
+            f"({', '.join(others[:5])}{', …' if len(others) > 5 else ''}): left out",
+            file=sys.stderr,
+        )
+    verdict = f"{_count(len(found), 'contradiction')}" if found else "no contradiction"
+    print(f"{path}: {verdict} with {args.against} ({what})")
+    return 1 if found else 0
 
 
 def _environment(domain: Domain) -> str:

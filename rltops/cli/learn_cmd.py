@@ -216,6 +216,12 @@ def _learn(args: argparse.Namespace) -> int:
                 f"  greedy: reached the goal from {summary['held_out_reached_mean']:.1f} of "
                 f"{summary['held_out_episodes']} held-out starts (mean over runs){shown}"
             )
+    if result.contradictions:
+        from rltops.studies.contradictions import render_report
+
+        count = len(result.contradictions)
+        print(f"  {count} contradiction(s) between the executions and the domain:")
+        print(render_report(result.contradictions))
     if args.save and n:
         print(f"  Q-modules saved in {args.save}/run-NNN")
     if args.out and n:

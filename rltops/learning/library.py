@@ -13,6 +13,10 @@ Layout of a library folder::
     go24.safetensors  a neural module (docs/deep.md): its network's float32 parameters by
                       name, in safetensors' format; the manifest entry adds ``network`` (its
                       shape and observation encoder) and ``tensors`` (each name's shape)
+    top_stats.json    what each TOP's executions did, counted (its own format and version,
+                      :mod:`rltops.learning.top_stats`; docs/contradictions.md); the
+                      manifest's ``statistics`` names it with its SHA-256; only when a
+                      library has statistics, so one without is byte for byte as before
 
 A library holding a network is written as format version 2 (tables alone stay version 1,
 byte for byte), so an rltops that cannot read networks refuses it by its version.
@@ -47,6 +51,8 @@ from rltops.errors import RltopsError
 from rltops.fileio import FileRefused, atomic_write_folder, read_regular
 from rltops.learning.netmodule import NetModule
 from rltops.learning.qmodule import DEFAULT_EPSILON, ModuleSignature, QModule
+from rltops.learning.top_stats import FILE_NAME as STATS_FILE
+from rltops.learning.top_stats import MAX_STATS_BYTES, StatisticsError, StatisticsTable
 
 __all__ = [
     "FORMAT",
@@ -170,6 +176,9 @@ class QLibrary:
         self.goals: dict[str, GoalValues] = {}
         """TRQ's goal-specific values by goal name (saved apart from the modules)."""
         self.source: Path | None = None
+        self.statistics = StatisticsTable()
+        """Each TOP's executions counted while these modules learnt (every run that re-used
+        the library adds its own: :func:`rltops.studies.job.run_job`)."""
         for module in modules:
             self.add(module)
 
@@ -315,6 +324,13 @@ class QLibrary:
         }
         if goals:
             manifest["goals"] = goals
+        if len(self.statistics):
+            data = self.statistics.dumps().encode("utf-8")
+            files[STATS_FILE] = data
+            manifest["statistics"] = {
+                "file": STATS_FILE,
+                "sha256": hashlib.sha256(data).hexdigest(),
+            }
         files[MANIFEST] = (json.dumps(manifest, indent=2) + "\n").encode("utf-8")
         try:
             atomic_write_folder(folder, files)  # every file on disk before the folder appears
@@ -363,7 +379,40 @@ class QLibrary:
                 values.modules[module.signature.top] = module
             for item in goal["plan"]:
                 values.plan[(frozenset(item["state"]), item["top"])] = float(item["value"])
+        library.statistics = _read_statistics(manifest, folder, path)
         return library
+
+
+def _read_statistics(manifest: dict[str, Any], folder: Path, path: Path) -> StatisticsTable:
+    """The statistics the manifest names (checked by their checksum); none when it names none."""
+    entry = manifest.get("statistics")
+    if entry is None:
+        return StatisticsTable()
+    if (
+        not isinstance(entry, dict)
+        or entry.get("file") != STATS_FILE
+        or not isinstance(entry.get("sha256"), str)
+    ):
+        raise QLibraryError(f"{path} is corrupt: 'statistics' is not {{file, sha256}}")
+    file = folder / STATS_FILE
+    try:
+        data = read_regular(file, MAX_STATS_BYTES)
+    except FileNotFoundError:
+        raise QLibraryError(f"{file} is missing (listed in the manifest)") from None
+    except FileRefused as exc:
+        raise QLibraryError(str(exc)) from None
+    except OSError as exc:
+        raise QLibraryError(f"cannot read {file}: {exc}") from None
+    if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+        raise QLibraryError(
+            f"{file} is truncated or corrupt: its checksum does not match the manifest"
+        )
+    try:
+        return StatisticsTable.from_json(json.loads(data.decode("utf-8")), str(file))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise QLibraryError(f"{file} is corrupt: {exc}") from None
+    except StatisticsError as exc:
+        raise QLibraryError(str(exc)) from None
 
 
 def _check_replaceable(folder: Path) -> None:
@@ -376,7 +425,11 @@ def _check_replaceable(folder: Path) -> None:
         names = [p.name for p in folder.iterdir()]
     except OSError as exc:
         raise QLibraryError(f"cannot save a Q-library to {folder}: {exc}") from None
-    foreign = [n for n in names if n != MANIFEST and not n.endswith((".npz", NETWORK_SUFFIX))]
+    foreign = [
+        n
+        for n in names
+        if n not in (MANIFEST, STATS_FILE) and not n.endswith((".npz", NETWORK_SUFFIX))
+    ]
     if foreign or (names and MANIFEST not in names):
         raise QLibraryError(
             f"cannot save a Q-library to {folder}: it holds other files "

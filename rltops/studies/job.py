@@ -24,7 +24,7 @@ record, its trials and its library come back to the driver, which writes them.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from rltops.exec.core import TrialRecord
 from rltops.exec.executor import ExecutorConfig
 from rltops.exec.factory import make_executor
 from rltops.learning import QLibrary
+from rltops.learning.top_stats import StatisticsTable
 from rltops.studies.dispatch import Tick, no_tick
 from rltops.studies.jobs import DomainText, keyed_seed
 from rltops.studies.metrics import HELD_OUT, greedy_summary
@@ -92,6 +93,9 @@ class JobResult:
     record: RunRecord
     library: QLibrary
     trials: tuple[TrialRecord, ...] = ()
+    statistics: StatisticsTable = field(default_factory=StatisticsTable)
+    """What each TOP's executions did in this job's learning trials (every phase's), counted;
+    the library's :attr:`~rltops.learning.QLibrary.statistics` add them to what it had."""
 
 
 def job_seeds(seed: int, name: str, run: int, phases: int) -> list[np.random.SeedSequence]:
@@ -107,6 +111,7 @@ def run_job(job: Job, tick: Tick) -> JobResult:
     library = job.start if job.start is not None else QLibrary()
     phases: list[PhaseRecord] = []
     details: list[TrialRecord] = []
+    statistics = StatisticsTable()
     seeds = job_seeds(job.seed, job.name, job.run, len(job.phases))
     for phase, seed in zip(job.phases, seeds, strict=True):
         executor = make_executor(
@@ -123,6 +128,9 @@ def run_job(job: Job, tick: Tick) -> JobResult:
                 details += batch.records()
             for _ in range(len(batch)):
                 tick()
+        seen = executor.statistics()  # before the greedy evaluation: learning trials only
+        statistics = statistics.merge(seen)
+        library.statistics = library.statistics.merge(seen)
         evaluate = job.evaluate and phase.record
         greedy = greedy_summary(executor) if evaluate else None
         held_out = None
@@ -134,4 +142,4 @@ def run_job(job: Job, tick: Tick) -> JobResult:
     seconds = time.perf_counter() - start
     record = RunRecord(job.name, job.run, seconds, tuple(phases), job.fingerprint)
     kept = library if job.keep_library else QLibrary()
-    return JobResult(job.folder, record, kept, tuple(details))
+    return JobResult(job.folder, record, kept, tuple(details), statistics)

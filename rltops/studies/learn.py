@@ -43,9 +43,12 @@ from rltops.fileio import (
     writable_folder,
 )
 from rltops.learning import QLibrary
+from rltops.learning.top_stats import FILE_NAME as STATS_FILE
+from rltops.learning.top_stats import StatisticsTable
 from rltops.model import Domain, Goal
 from rltops.render.plots import plot_curve
 from rltops.studies.cells import csv_text
+from rltops.studies.contradictions import Contradiction, contradictions
 from rltops.studies.job import LEARN, Job, JobResult, PhaseSpec, run_job
 from rltops.studies.jobs import (
     DEFAULT_BACKEND,
@@ -90,6 +93,8 @@ class RunResult:
     library: QLibrary | None = None
     held_out: GreedySuccess | None = None
     """Continuous worlds: greedy episodes from held-out starts after learning."""
+    statistics: StatisticsTable = field(default_factory=StatisticsTable)
+    """What each TOP's executions did in this run's trials, counted (docs/contradictions.md)."""
 
 
 @dataclass
@@ -107,11 +112,18 @@ class LearningResult:
     compile_seconds: float = 0.0
     """Of ``seconds``, those spent compiling (or loading) the compiled code before the runs
     began: in no throughput and no progress estimate."""
+    contradictions: list[Contradiction] = field(default_factory=list)
+    """Where the runs' executions contradict the domain (docs/contradictions.md)."""
 
     @property
     def steps(self) -> np.ndarray:
         """``runs × trials`` primitive steps."""
         return np.array([[t.steps for t in r.trials] for r in self.runs], dtype=np.int64)
+
+    @property
+    def statistics(self) -> StatisticsTable:
+        """Every run's execution statistics, merged (what ``top_stats.json`` holds)."""
+        return StatisticsTable.merge_all(r.statistics for r in self.runs)
 
     @property
     def capped(self) -> int:
@@ -131,6 +143,8 @@ class LearningResult:
             "trials": self.trials,
             "interrupted": self.interrupted,
             "capped_trials": self.capped,
+            "contradictions": [c.to_json() for c in self.contradictions],
+            "top_stats": self.statistics.summary(),
         }
         if n:
             out |= curve_figures(steps)
@@ -174,7 +188,13 @@ def _result(res: JobResult, keep_library: bool) -> RunResult:
     phase = res.record.phases[0]
     library = res.library if keep_library else None
     return RunResult(
-        res.record.run, list(res.trials), res.record.seconds, phase.greedy, library, phase.held_out
+        res.record.run,
+        list(res.trials),
+        res.record.seconds,
+        phase.greedy,
+        library,
+        phase.held_out,
+        res.statistics,
     )
 
 
@@ -297,6 +317,7 @@ def learn(
         )
     result.runs = sorted(finished, key=lambda r: r.run)
     result.interrupted = outcome.interrupted
+    result.contradictions = contradictions(result.statistics, domain)
     result.seconds = time.perf_counter() - start
     return result
 
@@ -383,7 +404,8 @@ def _start(load: str | os.PathLike[str] | None, run: int) -> QLibrary | None:
 def write_outputs(
     result: LearningResult, out: str | os.PathLike[str], *, plot: bool = True
 ) -> list[Path]:
-    """``trials.csv``, ``summary.json``, ``timing.json`` and (with matplotlib) ``curve.png``."""
+    """``trials.csv``, ``summary.json``, ``timing.json``, ``top_stats.json`` (every run's
+    execution statistics, merged) and (with matplotlib) ``curve.png``."""
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     table = io.StringIO()
@@ -406,6 +428,10 @@ def write_outputs(
     atomic_write_text(written[0], table.getvalue())
     atomic_write_text(written[1], json.dumps(result.summary(), indent=2) + "\n")
     atomic_write_text(written[2], json.dumps(result.timing()) + "\n")
+    statistics = result.statistics
+    if len(statistics):
+        statistics.save(folder / STATS_FILE)
+        written.append(folder / STATS_FILE)
     if plot and result.runs:
         cfg = result.config
         label = f"{result.goal} ({cfg.learner}{', monolithic' if cfg.monolithic else ''}"

@@ -4,11 +4,12 @@ predicates, TOP schemas, the goal and ``init``) and the initial state."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable
 
-from rltops.errors import SourceError
+from rltops.errors import SourceError, Span
 from rltops.lang.diagnose import Unit
 from rltops.lang.pddl.names import tops_name
 from rltops.lang.pddl.reader import PAction, PAtom, Reader
@@ -91,7 +92,9 @@ def translate(reader: Reader, problem: Unit, domain_path: str) -> tuple[Domain, 
         else:
             initial[a] = None
     schemas = [
-        x for x in (_schema(act, type_name, reader.metric) for act in actions) if x is not None
+        dataclasses.replace(x, span=_action_span(domain_path, act))
+        for act, x in ((act, _schema(act, type_name, reader.metric)) for act in actions)
+        if x is not None
     ]
     goal = _goal(reader, static, facts)
     name = tops_name(reader.problem_name)
@@ -195,6 +198,12 @@ def _depth(reader: Reader, t: str) -> int:
 def _lit(atom: PAtom, positive: bool, rename: dict[str, str]) -> Literal:
     args = tuple(rename[t] if is_var else tops_name(t) for t, is_var in atom.args)
     return Literal(Atom(tops_name(atom.pred), args), positive)
+
+
+def _action_span(path: str, act: PAction) -> Span:
+    """Where an action is written in the domain file (a report about its TOP points there)."""
+    loc = act.loc
+    return Span(path, loc.line, loc.column, loc.end_line, loc.end_column)
 
 
 def _schema(
