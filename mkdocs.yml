@@ -74,6 +74,7 @@ nav:
   - Guide:
       - The .tops language: language.md
       - Planning: planning.md
+      - Planning with what was learnt: models.md
       - PDDL: pddl.md
       - Execution: execution.md
       - Learning: learning.md

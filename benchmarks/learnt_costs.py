@@ -66,11 +66,11 @@ class Arm:
     """Starts whose greedy path did not reach the goal (left out of the means), per seed."""
 
 
-def statistics_run(trials: int) -> StatisticsTable:
+def statistics_run(trials: int, seed: int = STATS_SEED) -> StatisticsTable:
     """The statistics of one TRQ learning run on the declared tree."""
     domain = load(DOMAIN)
     executor = PlanExecutor(
-        domain, GOAL, make_environment(domain), ExecutorConfig(trq=True), rng=STATS_SEED
+        domain, GOAL, make_environment(domain), ExecutorConfig(trq=True), rng=seed
     )
     executor.trials(trials)
     return executor.statistics()
@@ -118,15 +118,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trials", type=int, default=2000, help="learning trials per run")
     p.add_argument("--stats-trials", type=int, default=2000, help="the statistics run's trials")
     p.add_argument(
+        "--stats-seed", type=int, default=STATS_SEED, help=f"its seed (default {STATS_SEED})"
+    )
+    p.add_argument(
         "--learnt-cost", choices=("duration", "failure"), default="duration", help="the costs"
     )
     p.add_argument("--out", type=Path, help="write top_stats.json and the trees' pictures here")
     args = p.parse_args(argv)
     began = time.perf_counter()
     domain = load(DOMAIN)
-    table = statistics_run(args.stats_trials)
+    table = statistics_run(args.stats_trials, args.stats_seed)
     costs = learnt_costs(domain.tops, table, args.learnt_cost)
-    print(f"statistics: one TRQ run, {args.stats_trials:,} trials, seed {STATS_SEED}")
+    print(f"statistics: one TRQ run, {args.stats_trials:,} trials, seed {args.stats_seed}")
     for name, s in table.items():
         print(
             f"  {name}: {s.attempts} executions, success {s.success_rate:.3f}, "
