@@ -1,0 +1,5 @@
+(define (problem grid-visit-1) (:domain grid-visit)
+  (:objects c0-0 c0-1 c1-0 c1-1 - place)
+  (:init (at-robot c1-1) (visited c1-1)
+    (connected c0-0 c1-0) (connected c0-0 c0-1) (connected c0-1 c1-1) (connected c0-1 c0-0) (connected c1-0 c1-1) (connected c1-0 c0-0) (connected c1-1 c0-1) (connected c1-1 c1-0))
+  (:goal (and (visited c0-0) (visited c0-1) (visited c1-0) (visited c1-1))))

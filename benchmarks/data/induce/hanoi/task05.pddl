@@ -1,0 +1,5 @@
+(define (problem hanoi-5) (:domain hanoi)
+  (:objects p1 p2 p3 d1 d2 d3 d4 d5 d6)
+  (:init (smaller p1 d1) (smaller p1 d2) (smaller p1 d3) (smaller p1 d4) (smaller p1 d5) (smaller p1 d6) (smaller p2 d1) (smaller p2 d2) (smaller p2 d3) (smaller p2 d4) (smaller p2 d5) (smaller p2 d6) (smaller p3 d1) (smaller p3 d2) (smaller p3 d3) (smaller p3 d4) (smaller p3 d5) (smaller p3 d6) (smaller d2 d1) (smaller d3 d1) (smaller d4 d1) (smaller d5 d1) (smaller d6 d1) (smaller d3 d2) (smaller d4 d2) (smaller d5 d2) (smaller d6 d2) (smaller d4 d3) (smaller d5 d3) (smaller d6 d3) (smaller d5 d4) (smaller d6 d4) (smaller d6 d5)
+    (clear d1) (clear p2) (clear p3) (on d1 d2) (on d2 d3) (on d3 d4) (on d4 d5) (on d5 d6) (on d6 p1))
+  (:goal (and (on d1 d2) (on d2 d3) (on d3 d4) (on d4 d5) (on d5 d6) (on d6 p3))))

@@ -1,0 +1,5 @@
+(define (problem miconic-2) (:domain miconic)
+  (:objects f0 f1 f2 f3 f4 - floor p0 p1 p2 - passenger)
+  (:init (lift-at f0) (above f0 f1) (above f0 f2) (above f0 f3) (above f0 f4) (above f1 f2) (above f1 f3) (above f1 f4) (above f2 f3) (above f2 f4) (above f3 f4)
+    (origin p0 f0) (destin p0 f4) (origin p1 f1) (destin p1 f4) (origin p2 f4) (destin p2 f1))
+  (:goal (and (served p0) (served p1) (served p2))))

@@ -1,0 +1,5 @@
+(define (problem miconic-3) (:domain miconic)
+  (:objects f0 f1 f2 f3 f4 f5 - floor p0 p1 p2 p3 - passenger)
+  (:init (lift-at f0) (above f0 f1) (above f0 f2) (above f0 f3) (above f0 f4) (above f0 f5) (above f1 f2) (above f1 f3) (above f1 f4) (above f1 f5) (above f2 f3) (above f2 f4) (above f2 f5) (above f3 f4) (above f3 f5) (above f4 f5)
+    (origin p0 f1) (destin p0 f0) (origin p1 f5) (destin p1 f2) (origin p2 f4) (destin p2 f0) (origin p3 f2) (destin p3 f4))
+  (:goal (and (served p0) (served p1) (served p2) (served p3))))

@@ -1,0 +1,5 @@
+(define (problem miconic-4) (:domain miconic)
+  (:objects f0 f1 f2 f3 f4 f5 f6 - floor p0 p1 p2 p3 p4 - passenger)
+  (:init (lift-at f0) (above f0 f1) (above f0 f2) (above f0 f3) (above f0 f4) (above f0 f5) (above f0 f6) (above f1 f2) (above f1 f3) (above f1 f4) (above f1 f5) (above f1 f6) (above f2 f3) (above f2 f4) (above f2 f5) (above f2 f6) (above f3 f4) (above f3 f5) (above f3 f6) (above f4 f5) (above f4 f6) (above f5 f6)
+    (origin p0 f0) (destin p0 f1) (origin p1 f0) (destin p1 f2) (origin p2 f4) (destin p2 f3) (origin p3 f0) (destin p3 f5) (origin p4 f3) (destin p4 f0))
+  (:goal (and (served p0) (served p1) (served p2) (served p3) (served p4))))
