@@ -78,6 +78,7 @@ nav:
       - PDDL: pddl.md
       - Execution: execution.md
       - Learning: learning.md
+      - Contradictions: contradictions.md
       - Environments: environments.md
       - Continuous worlds: continuous.md
       - Neural modules: deep.md
