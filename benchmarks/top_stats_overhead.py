@@ -1,7 +1,7 @@
 """What recording execution statistics costs the tabular kernel (docs/contradictions.md).
 
 The same seeded five-room runs (C-Trace, modular and concurrent) with recording on, with the
-kernel recording but Python ignoring the rows, and off, interleaved run by run; the median
+kernel recording but Python ignoring the rows, and off, interleaved run by run; the fastest
 nanoseconds per primitive step of each::
 
     .venv/bin/python benchmarks/top_stats_overhead.py compiled 400 15
@@ -10,7 +10,6 @@ nanoseconds per primitive step of each::
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -44,7 +43,7 @@ def main(argv: list[str]) -> None:
                 batch = ex.trial_batch(trials)
                 seconds = time.perf_counter() - began
                 times[mode].append(seconds / int(batch.steps.sum()) * 1e9)
-        on, kern, off = (statistics.median(times[m]) for m in ("on", "kernel", "off"))
+        on, kern, off = (min(times[m]) for m in ("on", "kernel", "off"))
         print(
             f"{engine.value} {kw or 'modular'}: on {on:.1f}, kernel only {kern:.1f}, off "
             f"{off:.1f} ns/step; overhead {100 * (on / off - 1):+.1f}% "
