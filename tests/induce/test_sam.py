@@ -205,3 +205,26 @@ def test_errors_name_the_transition() -> None:
         learn_sam([_t({"nope(r1)"}, "go(r1,r2)", set())], TASKS[0].domain)
     with pytest.raises(UsageError, match="declares static"):
         learn_sam([_t({"at(r1)"}, "go(r1,r2)", {"at(r1)", "door(r1,r2)"})], TASKS[0].domain)
+
+
+ROOMS = (
+    "domain rooms\ntype Room = {0, 1, 2}\npredicate room(r: Room) exclusive\n"
+    "top go01 pre room(0) post room(1)\ntop go12 pre room(1) post room(2)\n"
+    "top go10 pre room(1) post room(0)\ninit s = room(0)\ngoal g = room(2)\n"
+)
+
+
+def test_constants_are_learnt_only_when_asked() -> None:
+    """TOPs over constants (the paper's rooms): without --constants their changes cannot be
+    lifted, so they are left out as inconsistent; with it they are recovered exactly."""
+    domain = rltops.loads(ROOMS)
+    task = TraceTask("s", domain, frozenset(domain.init("s").atoms), domain.goal("g").condition)
+    traces = generate_traces([task], 6, 0, length=8)
+    steps = [tr for t in traces for tr in t.transitions()]
+    plain = learn_sam(steps, domain)
+    assert {r.status for r in plain.reports} == {"inconsistent"} and plain.domain.schemas == ()
+    learnt = learn_sam(steps, domain, constants=True)
+    assert learnt.learnt == ("go01", "go12", "go10")
+    for schema in domain.schemas:
+        got = next(s for s in learnt.domain.schemas if s.name == schema.name)
+        assert schema_sets(got) == schema_sets(schema)
