@@ -165,3 +165,20 @@ def test_a_bad_trace_file_is_reported_at_its_line(
         capsys, "induce", str(traces), "--domain", DOMAIN, "--out", str(tmp_path / "o.pddl")
     )
     assert code == 1 and err.startswith(f"{traces}:2: error: not JSON")
+
+
+def test_traces_refuses_what_cannot_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = str(tmp_path / "t.jsonl")
+    code, err = _run(capsys, "traces", DOMAIN, "--out", out)
+    assert code == 2 and "needs at least one PROBLEM" in err
+    no_init = tmp_path / "d.tops"
+    no_init.write_text(
+        "domain d\ntype T = {a}\npredicate p(x: T)\ntop t(x: T) pre true post p(x)\n"
+    )
+    code, err = _run(capsys, "traces", str(no_init), "--out", out)
+    assert code == 2 and "no `init` declaration" in err
+    code, err = _run(capsys, "traces", DOMAIN, PROBLEMS[0], "--goal", "g", "--out", out)
+    assert code == 2 and "--goal is for a .tops domain" in err
+    assert not (tmp_path / "t.jsonl").exists()
