@@ -466,6 +466,11 @@ class ContinuousExecutor(Executor):
         """The learner's settings as the linear rules read them (the tables' own refused)."""
         cfg = self.config
         _spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
+        if self._description.get("visits"):
+            raise UsageError(
+                "beta_schedule visits counts a table's (state, action) updates; the linear "
+                "modules of a continuous world share their weights across states"
+            )
         for key in ("cut_ties", "correct_taken"):
             if self._description.get(key):
                 raise UsageError(

@@ -32,6 +32,7 @@ from rltops.exec.core import Engine, TrialRecord, TRPolicy
 from rltops.exec.settings import (
     LEARNING,
     NEURAL_LEARNERS,
+    BetaSchedule,
     Device,
     EpsilonSchedule,
     LearnerName,
@@ -56,6 +57,7 @@ from rltops.learning.exploration import ExplorationSchedule
 from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.netmodule import NetModule
+from rltops.learning.rules import Q_LEARNING
 from rltops.learning.top_stats import StatisticsTable
 from rltops.model import Atom, Domain, Goal, Top
 from rltops.planning import TRTree, build_tree
@@ -105,6 +107,8 @@ class ExecutorConfig:
 
     learner: LearnerName = _field("learner")
     beta: float = _field("beta")
+    beta_schedule: BetaSchedule = _field("beta_schedule")
+    """Constant β, or Q-learning's max(β, 1/n) by each pair's updates (docs/exploration.md)."""
     gamma: float = _field("gamma")
     epsilon: float = _field("epsilon")
     learner_params: tuple[tuple[str, ParamValue], ...] = _field("learner_params")
@@ -168,6 +172,12 @@ class ExecutorConfig:
             self._check_neural()
             return
         cls = learner_class(self.learner)
+        if self.beta_schedule is BetaSchedule.VISITS and cls.kind != Q_LEARNING:
+            raise UsageError(
+                f"beta_schedule visits is one-step Q-learning's (--learner q), not {cls.title}'s: "
+                "a trace moves many pairs by one error, and which count should set its rate is "
+                "not settled"
+            )
         if self.concurrent:
             require_off_policy(cls)
             if self.monolithic:
@@ -206,6 +216,11 @@ class ExecutorConfig:
                 f"learner {self.learner} takes no --param ({names}); its settings are the "
                 "dqn_* settings (rltops settings)"
             )
+        if self.beta_schedule is BetaSchedule.VISITS:
+            raise UsageError(
+                "beta_schedule visits counts a table's (state, action) updates; a network "
+                "learns at dqn_lr (Adam)"
+            )
         if self.trq:
             raise UsageError("TRQ runs on tables; the neural engine (--learner dqn) has no TRQ")
         if self.concurrent and self.monolithic:
@@ -224,7 +239,8 @@ class ExecutorConfig:
 
     def learner_kwargs(self) -> dict[str, ParamValue]:
         """β, γ and the learner's own parameters, as the learner takes them."""
-        return {"beta": self.beta, "gamma": self.gamma, **dict(self.learner_params)}
+        visits = {"visits": True} if self.beta_schedule is BetaSchedule.VISITS else {}
+        return {"beta": self.beta, "gamma": self.gamma, **visits, **dict(self.learner_params)}
 
 
 @dataclass(frozen=True, eq=False)

@@ -400,6 +400,7 @@ class PlanExecutor(Executor):
                     module.q = module.to_array()
             self.modules[k] = None
             self._arrays.table(k)[:] = self.config.initial_q
+            self._arrays.set_visits(k, learnt=False)
         if self._trq is not None:
             values = self.library.goals.get(self.goal.name)
             for k, sig in enumerate(self._signatures):
@@ -416,6 +417,7 @@ class PlanExecutor(Executor):
             if found is None or found.signature is None or self._driven(k):
                 continue
             found.adopt(self._arrays.table(k))
+            self._arrays.set_visits(k, learnt=True)
             self._saved[k] = found
         if self._trq is not None:
             self._adopt_goal_values(library)

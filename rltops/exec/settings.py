@@ -31,6 +31,7 @@ __all__ = [
     "SETTINGS",
     "STUDY",
     "TABLE",
+    "BetaSchedule",
     "Device",
     "Engine",
     "EpsilonSchedule",
@@ -148,6 +149,16 @@ class EpsilonSchedule(enum.StrEnum):
     """ε falls by the same amount each unit, reaching ``epsilon_floor`` after ``epsilon_span``."""
     EXPONENTIAL = "exponential"
     """ε halves every ``epsilon_span`` units, never below ``epsilon_floor``."""
+
+
+class BetaSchedule(enum.StrEnum):
+    """How a table's learning rate moves (docs/exploration.md)."""
+
+    CONSTANT = "constant"
+    """Every update at β: the paper's."""
+    VISITS = "visits"
+    """Q-learning: an update at max(β, 1/n), ``n`` the pair's updates so far (a sample average
+    until 1/n falls to β)."""
 
 
 class ScheduleUnit(enum.StrEnum):
@@ -319,6 +330,9 @@ LEARNING: tuple[Setting, ...] = (
     Setting("epsilon", "float", PAPER_EPSILON,
             "ε-greedy exploration: the chance of a random action", low=0.0, high=1.0),
     Setting("beta", "float", PAPER_BETA, "learning rate β", low=0.0, high=1.0, low_open=True),
+    Setting("beta_schedule", "choice", str(BetaSchedule.CONSTANT),
+            "constant β (the paper's), or visits: Q-learning's update at max(β, 1/n), n the "
+            "pair's updates so far", enum_type=BetaSchedule, fingerprint=Fingerprint.CHANGED),
     Setting("gamma", "float", PAPER_GAMMA, "discount γ", low=0.0, high=1.0),
     Setting("step_cap", "int", DEFAULT_STEP_CAP,
             "primitive steps per trial at most; a trial cut there is reported as capped",

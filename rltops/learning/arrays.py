@@ -60,6 +60,8 @@ class LearnerSpec:
     max_segment: int = 0
     coin: bool = False
     trace_cutoff: float = 1e-3
+    visits: bool = False
+    """Q-learning's β by visits: each update at max(β, 1/n), ``n`` the entry's updates so far."""
 
     def horizon(self) -> int:
         """Ages at which a replacing trace's weight (γλ)^age falls below the cut-off."""
@@ -111,7 +113,7 @@ class LearnerArrays:
         decay = spec.gamma * spec.lam
         n_pw = min(horizon, PW_LIMIT) if traced and decay < 1.0 else 1
         # int buffer: header, table offsets, per-module ints, keys, times, first-visit marks,
-        # stamp
+        # stamp, update counts (β by visits)
         o_qoff = R.I_HEADER
         o_mi = o_qoff + n_modules
         o_keys = o_mi + n_modules * R.MI
@@ -125,7 +127,9 @@ class LearnerArrays:
         o_values = o_mf + n_modules * R.MF
         o_ret = o_values + (n_modules * cap if ctrace else 0)
         o_pw = o_ret + (cap if ctrace else 0)
-        self.ints = Buffer("q", o_stamp + 1)
+        o_visits = o_stamp + 1
+        n_visits = o_fp if spec.visits else 0
+        self.ints = Buffer("q", o_visits + n_visits)
         self.floats = Buffer("d", o_pw + n_pw)
         ib = self.ints.py
         ib[R.IP_KIND] = spec.kind
@@ -144,6 +148,7 @@ class LearnerArrays:
         ib[R.IO_TIMES] = o_times
         ib[R.IO_MARK] = o_mark
         ib[R.IO_STAMP] = o_stamp
+        ib[R.IO_VISITS] = o_visits if spec.visits else 0
         ib[R.IO_FP] = o_fp
         ib[R.IO_MF] = o_mf
         ib[R.IO_VALUES] = o_values
@@ -156,6 +161,17 @@ class LearnerArrays:
         fb[o_fp + R.FP_LAM] = spec.lam
         for d in range(n_pw):
             fb[o_pw + d] = 1.0 if decay >= 1.0 else decay**d
+
+    def set_visits(self, k: int, learnt: bool) -> None:
+        """β by visits: module ``k``'s update counts as a fresh table's (0) or, for a table
+        taken with learnt values (``learnt``), as if every entry had been updated 1/β times,
+        so its values move at β from the first update (nothing happens with constant β)."""
+        base = self.ints.py[R.IO_VISITS]
+        if base == 0:
+            return
+        off, size = self.offsets[k], self.sizes[k] * self.n_actions
+        n = math.ceil(1.0 / self.spec.beta) if learnt else 0
+        self.ints.np[base + off : base + off + size] = n
 
     def table(self, k: int) -> np.ndarray:
         """Module ``k``'s Q-table, ``sizes[k] × n_actions``, a view that the loop writes into."""

@@ -130,6 +130,29 @@ class QLearning(Learner):
     title = "Q-learning"
     kind = R.Q_LEARNING
 
+    def __init__(
+        self,
+        module: QModule,
+        *,
+        beta: float = DEFAULT_BETA,
+        gamma: float = DEFAULT_GAMMA,
+        visits: bool = False,
+    ) -> None:
+        """``visits``: each update at max(β, 1/n), ``n`` the pair's updates so far (sample
+        averages first, then β; docs/exploration.md)."""
+        if not isinstance(visits, bool):
+            raise UsageError(f"visits must be true or false, got {visits!r}")
+        self.visits = visits
+        super().__init__(module, beta=beta, gamma=gamma)
+
+    def spec(self) -> LearnerSpec:
+        """One-step Q-learning, with β by visits when asked."""
+        return LearnerSpec(self.kind, self.beta, self.gamma, visits=self.visits)
+
+    def params(self) -> dict[str, ParamValue]:
+        """β and γ, and ``visits`` only when set (a constant-β manifest is as before)."""
+        return {**super().params(), **({"visits": True} if self.visits else {})}
+
 
 class CTrace(Learner):
     """C-Trace (Pendrith & Ryan, 1996) as corrected truncated returns.

@@ -25,7 +25,9 @@ passes, and at a few calls per step that would cost more than the learning):
     length, the next state expected, the trace's clock, SARSA's pending
     pair), the per-module buffers of ``cap`` entries (C-Trace's open segment
     of pair keys ``s·A + a``, or a trace's pair keys and visit times), and
-    first-visit stamps (``S·A``) with the current stamp.
+    first-visit stamps (``S·A``) with the current stamp; with β by visits (Q-learning's
+    ``beta_schedule = visits``), one update count per Q entry (``ib[ib[IO_VISITS] + j]`` for
+    ``fb[j]``; ``ib[IO_VISITS]`` is 0 when β is constant).
 
 The rules are the ones ``docs/learning.md`` derives; :mod:`rltops.learning.learners`
 wraps them as objects for one module at a time.
@@ -44,6 +46,7 @@ __all__ = [
     "FP_LAM",
     "IO_FP",
     "IO_QOFF",
+    "IO_VISITS",
     "IP_CAP",
     "IP_COIN",
     "IP_CORRECT_TAKEN",
@@ -90,7 +93,10 @@ IO_PW = 16
 IP_NPW = 17  # trace weights kept
 IP_COIN = 18  # C-Trace: the acting module cuts where its ε coin fired (else: at non-greedy actions)
 IO_QOFF = 19  # offsets into fb of every module's table (K ints, at ib[ib[IO_QOFF] + k])
-I_HEADER = 20
+IO_VISITS = (
+    20  # Q-learning with β by visits: the updates of every Q entry j, at ib[ib[IO_VISITS] + j]
+)
+I_HEADER = 21
 
 # what the module's own ε coin did on the step a rule learns from (``coin`` of :func:`observe`)
 COIN_HELD = 0  # the module acted and chose greedily
@@ -407,11 +413,17 @@ def observe(
     elif kind == Q_LEARNING:
         j = ib[ib[IO_QOFF] + k] + s * n_actions + a
         fo = ib[IO_FP]
+        beta = fb[fo + FP_BETA]
+        if ib[IO_VISITS] > 0:  # β by visits: max(β, 1/n), n this entry's updates
+            v = ib[IO_VISITS] + j
+            ib[v] += 1
+            if 1.0 / ib[v] > beta:
+                beta = 1.0 / ib[v]
         if terminal:
-            fb[j] += fb[fo + FP_BETA] * (r - fb[j])
+            fb[j] += beta * (r - fb[j])
         else:
             boot = row_max(fb, ib[ib[IO_QOFF] + k] + s_next * n_actions, n_actions)
-            fb[j] += fb[fo + FP_BETA] * (r + fb[fo + FP_GAMMA] * boot - fb[j])
+            fb[j] += beta * (r + fb[fo + FP_GAMMA] * boot - fb[j])
     elif kind == Q_LAMBDA:
         _qlambda_observe(fb, ib, k, n_states, n_actions, s, a, r, s_next, terminal)
     else:

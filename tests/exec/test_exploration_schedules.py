@@ -29,6 +29,8 @@ SCHEDULES: list[dict[str, Any]] = [
     {"count_bonus": 0.2, "epsilon": 0.0},
     {"count_bonus": 0.1, "epsilon_schedule": "linear", "epsilon_span": 20.0, "concurrent": True},
     {"epsilon_schedule": "exponential", "epsilon_span": 10.0, "trq": True},
+    {"learner": "q", "beta_schedule": "visits", "beta": 0.05, "initial_q": 0.5, "concurrent": True},
+    {"learner": "q", "beta_schedule": "visits", "monolithic": True, "epsilon_schedule": "linear"},
 ]
 
 
@@ -144,6 +146,15 @@ def test_the_count_bonus_is_refused_on_a_continuous_world() -> None:
     with pytest.raises(UsageError, match="count bonus counts visits of table entries"):
         make_executor(domain, "over_the_hill", make_environment(domain),
                       ExecutorConfig(count_bonus=0.1, engine=Engine.PYTHON), rng=0)  # fmt: skip
+
+
+def test_beta_by_visits_is_refused_on_a_continuous_world() -> None:
+    from rltops.exec.factory import make_executor
+
+    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
+    cfg = ExecutorConfig(learner="q", beta_schedule="visits", engine=Engine.PYTHON)  # type: ignore[arg-type]
+    with pytest.raises(UsageError, match="beta_schedule visits counts a table's"):
+        make_executor(domain, "over_the_hill", make_environment(domain), cfg, rng=0)
 
 
 ROOMS_SCHEDULE = [
