@@ -69,6 +69,8 @@ SCHEDULE: dict[str, Any] = {
     "epsilon_per": "episode",
     "epsilon_span": 80.0,
     "initial_q": 0.5,
+    "beta_schedule": "visits",
+    "beta": 0.02,
 }
 """The exploration schedule the best configuration and flat Q-learning share (tuned by
 measurement: docs/exploration.md)."""
