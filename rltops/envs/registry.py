@@ -53,12 +53,14 @@ BUILTIN_ENVIRONMENTS: dict[str, str] = {
     "hexapod": "rltops.envs.hexapod.env:from_binding",
     "gymnasium": "rltops.gym.environment:from_binding",
     "mountain_car": "rltops.envs.mountain_car:from_binding",
+    "minigrid": "rltops.gym.minigrid:from_binding",
 }
 """The built-in environments' entry points (also in pyproject.toml's entry-point group)."""
 
 REQUIRES: dict[str, tuple[str, str]] = {
     "hexapod": ("pybullet", "pip install 'rltops[hexapod]'"),
     "gymnasium": ("gymnasium", "pip install 'rltops[gym]'"),
+    "minigrid": ("minigrid", "pip install 'rltops[minigrid]'"),
 }
 """Built-in environments that need an extra: the module it provides, and the install command."""
 
