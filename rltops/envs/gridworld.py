@@ -21,6 +21,7 @@ learner does not.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +42,7 @@ from rltops.envs.base import (
 )
 from rltops.envs.binding import binding_error
 from rltops.envs.features import DescribesFeatures, Feature
+from rltops.envs.flags import NO_FLAGS, FlagMarks
 from rltops.envs.layout import Layout, LayoutError, load_layout
 from rltops.errors import UsageError
 from rltops.model import Atom, Domain, Environment, Literal
@@ -57,7 +59,11 @@ Observation = np.ndarray[Any, np.dtype[np.uint8]]
 
 @dataclass(frozen=True, eq=False)
 class _Built:
-    """What a layout and a predicate determine, shared by every world built from them."""
+    """What a layout, a predicate and flags determine, shared by every world built from them.
+
+    State ``s`` is cell ``s % len(cells)`` with the flags of plane ``s // len(cells)`` (bit
+    ``i`` of the plane is flag ``flags[i]``); without flags the states are the cells.
+    """
 
     cells: tuple[tuple[int, int], ...]
     index: dict[tuple[int, int], int]
@@ -67,16 +73,20 @@ class _Built:
     atoms: tuple[frozenset[Atom], ...]
     which: tuple[int, ...]
     distinct: tuple[frozenset[Atom], ...]
+    flags: tuple[str, ...]
+    entry: tuple[int, ...]
     starts: dict[tuple[Literal, ...] | None, tuple[int, ...]] = field(default_factory=dict)
     distances: dict[tuple[int, ...], tuple[int, ...]] = field(default_factory=dict)
 
 
-_BUILT: dict[tuple[str, str, frozenset[Atom]], _Built] = {}
+_BUILT: dict[tuple[str, str, frozenset[Atom], str], _Built] = {}
 
 
-def _built(lay: Layout, predicate: str, facts: frozenset[Atom]) -> _Built:
+def _built(
+    lay: Layout, predicate: str, facts: frozenset[Atom], marks: FlagMarks = NO_FLAGS
+) -> _Built:
     """The cells, successor table and atoms of a layout (built once per process and layout)."""
-    key = (lay.fingerprint, predicate, facts)
+    key = (lay.fingerprint, predicate, facts, marks.text)
     found = _BUILT.get(key)
     if found is not None:
         return found
@@ -87,18 +97,38 @@ def _built(lay: Layout, predicate: str, facts: frozenset[Atom]) -> _Built:
             if not lay.is_wall(x, y):
                 index[(x, y)] = len(cells)
                 cells.append((x, y))
-    room_of = tuple(lay.room(x, y) for x, y in cells)
-    rooms = tuple(sorted(set(room_of)))
+    cell_room = tuple(lay.room(x, y) for x, y in cells)
+    rooms = tuple(sorted(set(cell_room)))
+    flags = marks.names
+    sets, clears = marks.masks(tuple(cells), cell_room, lay.name) if marks else ((), ())
+    n, planes = len(cells), 1 << len(flags)
+
+    def enter(cell: int, plane: int) -> int:
+        """The state after stepping onto ``cell`` with flags ``plane``: its marks applied."""
+        if sets:
+            plane = (plane | sets[cell]) & ~clears[cell]
+        return plane * n + cell
+
     table: list[int] = []
-    for s, (x, y) in enumerate(cells):
-        for dx, dy in _MOVES:
-            table.append(index.get((x + dx, y + dy), s))
-    by_room = {r: frozenset({Atom(predicate, (str(r),))}) for r in rooms}
-    atoms = tuple(by_room[r] for r in room_of)
-    distinct = tuple(by_room[r] for r in rooms)
-    which = tuple(rooms.index(r) for r in room_of)
+    for plane in range(planes):
+        for c, (x, y) in enumerate(cells):
+            for dx, dy in _MOVES:
+                table.append(enter(index.get((x + dx, y + dy), c), plane))
+    flag_atoms = [
+        frozenset(Atom(f) for i, f in enumerate(flags) if plane >> i & 1) for plane in range(planes)
+    ]
+    by_room = {
+        (r, plane): frozenset({Atom(predicate, (str(r),))}) | flag_atoms[plane]
+        for r in rooms
+        for plane in range(planes)
+    }
+    room_of = cell_room * planes
+    atoms = tuple(by_room[(cell_room[s % n], s // n)] for s in range(n * planes))
+    distinct = tuple(by_room[(r, plane)] for r in rooms for plane in range(planes))
+    which = tuple(rooms.index(cell_room[s % n]) * planes + s // n for s in range(n * planes))
+    entry = tuple(enter(c, 0) for c in range(n))
     found = _BUILT[key] = _Built(
-        tuple(cells), index, room_of, rooms, tuple(table), atoms, which, distinct
+        tuple(cells), index, room_of, rooms, tuple(table), atoms, which, distinct, flags, entry
     )
     return found
 
@@ -106,7 +136,11 @@ def _built(lay: Layout, predicate: str, facts: frozenset[Atom]) -> _Built:
 class Gridworld(
     SettableState, SamplesStarts, IndexesHighLevel, KnowsDistances, TextPicture, DescribesFeatures
 ):
-    """A deterministic grid: each move succeeds unless a wall (or the edge) is in the way."""
+    """A deterministic grid: each move succeeds unless a wall (or the edge) is in the way.
+
+    With ``flags`` (:class:`~rltops.envs.flags.FlagMarks`), cells also switch named nullary
+    atoms on or off when the agent steps onto them, and a state is a cell and its flags.
+    """
 
     def __init__(
         self,
@@ -116,13 +150,19 @@ class Gridworld(
         rng: np.random.Generator | None = None,
         facts: frozenset[Atom] = frozenset(),
         base_dir: str | Path | None = None,
+        flags: FlagMarks = NO_FLAGS,
     ) -> None:
         if not isinstance(layout, Layout):
             layout = load_layout(layout, base_dir=base_dir)
         self.layout = layout
         self.predicate = predicate
+        self.marks = flags
+        """The cells that set and clear each flag (empty: a world of rooms only)."""
         self._facts = facts
-        built = _built(layout, predicate, facts)
+        built = _built(layout, predicate, facts, flags)
+        self.flags: tuple[str, ...] = built.flags
+        """The flags' names, sorted: nullary atoms the world evaluates beside ``room(r)``."""
+        self._entry = built.entry
         self._cells = built.cells
         self._index = built.index
         self.room_of: tuple[int, ...] = built.room_of
@@ -144,18 +184,23 @@ class Gridworld(
 
     @property
     def n_states(self) -> int:
-        """One state per free cell of the layout."""
-        return len(self._cells)
+        """One state per free cell of the layout and combination of its flags."""
+        return len(self._next) // 4
 
     @property
     def predicates(self) -> frozenset[str]:
-        """The one dynamic predicate whose atoms name the agent's room."""
-        return frozenset({self.predicate})
+        """The dynamic predicate whose atoms name the agent's room, and the flags."""
+        return frozenset({self.predicate, *self.flags})
 
     @property
     def state_space_id(self) -> str:
-        """Tied to the layout's fingerprint: another layout means other states."""
-        return f"gridworld/{self.layout.fingerprint}"
+        """Tied to the layout's fingerprint (and the flags' marks): another layout, or other
+        marks, means other states."""
+        lay = f"gridworld/{self.layout.fingerprint}"
+        if not self.marks:
+            return lay
+        digest = hashlib.sha256(self.marks.text.encode("utf-8")).hexdigest()[:16]
+        return f"{lay}/flags-{digest}"
 
     def reset(self, seed: Seed = None, *, avoid: Sequence[Literal] | None = None) -> int:
         """Draw a start uniformly from the free cells where ``avoid`` (the goal) does not hold."""
@@ -187,7 +232,7 @@ class Gridworld(
         return observation
 
     def atoms(self, observation: int) -> frozenset[Atom]:
-        """The room atom of a cell, precomputed."""
+        """The room atom of a cell and the flags that are on, precomputed."""
         return self._atoms[observation]
 
     # -- the TabularEnv extension ---------------------------------------------------
@@ -198,25 +243,24 @@ class Gridworld(
         return self._next
 
     def state_atoms(self, state: int) -> frozenset[Atom]:
-        """The room atom of state ``state`` (the table :meth:`atoms` reads too)."""
+        """The room atom and flags of state ``state`` (the table :meth:`atoms` reads too)."""
         return self._atoms[state]
 
     def high_level_index(self) -> tuple[tuple[int, ...], tuple[frozenset[Atom], ...]]:
-        """Which room each cell is in, and the rooms' atoms: ``(which, distinct)``."""
+        """Which room (and flags) each state has, and their atoms: ``(which, distinct)``."""
         return self._built.which, self._built.distinct
 
     def start_states(self, avoid: Sequence[Literal] | None = None) -> tuple[int, ...]:
-        """The free cells where ``avoid`` does not hold (cached per condition)."""
+        """The free cells where ``avoid`` does not hold (cached per condition); with flags, each
+        cell with every flag off but those its own marks switch on."""
         key = None if avoid is None else tuple(avoid)
         starts = self._starts.get(key)
         if starts is None:
             if key is None:
-                starts = tuple(range(self.n_states))
+                starts = self._entry
             else:
                 starts = tuple(
-                    s
-                    for s in range(self.n_states)
-                    if not condition_holds(key, self._atoms[s], self._facts)
+                    s for s in self._entry if not condition_holds(key, self._atoms[s], self._facts)
                 )
             if not starts:
                 text = " and ".join(str(lit) for lit in key or ()) or "true"
@@ -242,27 +286,54 @@ class Gridworld(
 
     @property
     def features(self) -> tuple[Feature, ...]:
-        """``x`` (column) and ``y`` (row) of the agent's cell."""
-        return (Feature("x", self.layout.width), Feature("y", self.layout.height))
+        """``x`` (column) and ``y`` (row) of the agent's cell, then each flag (0 off, 1 on)."""
+        return (
+            Feature("x", self.layout.width),
+            Feature("y", self.layout.height),
+            *(Feature(f, 2) for f in self.flags),
+        )
 
     def feature_table(self) -> np.ndarray:
-        """Every state's ``(x, y)``."""
-        return np.asarray([self.xy(s) for s in range(self.n_states)], dtype=np.int64)
+        """Every state's ``(x, y)`` and flags."""
+        n = len(self._cells)
+        return np.asarray(
+            [
+                (*self.xy(s), *((s // n) >> i & 1 for i in range(len(self.flags))))
+                for s in range(self.n_states)
+            ],
+            dtype=np.int64,
+        )
 
     def xy(self, state: int) -> tuple[int, int]:
-        """The (column, row) of a state, 0-based from the top-left."""
-        return self._cells[state]
+        """The (column, row) of a state's cell, 0-based from the top-left."""
+        return self._cells[state % len(self._cells)]
 
-    def state_at(self, x: int, y: int) -> int:
-        """The state of cell ``(x, y)``; a wall or an outside cell is a usage error."""
+    def flags_of(self, state: int) -> frozenset[str]:
+        """The flags that are on in ``state``."""
+        plane = state // len(self._cells)
+        return frozenset(f for i, f in enumerate(self.flags) if plane >> i & 1)
+
+    def state_at(self, x: int, y: int, flags: Iterable[str] | None = None) -> int:
+        """The state of cell ``(x, y)`` with ``flags`` on (by default the start there: every
+        flag off but those the cell's own marks switch on); a wall or an outside cell, or an
+        unknown flag, is a usage error."""
         try:
-            return self._index[(x, y)]
+            cell = self._index[(x, y)]
         except KeyError:
             name = self.layout.name
             raise UsageError(f"({x}, {y}) is not a free cell of layout {name}") from None
+        if flags is None:
+            return self._entry[cell]
+        plane = 0
+        for f in flags:
+            if f not in self.flags:
+                known = ", ".join(self.flags) or "none"
+                raise UsageError(f"layout {self.layout.name} has no flag {f!r} (flags: {known})")
+            plane |= 1 << self.flags.index(f)
+        return plane * len(self._cells) + cell
 
     def states_in_room(self, room: int) -> tuple[int, ...]:
-        """The states of room ``room``, in index order."""
+        """The states of room ``room`` (any flags), in index order."""
         return tuple(s for s, r in enumerate(self.room_of) if r == room)
 
     def distances_to(self, targets: Iterable[int]) -> list[int]:
@@ -283,7 +354,7 @@ class Gridworld(
     def mean_distance_to_room(self, room: int) -> float:
         """Mean BFS distance to ``room`` from the starts outside it: the optimal mean trial."""
         dist = self.distances_to_room(room)
-        starts = [s for s in range(self.n_states) if self.room_of[s] != room]
+        starts = [s for s in self._entry if self.room_of[s] != room]
         if not starts or any(dist[s] < 0 for s in starts):
             raise UsageError(
                 f"room {room} cannot be reached from every start in {self.layout.name}"
@@ -308,25 +379,26 @@ class Gridworld(
             for x, y in self._cells:
                 grid[y][x] = "."
         for i in range(len(path) - 1):
-            (x0, y0), (x1, y1) = self._cells[path[i]], self._cells[path[i + 1]]
+            (x0, y0), (x1, y1) = self.xy(path[i]), self.xy(path[i + 1])
             arrow = _ARROWS.get((x1 - x0, y1 - y0))
             if arrow is not None:
                 grid[y0][x0] = arrow
         if path:
-            x, y = self._cells[path[0]]
+            x, y = self.xy(path[0])
             grid[y][x] = "S"
-            x, y = self._cells[path[-1]]
+            x, y = self.xy(path[-1])
             grid[y][x] = "G"
         for s, ch in (marks or {}).items():
-            x, y = self._cells[s]
+            x, y = self.xy(s)
             grid[y][x] = ch[:1] or " "
         return "\n".join("".join(row) for row in grid)
 
     def __repr__(self) -> str:
         lay = self.layout
+        flags = f", flags {list(self.flags)}" if self.flags else ""
         return (
-            f"Gridworld({lay.name!r}: {lay.width}x{lay.height}, {self.n_states} free cells, "
-            f"rooms {list(self.rooms)})"
+            f"Gridworld({lay.name!r}: {lay.width}x{lay.height}, {len(self._cells)} free cells, "
+            f"rooms {list(self.rooms)}{flags})"
         )
 
 
@@ -514,19 +586,30 @@ class LocalView:
         return f"LocalView({lay.name!r}: {k}x{k}x{c} views of {self.grid.n_states} cells)"
 
 
+_PARAMETERS = ("layout", "view", "set", "clear")
+
+
 def from_binding(binding: Environment, domain: Domain) -> Gridworld | LocalView:
-    """``environment gridworld(layout = "five_rooms" | "path/to/file.txt", view = k)``: with
-    ``view``, the world observed through the k × k window around the agent (a
-    :class:`LocalView`)."""
+    """``environment gridworld(layout = "five_rooms" | "path/to/file.txt", view = k, set =
+    "FLAG: (x, y), room R; …", clear = "…")``: with ``view``, the world observed through the
+    k × k window around the agent (a :class:`LocalView`); with ``set`` / ``clear``, flags that
+    cells switch on and off (:mod:`rltops.envs.flags`)."""
     for key, _ in binding.params:
-        if key not in ("layout", "view"):
+        if key not in _PARAMETERS:
             raise binding_error(
-                binding, f"gridworld has no parameter {key!r} (parameters: layout, view)"
+                binding,
+                f"gridworld has no parameter {key!r} (parameters: {', '.join(_PARAMETERS)})",
             )
     env = _grid_from_binding(binding, domain)
     view = binding.get("view")
     if view is None:
         return env
+    if env.flags:
+        raise binding_error(
+            binding,
+            "gridworld view shows the rooms only, not flags (set, clear): learn a world with "
+            "flags without a view",
+        )
     try:
         side = check_view(view)
     except UsageError as exc:
@@ -542,12 +625,34 @@ def _grid_from_binding(binding: Environment, domain: Domain) -> Gridworld:
             binding, f"gridworld layout must be a name or a file path in quotes, not {spec!r}"
         )
     base = Path(domain.path).parent if Path(domain.path).is_file() else None
+    specs: dict[str, str | None] = {}
+    for key in ("set", "clear"):
+        value = binding.get(key)
+        if value is not None and not isinstance(value, str):
+            raise binding_error(
+                binding, f'gridworld {key} must be a string such as "lit: (2, 5), room 1"'
+            )
+        specs[key] = value
     try:
-        env = Gridworld(spec, facts=domain.facts, base_dir=base)
+        marks = FlagMarks.parse(specs["set"], specs["clear"])
+        env = Gridworld(spec, facts=domain.facts, base_dir=base, flags=marks)
     except LayoutError:
         raise
+    except UsageError as exc:  # the flags' marks
+        raise binding_error(binding, f"gridworld {exc}") from None
     except (OSError, ValueError) as exc:
         raise binding_error(binding, str(exc)) from None
+    for flag in env.flags:
+        try:
+            declared = domain.predicate(flag)
+        except UsageError:
+            continue  # the domain does not use it: a flag no condition reads
+        if declared.arity != 0:
+            raise binding_error(
+                binding,
+                f"gridworld flag {flag} is a nullary atom, but the domain declares "
+                f"{flag} with {declared.arity} argument{'s' if declared.arity > 1 else ''}",
+            )
     try:
         pred = domain.predicate(env.predicate)
     except UsageError:

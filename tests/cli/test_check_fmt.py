@@ -47,6 +47,8 @@ SUMMARIES = {
         "domain hexapod_two_beacons_sees: 1 type, 6 predicates, 7 ground TOPs, 2 goals"
     ),
     "hexapod_walk.tops": "domain hexapod_walk: 0 types, 2 predicates, 2 ground TOPs, 1 goal",
+    "lantern.tops": "domain lantern: 1 type, 2 predicates, 10 ground TOPs, 1 goal",
+    "lantern_fixed.tops": "domain lantern_fixed: 1 type, 2 predicates, 10 ground TOPs, 1 goal",
 }
 
 UNFORMATTED = """\

@@ -192,7 +192,7 @@ def test_the_binding_view_option(tmp_path: Path) -> None:
         ("view = 1", r"not 1"),
         ('view = "7"', r"view must be an odd whole number of cells .* not '7'"),
         ("view = 7.5", r"not 7\.5"),
-        ("size = 7", r"gridworld has no parameter 'size' \(parameters: layout, view\)"),
+        ("size = 7", r"gridworld has no parameter 'size' \(parameters: layout, view, set, clear\)"),
     ]:
         path = tmp_path / "bad.tops"
         path.write_text(text.replace("view = 7", bad), encoding="utf-8")
