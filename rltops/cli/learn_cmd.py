@@ -57,6 +57,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     g.add_argument(
         "--no-eval", action="store_true", help="skip the greedy evaluation after learning"
     )
+    g.add_argument(
+        "--eval-episodes",
+        type=natural,
+        metavar="N",
+        help="--goal mission: greedy episodes on new seeds after learning (default 100), "
+        "written to --out's eval.json",
+    )
     add_tensorboard_option(g)
     p.set_defaults(func=run_learn)
 
@@ -164,6 +171,13 @@ def _learn(args: argparse.Namespace) -> int:
     domain = load(args.file)
     for warning in domain.warnings:  # path:line:col: warning: …, as `check` shows them
         print(warning.render(), file=sys.stderr)
+    if args.goal == "mission" and all(g.name != "mission" for g in domain.goals):
+        from rltops.cli.mission_run import run_missions  # each episode's own mission
+
+        _check_outputs(args)
+        return run_missions(args, domain, study)
+    if args.eval_episodes is not None:
+        raise CommandLineError("--eval-episodes is for --goal mission")
     goal = goal_name(domain, args.goal)
     config = _config(args)
     _check_outputs(args)

@@ -299,7 +299,8 @@ class MiniGridWorld(ObservedGymnasiumEnv):
 def _make(env_id: str, kwargs: dict[str, Any]) -> gymnasium.Env[Any, Any]:
     """``gymnasium.make`` of a MiniGrid or BabyAI id, MiniGrid's ids registered first."""
     try:
-        import minigrid  # noqa: F401  - registers MiniGrid-* and BabyAI-* with Gymnasium
+        if env_id not in gymnasium.registry:  # Gymnasium may have loaded MiniGrid's ids already
+            import minigrid  # noqa: F401  - registers MiniGrid-* and BabyAI-* with Gymnasium
     except ImportError:
         raise UsageError(
             "environment minigrid needs the minigrid package: pip install 'rltops[minigrid]'"

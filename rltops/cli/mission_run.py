@@ -1,0 +1,154 @@
+"""``rltops learn FILE --goal mission``: learn from each episode's own mission, then evaluate.
+
+The world gives a mission per episode (``environment minigrid(…)``, docs/minigrid.md); the
+neural engine learns one module per TOP, shared by every mission, over a TR-tree per goal
+(:class:`~rltops.exec.neural.missions.MissionExecutor`).  After ``--trials`` episodes the greedy
+policy runs on ``--eval-episodes`` new seeds; ``--out DIR`` gets ``eval.json`` (``success_rate``,
+``mean_reward`` — the world's own reward, MiniGrid's ``1 − 0.9 · steps / max_steps`` on
+success — and ``mean_length``) and ``trials.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+EVAL_EPISODES = 100
+"""Greedy evaluation episodes after learning, when ``--eval-episodes`` is not given."""
+
+_EVAL_STREAM = 1
+"""The evaluation seeds' branch of a run's seed: ``default_rng([seed, run, 1, i])``, never a
+training episode's."""
+
+
+def mission_config(args: argparse.Namespace) -> Any:
+    """The learning settings for missions: the neural engine and one shared torso unless the
+    command line chooses otherwise (a domain's hundreds of ground TOPs as separate networks
+    would cost hundreds of updates a step)."""
+    from rltops.cli.args import given_settings
+    from rltops.errors import CommandLineError, UsageError
+    from rltops.exec import ExecutorConfig
+    from rltops.exec.settings import LEARNING
+
+    settings = given_settings(args, LEARNING)
+    settings.setdefault("learner", "dqn")
+    settings.setdefault("dqn_shared_torso", True)
+    try:
+        config = ExecutorConfig(**settings)
+    except UsageError as exc:
+        raise CommandLineError(str(exc)) from None
+    if not config.neural:
+        raise CommandLineError(
+            f"--goal mission learns networks over the world's view (--learner dqn), not "
+            f"{config.learner}"
+        )
+    return config
+
+
+def evaluate(executor: Any, episodes: int, seed: int, run: int) -> dict[str, Any]:
+    """Greedy episodes on new seeds: MiniGrid's success (its reward above 0), its reward and
+    the episode's length; where the mission is met and the world's episode goes on, the world
+    is told ``done`` (``finish``) once, as the environments rewarding only on ``done`` need."""
+    import numpy as np
+
+    env = executor.env
+    rewards, lengths, successes, reached = [], [], 0, 0
+    for i in range(episodes):
+        record = executor.greedy_mission(np.random.default_rng([seed, run, _EVAL_STREAM, i]))
+        if not record.capped:
+            reached += 1
+            finish = getattr(env, "finish", None)
+            if callable(finish):
+                finish()
+        reward = float(env.episode_return)
+        rewards.append(reward)
+        lengths.append(int(env.steps))
+        successes += reward > 0
+    return {
+        "episodes": episodes,
+        "success_rate": successes / episodes if episodes else 0.0,
+        "mean_reward": statistics.fmean(rewards) if rewards else 0.0,
+        "mean_length": statistics.fmean(lengths) if lengths else 0.0,
+        "goal_reached_rate": reached / episodes if episodes else 0.0,
+    }
+
+
+def run_missions(args: argparse.Namespace, domain: Any, study: dict[str, Any]) -> int:
+    """Learn ``--trials`` mission episodes per run, evaluate, write ``--out``'s files."""
+    import numpy as np
+
+    from rltops.envs import make_environment
+    from rltops.exec.neural.missions import MissionExecutor, has_missions
+    from rltops.fileio import atomic_write_text
+    from rltops.learning import QLibrary
+    from rltops.studies import library_dir
+
+    config = mission_config(args)
+    env = make_environment(domain)
+    if not has_missions(env):
+        from rltops.errors import UsageError
+
+        raise UsageError(
+            f"--goal mission: {domain.environment} gives no mission per episode (a MiniGrid "
+            "world does: environment minigrid(id = …)), and the domain has no goal 'mission'"
+        )
+    episodes = EVAL_EPISODES if args.eval_episodes is None else args.eval_episodes
+    seed, runs, trials = int(study["seed"]), int(study["runs"]), int(study["trials"])
+    rows = ["run,trial,mission,steps,capped"]
+    results = []
+    started = time.perf_counter()
+    for run in range(runs):
+        library = None
+        if args.load is not None:
+            base = Path(args.load)
+            folder = base if (base / "manifest.json").exists() else library_dir(base, run)
+            library = QLibrary.load(folder)
+        executor = MissionExecutor(
+            domain, env, config, library=library, rng=np.random.default_rng([seed, run])
+        )
+        steps = 0
+        for trial in range(trials):
+            record = executor.trial()
+            steps += record.steps
+            mission = str(getattr(env, "mission", "")).replace('"', "'")
+            rows.append(f'{run},{trial},"{mission}",{record.steps},{int(record.capped)}')
+        measured = evaluate(executor, episodes, seed, run)
+        measured |= {"run": run, "train_env_steps": steps, "trees": len(executor.trees)}
+        results.append(measured)
+        print(
+            f"run {run}: {trials} episodes ({steps:,} steps) over {len(executor.missions_seen)} "
+            f"mission(s), {len(executor.trees)} goal tree(s); greedy on {episodes} new seeds: "
+            f"success {measured['success_rate']:.2f}, mean reward {measured['mean_reward']:.3f}, "
+            f"mean length {measured['mean_length']:.1f}"
+        )
+        if args.save:
+            executor.library.save(library_dir(args.save, run))
+    seconds = time.perf_counter() - started
+    summary = {
+        "environment": str(domain.environment.get("id", domain.environment.name)),
+        "goal": "mission",
+        "learner": str(config.learner),
+        "concurrent": bool(config.concurrent),
+        "shared_torso": bool(config.dqn_shared_torso),
+        "observation": "egocentric view and heading (partially observed)",
+        "trials": trials,
+        "runs": runs,
+        "seed": seed,
+        "seconds": round(seconds, 1),
+        "success_rate": statistics.fmean(r["success_rate"] for r in results),
+        "mean_reward": statistics.fmean(r["mean_reward"] for r in results),
+        "mean_length": statistics.fmean(r["mean_length"] for r in results),
+        "per_run": results,
+    }
+    if args.out:
+        out = Path(args.out)
+        atomic_write_text(out / "eval.json", json.dumps(summary, indent=2) + "\n")
+        atomic_write_text(out / "trials.csv", "\n".join(rows) + "\n")
+        print(f"  wrote {out / 'eval.json'}, {out / 'trials.csv'}")
+    if args.save:
+        print(f"  Q-modules saved in {args.save}/run-NNN")
+    return 0
