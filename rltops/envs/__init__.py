@@ -30,6 +30,7 @@ from rltops.envs.base import (
     settable,
 )
 from rltops.envs.binding import binding_error
+from rltops.envs.flags import FlagMarks
 from rltops.envs.gridworld import ACTIONS, Gridworld, LocalView
 from rltops.envs.layout import Layout, LayoutError, load_layout, packaged_layouts, parse_layout
 from rltops.envs.reach import greedy_reach_fraction, policy_episode, reach_fraction_of_actions
@@ -52,6 +53,7 @@ __all__ = [
     "Env",
     "EnvironmentFactory",
     "Episodic",
+    "FlagMarks",
     "Gridworld",
     "IndexesHighLevel",
     "KnowsDistances",
