@@ -82,6 +82,7 @@ nav:
       - Environments: environments.md
       - Continuous worlds: continuous.md
       - Neural modules: deep.md
+      - MiniGrid missions: minigrid.md
       - Gymnasium: gymnasium.md
       - Taxi: taxi.md
       - Exploration schedules: exploration.md
