@@ -100,13 +100,20 @@ def _valid(plan: tuple[object, ...], task: PddlTask) -> bool:
     return all((lit.atom in state) == lit.positive for lit in goal)
 
 
-def _evaluate(learnt: Domain, held: list[tuple[str, PddlTask]]) -> tuple[int, int, int]:
+MAX_NODES = 10_000
+"""The planner's node bound on a held-out task (``--max-nodes``): a bound, not a clock, so the
+table is reproducible; the true domains' plans need far fewer."""
+
+
+def _evaluate(
+    learnt: Domain, held: list[tuple[str, PddlTask]], max_nodes: int = MAX_NODES
+) -> tuple[int, int, int]:
     """(solved with a valid plan, plans found, plans valid) over the held-out tasks."""
     solved = plans = valid = 0
     for name, task in held:
         model = _with_schemas(task, learnt)
         goal = task.domain.goal(task.goal).condition
-        plan = plan_from(TraceTask(name, model, task.initial, goal), task.initial)
+        plan = plan_from(TraceTask(name, model, task.initial, goal), task.initial, max_nodes)
         if plan is None:
             continue
         plans += 1
@@ -207,7 +214,13 @@ def _ascal(
 
 
 def run_domain(
-    name: str, folder: Path, ns: tuple[int, ...], seeds: int, ascal: str | None
+    name: str,
+    folder: Path,
+    ns: tuple[int, ...],
+    seeds: int,
+    ascal: str | None,
+    ascal_seeds: int = 1,
+    max_nodes: int = MAX_NODES,
 ) -> list[Row]:
     """Every N for one domain folder (the first half of its tasks for traces); with ``ascal``
     a row more per N for ASCAL's sound model on the same traces."""
@@ -225,15 +238,15 @@ def run_domain(
             traces = generate_traces([_trace_task(*t) for t in train], n, seed, length=20)
             start = time.perf_counter()
             learnt = learn_sam((tr for t in traces for tr in t.transitions()), true).domain
-            acc["sam"].add(learnt, true, held, time.perf_counter() - start)
-            if ascal is not None:
+            acc["sam"].add(learnt, true, held, time.perf_counter() - start, max_nodes)
+            if ascal is not None and seed < ascal_seeds:
                 start = time.perf_counter()
                 got = _ascal(ascal, traces, domains, true, files)
                 if isinstance(got, str):
                     notes.append(f"{name} N={n} seed {seed}: ASCAL {got}")
                     acc["ascal"].failed += 1
                 else:
-                    acc["ascal"].add(got, true, held, time.perf_counter() - start)
+                    acc["ascal"].add(got, true, held, time.perf_counter() - start, max_nodes)
         for method, a in acc.items():
             rows.append(
                 a.row(
@@ -262,14 +275,19 @@ class _Acc:
     seconds: float = 0.0
 
     def add(
-        self, learnt: Domain, true: Domain, held: list[tuple[str, PddlTask]], secs: float
+        self,
+        learnt: Domain,
+        true: Domain,
+        held: list[tuple[str, PddlTask]],
+        secs: float,
+        max_nodes: int,
     ) -> None:
         if self.totals is None:
             self.totals = {c: [0, 0, 0] for c in ("pre", "add", "del")}
         for comp, score in model_scores(learnt, true).items():
             for i, v in enumerate((score.both, score.learnt, score.true)):
                 self.totals[comp][i] += v
-        s, p, v = _evaluate(learnt, held)
+        s, p, v = _evaluate(learnt, held, max_nodes)
         self.solved, self.plans, self.valid = self.solved + s, self.plans + p, self.valid + v
         self.learnt += len(learnt.schemas)
         self.runs += 1
@@ -308,6 +326,15 @@ def main() -> int:
     parser.add_argument("--domains", nargs="*", help="only these domains")
     parser.add_argument("--ascal-python", metavar="PATH", help="a Python with `ascal` installed")
     parser.add_argument("--json", type=Path, help="also write the rows as JSON")
+    parser.add_argument(
+        "--ascal-seeds", type=int, default=1, help="seeds ASCAL runs on (default 1: seed 0)"
+    )
+    parser.add_argument(
+        "--max-nodes",
+        type=int,
+        default=MAX_NODES,
+        help=f"the planner's node bound per held-out task (default {MAX_NODES:,})",
+    )
     args = parser.parse_args()
     ns = (1, 10) if args.quick else NS
     seeds = 1 if args.quick else args.seeds
@@ -323,7 +350,9 @@ def main() -> int:
         print("ASCAL / AMLGym: not run (no --ascal-python; see docs/induce.md)", file=sys.stderr)
     rows: list[Row] = []
     for name, folder in folders:
-        rows.extend(run_domain(name, folder, ns, seeds, args.ascal_python))
+        rows.extend(
+            run_domain(name, folder, ns, seeds, args.ascal_python, args.ascal_seeds, args.max_nodes)
+        )
         print(f"  {name} done", file=sys.stderr)
     head = [
         "domain",

@@ -64,8 +64,11 @@ def random_walk(
     return states, tops
 
 
-def plan_from(task: TraceTask, start: frozenset[Atom]) -> tuple[Top, ...] | None:
-    """The planner's plan from ``start`` to the task's goal, or None when there is none found."""
+def plan_from(
+    task: TraceTask, start: frozenset[Atom], max_nodes: int = PLAN_MAX_NODES
+) -> tuple[Top, ...] | None:
+    """The planner's plan from ``start`` to the task's goal (greedy best-first on h_FF, at
+    most ``max_nodes`` nodes), or None when there is none found."""
     if task.goal is None:
         return None
     try:
@@ -76,7 +79,7 @@ def plan_from(task: TraceTask, start: frozenset[Atom]) -> tuple[Top, ...] | None
             initial=start,
             search="gbfs",
             mutexes=True,
-            max_nodes=PLAN_MAX_NODES,
+            max_nodes=max_nodes,
         )
         tree.result.check()
         return prescribed_plan(tree, start)
