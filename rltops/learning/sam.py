@@ -85,6 +85,8 @@ class _Evidence:
 
     schema: TopSchema
     pre: set[Atom] | None = None
+    absent: set[Atom] | None = None
+    """The lifted atoms over the parameters (dynamic predicates) false before every use."""
     distinct: set[tuple[int, int]] = field(default_factory=set)
     adds: set[Atom] = field(default_factory=set)
     dels: set[Atom] = field(default_factory=set)
@@ -109,6 +111,16 @@ class _Lifter:
         return param_type == arg_type or (
             inner is not None and outer is not None and inner <= outer
         )
+
+    def universe(self, params: Sequence[Param], static: frozenset[str]) -> set[Atom]:
+        """Every type-correct atom of a dynamic predicate over the parameters alone."""
+        out: set[Atom] = set()
+        for pred in self.preds.values():
+            if pred.name in static:
+                continue
+            options = [[p.name for p in params if self.fits(p.type, a.type)] for a in pred.params]
+            out.update(Atom(pred.name, combo) for combo in itertools.product(*options))
+        return out
 
     def lift(
         self,
@@ -211,7 +223,7 @@ def learn_sam(
             )
         _check_atoms(tr.before, lifter.preds, where, signature)
         _check_atoms(tr.after, lifter.preds, where, signature)
-        _observe(evidence[schema.name], tr, lifter, functional)
+        _observe(evidence[schema.name], tr, lifter, functional, signature.static_predicates)
     reports: list[ActionReport] = []
     learnt: list[TopSchema] = []
     for schema in signature.schemas:
@@ -236,6 +248,7 @@ def _observe(
     tr: Transition,
     lifter: _Lifter,
     functional: Mapping[str, tuple[tuple[int, ...], ...]],
+    static: frozenset[str] = frozenset(),
 ) -> None:
     schema = ev.schema
     env = {p.name: arg for p, arg in zip(schema.params, tr.action.args, strict=True)}
@@ -246,6 +259,8 @@ def _observe(
     for atom in tr.before:
         lifted.update(lifter.lift(atom, bound, effect=False))
     ev.pre = lifted if ev.pre is None else ev.pre & lifted
+    candidates = ev.absent if ev.absent is not None else lifter.universe(schema.params, static)
+    ev.absent = {a for a in candidates if _ground(a, env) not in tr.before}
     for i, j in itertools.combinations(range(len(schema.params)), 2):
         if tr.action.args[i] == tr.action.args[j]:
             ev.distinct.add((i, j))  # seen equal: no `x != y`
@@ -327,6 +342,10 @@ def _conclude(
         return (order.get(atom.predicate, 0), atom.args)
 
     pre = tuple(Literal(a) for a in sorted(ev.pre, key=key))
+    # an atom false before every use may be a delete never seen (deleting a false atom shows
+    # nothing): required false, so the learnt model never applies where it would be wrong
+    unseen = sorted((ev.absent or set()) - adds - dels, key=key)
+    pre += tuple(Literal(a, False) for a in unseen)
     post_adds = tuple(Literal(a) for a in sorted(adds, key=key))
     post_dels = tuple(Literal(a, False) for a in sorted(dels, key=key))
     post, effects = (post_adds, post_dels) if post_adds else (post_dels, ())

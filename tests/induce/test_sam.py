@@ -228,3 +228,34 @@ def test_constants_are_learnt_only_when_asked() -> None:
     for schema in domain.schemas:
         got = next(s for s in learnt.domain.schemas if s.name == schema.name)
         assert schema_sets(got) == schema_sets(schema)
+
+
+TAPE = (
+    "domain tape\npredicate rewound\npredicate zero\n"
+    "top rewind pre true post rewound effects not zero\ntop reset pre true post zero\n"
+)
+
+
+def test_a_delete_never_seen_is_required_false() -> None:
+    """movie's rewind deletes counter-at-zero; seen only where it was false already, the delete
+    is invisible: the learnt rewind requires `not zero`, so it never applies where it would
+    wrongly keep `zero` (a plan `reset, rewind` for `rewound and zero` is never made)."""
+    domain = rltops.loads(TAPE)
+    seen = [_t(set(), "rewind", {"rewound"}), _t({"rewound"}, "reset", {"rewound", "zero"})]
+    learnt = learn_sam(seen, domain).domain
+    rewind = next(s for s in learnt.schemas if s.name == "rewind")
+    assert [str(x) for x in rewind.pre] == ["not zero"] and rewind.effects == ()
+    true = {t.name: t for t in domain.tops}
+    states = [frozenset(x) for x in ([], [Atom("zero")], [Atom("rewound")])]
+    states.append(frozenset({Atom("zero"), Atom("rewound")}))
+    model = _with_learnt(domain, learnt)
+    for state in states:
+        for top in applicable_tops(model, state):
+            assert progress(state, top, model) == progress(state, true[top.name], domain)
+
+
+def _with_learnt(domain: Domain, learnt: Domain) -> Domain:
+    from dataclasses import replace
+
+    made = replace(domain, schemas=learnt.schemas, tops=())
+    return replace(made, tops=ground_reachable(made, frozenset()).tops)
