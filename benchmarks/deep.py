@@ -307,14 +307,31 @@ def rltops_view_run(label: str, seed: int, budget: int, every: int, **settings: 
     return run
 
 
+SHORT_SUBTASKS: dict[str, Any] = {
+    "dqn_cnn": False,
+    "gamma": 0.98,
+    "epsilon": 1.0,
+    "epsilon_schedule": "linear",
+    "epsilon_per": "step",
+    "epsilon_span": 10_000,
+    "epsilon_floor": 0.05,
+    "dqn_n_step": 10,
+    "dqn_target_every": 250,
+}
+"""The neural rows' settings on the local view, chosen by measurement (docs/deep.md, "Choosing
+the settings"): every one a setting of the one table, the rest the engine's defaults.  The
+7 × 7 view flattened into the MLP (as SB3's MlpPolicy), γ 0.98, ε from 1 falling linearly
+over each module's own first 10,000 steps to 0.05, 10-step returns, the target copied every
+250 steps.  The same for the modules and for the monolithic network."""
+
 VIEW_ROWS: dict[str, Callable[[int, int, int], Run]] = {
     "SB3 DQN (flat; zoo MountainCar-v0 entry)": lambda s, b, e: sb3_view_run("DQN", s, b, e),
     "SB3 PPO (flat; zoo MiniGrid-FourRooms-v0 entry)": lambda s, b, e: sb3_view_run("PPO", s, b, e),
     "RL-TOPs neural modules, concurrent": lambda s, b, e: rltops_view_run(
-        "RL-TOPs neural modules, concurrent", s, b, e, concurrent=True
+        "RL-TOPs neural modules, concurrent", s, b, e, concurrent=True, **SHORT_SUBTASKS
     ),
     "monolithic neural Q": lambda s, b, e: rltops_view_run(
-        "monolithic neural Q", s, b, e, monolithic=True
+        "monolithic neural Q", s, b, e, monolithic=True, **SHORT_SUBTASKS
     ),
 }
 
@@ -569,6 +586,7 @@ def main() -> int:
     """Parse the flags, run the parts asked for, print their tables (and write the CSV)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--first-seed", type=int, default=0, help="seeds first .. first + seeds - 1")
     p.add_argument("--budget", type=int, default=100_000, help="env steps per run, part 1")
     p.add_argument("--eval-every", type=int, default=5_000, help="env steps between checks")
     p.add_argument("--mc-budget", type=int, default=120_000, help="env steps per run, part 2")
@@ -579,7 +597,7 @@ def main() -> int:
     args = p.parse_args()
     parts = {x.strip() for x in args.parts.split(",") if x.strip()}
     unknown = parts - {"views", "mountain_car", "throughput"}
-    if unknown or args.seeds < 1 or args.budget < 1 or args.eval_every < 1:
+    if unknown or args.seeds < 1 or args.first_seed < 0 or args.budget < 1 or args.eval_every < 1:
         print(f"deep.py: bad --parts {sorted(unknown)} or a count below 1", file=sys.stderr)
         return 1
     try:
@@ -591,7 +609,7 @@ def main() -> int:
         print(f"deep.py: needs the baselines extra (pip install -e '.[baselines]'): {exc}",
               file=sys.stderr)  # fmt: skip
         return 1
-    seeds = list(range(args.seeds))
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     pick = lambda rows: {k: v for k, v in rows.items() if args.rows in k}  # noqa: E731
     print(f"# benchmarks/deep.py: {args.seeds} seeds; torch {torch.__version__}, "
           f"stable-baselines3 {stable_baselines3.__version__}, {os.cpu_count()} cores\n")  # fmt: skip

@@ -86,6 +86,39 @@ def test_n_step_returns_stop_at_the_tops_termination(five_rooms: Domain) -> None
     assert set(sampled[k].tolist()) == {0, 1} and set(sampled[names.index("go42")]) == {2}
 
 
+def test_the_pattern_table_relabels_as_the_bits_do(
+    five_rooms: Domain, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """n-step returns read from the table of distinct patterns equal those relabelled from
+    each sampled row's bits (the table is a cache, not another rule), for both rewards."""
+    from rltops.exec.neural import replay as replay_module
+
+    cond = conditions(five_rooms)
+    n_mod = len(five_rooms.tops)
+    rng = np.random.default_rng(3)
+    replay = Replay(64, 1, None, cond, n_mod)
+    rooms = rng.integers(0, 5, size=61)
+    for step, (a, b) in enumerate(itertools.pairwise(rooms.tolist()), start=1):
+        bits = (cond.bits(room(a)), cond.bits(room(b)))
+        learns = cond.relabel(bits[0][None], bits[1][None])[2][0]
+        vec = np.array([step], dtype=np.float32)
+        trial = step // 17  # a few trials, so chains break
+        replay.add((vec, None), 0, (vec + 1, None), bits, 0, (trial, step), step % 23 == 0, learns)
+    index = rng.integers(0, replay.size, size=(n_mod, 12))
+    active = np.ones(n_mod, dtype=bool)
+    for step_cost in (False, True):
+        table = replay.n_step(index, active, 4, 0.9, step_cost=step_cost)
+        monkeypatch.setattr(replay_module, "TABLE_PATTERNS", 0)
+        bits = replay.n_step(index, active, 4, 0.9, step_cost=step_cost)
+        monkeypatch.undo()
+        assert np.array_equal(table.returns, bits.returns)
+        assert np.array_equal(table.discount, bits.discount)
+        assert np.array_equal(table.last, bits.last)
+    one = cond.relabel(cond.bits(room(2))[None], cond.bits(room(4))[None])
+    assert one is cond.relabel(cond.bits(room(2))[None], cond.bits(room(4))[None])  # remembered
+    assert not one[0].flags.writeable
+
+
 def test_every_space_kind_encodes_as_documented() -> None:
     space = DictSpace(
         (

@@ -77,29 +77,54 @@ class DoubleDQN:
         self.steps[k] = 0
 
     def losses(self, batch: Batch) -> torch.Tensor:
-        """Each module's Huber loss over its rows (K), with gradients to the online network:
-        one forward of the online network over s and s' together, one of the target's."""
+        """Each module's Huber loss over its rows (K), with gradients to the online network.
+
+        Only the modules that learn from this batch are computed (a module whose TOP's
+        pre-image held for no stored transition costs nothing: its parameters are gathered
+        out, so its gradient is 0); the online network's forward over s carries gradients,
+        its forward over s' (the double-DQN argmax) and the target's do not, so the backward
+        pass runs over the B rows of s alone."""
         net = self.online
-        rows = batch.vec.shape[1]
-        lead = max(batch.vec.shape[0], batch.next_vec.shape[0])  # 1: one minibatch for all
-        vec = torch.cat([batch.vec.expand(lead, -1, -1), batch.next_vec.expand(lead, -1, -1)], 1)
-        img = None
-        if batch.img is not None and batch.next_img is not None:
-            shape = (lead, -1, -1, -1, -1)
-            img = torch.cat([batch.img.expand(*shape), batch.next_img.expand(*shape)], dim=1)
-        q_all = net.forward(vec, img)  # K × 2B × actions (a shared torso's heads broadcast)
-        k_mod = q_all.shape[0]
-        action = batch.action.expand(k_mod, -1).unsqueeze(2)
-        taken = q_all[:, :rows].gather(2, action).squeeze(2)
+        k_mod = net.n_modules
+        on = batch.active.to("cpu").numpy() > 0
+        pick = (
+            None if on.all() or net.shared else torch.from_numpy(np.flatnonzero(on)).to(net.device)
+        )
+        online, target = net.flat, self.target.flat
+        vec, img, nvec, nimg = batch.vec, batch.img, batch.next_vec, batch.next_img
+        action, returns, discount = batch.action, batch.returns, batch.discount
+        weight = batch.weight
+        if pick is not None:  # the learning modules' slices, and their rows
+
+            def rows(t: torch.Tensor) -> torch.Tensor:
+                return t if t.shape[0] == 1 else t.index_select(0, pick)
+
+            online = {n: t.index_select(0, pick) for n, t in online.items()}
+            target = {n: t.index_select(0, pick) for n, t in target.items()}
+            vec, nvec, action = rows(vec), rows(nvec), rows(action)
+            returns, discount = rows(returns), rows(discount)
+            img = None if img is None else rows(img)
+            nimg = None if nimg is None else rows(nimg)
+            weight = None if weight is None else rows(weight)
+        q = net.forward(vec, img, online)  # K' × B × actions (a shared torso's heads broadcast)
+        lead = q.shape[0]
+        taken = q.gather(2, action.expand(lead, -1).unsqueeze(2)).squeeze(2)
         with torch.no_grad():
-            best = q_all[:, rows:].argmax(dim=2, keepdim=True)
-            value = net.forward(batch.next_vec, batch.next_img, self.target.flat)
-            y = batch.returns + batch.discount * value.gather(2, best).squeeze(2)
-        huber = F.smooth_l1_loss(taken, y, reduction="none")
-        if batch.weight is None:
+            detached = {n: t.detach() for n, t in online.items()}
+            best = net.forward(nvec, nimg, detached).argmax(dim=2, keepdim=True)
+            value = net.forward(nvec, nimg, target)
+            if value.shape[0] != lead:
+                value = value.expand(lead, -1, -1)
+            if best.shape[0] != lead:
+                best = best.expand(lead, -1, -1)
+            y = returns + discount * value.gather(2, best).squeeze(2)
+        huber = F.smooth_l1_loss(taken, y.expand_as(taken), reduction="none")
+        if weight is None:
             loss = huber.mean(dim=1)
         else:
-            loss = (huber * batch.weight).sum(dim=1) / batch.weight.sum(dim=1).clamp(min=1.0)
+            loss = (huber * weight).sum(dim=1) / weight.sum(dim=1).clamp(min=1.0)
+        if pick is not None:
+            return torch.zeros(k_mod, dtype=loss.dtype, device=loss.device).index_put((pick,), loss)
         return loss * batch.active
 
     def update(self, batch: Batch) -> torch.Tensor:

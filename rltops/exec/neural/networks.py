@@ -120,6 +120,7 @@ class StackedQ:
             bound = 1.0 / math.sqrt(fan_in)
             values = rng.uniform(-bound, bound, size=(lead, *size)).astype(np.float32)
             self.flat[name] = torch.tensor(values, device=device, requires_grad=True)
+        self._slices: dict[int, dict[str, torch.Tensor]] = {}
 
     @property
     def params(self) -> dict[str, torch.Tensor]:
@@ -176,8 +177,15 @@ class StackedQ:
         return x.reshape(batch, k_mod, -1).transpose(0, 1)
 
     def slice_flat(self, k: int) -> dict[str, torch.Tensor]:
-        """Module ``k``'s parameters with a leading axis of 1 (a forward for it alone)."""
-        return {n: (t[k : k + 1] if self.stacked(n) else t) for n, t in self.flat.items()}
+        """Module ``k``'s parameters with a leading axis of 1 (a forward for it alone): views,
+        made once, that follow the in-place updates."""
+        found = self._slices.get(k)
+        if found is None:
+            with torch.no_grad():
+                found = {n: (t[k : k + 1] if self.stacked(n) else t.detach())
+                         for n, t in self.flat.items()}  # fmt: skip
+            self._slices[k] = found
+        return found
 
     # -- one module's arrays ----------------------------------------------------------------
 
@@ -211,4 +219,5 @@ class StackedQ:
         twin.shape, twin.n_modules, twin.shared = self.shape, self.n_modules, self.shared
         twin.device = self.device
         twin.flat = {k: v.detach().clone() for k, v in self.flat.items()}
+        twin._slices = {}
         return twin

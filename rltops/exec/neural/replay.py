@@ -25,7 +25,13 @@ import numpy as np
 
 from rltops.model import Atom, Literal, Top
 
-__all__ = ["Conditions", "NStep", "Replay"]
+__all__ = ["ONE_ROW_MEMO", "TABLE_PATTERNS", "Conditions", "NStep", "Replay"]
+
+ONE_ROW_MEMO = 4096
+"""Pairs of patterns whose one-row relabelling :meth:`Conditions.relabel` remembers."""
+TABLE_PATTERNS = 64
+"""Distinct high-level bit patterns up to which the replay relabels every (before, after)
+pair once into a table; beyond, each sampled row is relabelled from its bits."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +79,7 @@ class Conditions:
         self.pre = self._masks([t.pre for t in tops], facts, static)
         self.post = self._masks([t.post for t in tops], facts, static)
         self.goal = self._masks([tuple(goal)], facts, static)
+        self._one: dict[tuple[bytes, bytes, bool], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def _masks(
         self, conds: Sequence[Sequence[Literal]], facts: frozenset[Atom], static: frozenset[str]
@@ -109,7 +116,23 @@ class Conditions:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each TOP's view of transitions given by their packed bits (M × n_bytes each):
         ``(reward, terminal, eligible)``, each M × K — the schema's +1 / −1 / 0, whether the
-        step ends the TOP's episode, and whether its pre-image held before (it learns)."""
+        step ends the TOP's episode, and whether its pre-image held before (it learns).  One
+        transition's (M = 1, the executor's every step) is remembered per pair of patterns."""
+        if before.shape[0] == 1:
+            key = (before.tobytes(), after.tobytes(), step_cost)
+            found = self._one.get(key)
+            if found is None:
+                found = self._relabel(before, after, step_cost)
+                for part in found:
+                    part.flags.writeable = False
+                if len(self._one) < ONE_ROW_MEMO:
+                    self._one[key] = found
+            return found
+        return self._relabel(before, after, step_cost)
+
+    def _relabel(
+        self, before: np.ndarray, after: np.ndarray, step_cost: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         b, a = self.unpack(before), self.unpack(after)
         eligible = self.pre.holds(b)
         if step_cost:  # the flat baseline's −1 per step, terminal at the goal
@@ -167,6 +190,41 @@ class Replay:
         """Which TOPs learn from each transition (the executor's rule, from the same bits)."""
         self.size = 0
         self.head = 0
+        self._codes: dict[bytes, int] = {}
+        self._code_bits = np.zeros((0, conditions.n_bytes), dtype=np.uint8)
+        self.before_code = np.zeros(capacity, dtype=np.int64)
+        self.after_code = np.zeros(capacity, dtype=np.int64)
+        """Each stored bit pattern's index among the distinct ones met (a cache: a world has
+        few high-level states, so each is relabelled once, not once per sampled row)."""
+        self._relabelled: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _code(self, bits: np.ndarray) -> int:
+        """The index of a packed bit pattern among the distinct ones stored so far."""
+        key = bits.tobytes()
+        found = self._codes.get(key)
+        if found is None:
+            found = self._codes[key] = len(self._codes)
+            if found < TABLE_PATTERNS:
+                self._code_bits = np.concatenate([self._code_bits, bits[None]])
+            self._relabelled.clear()
+        return found
+
+    def _relabel_table(self, step_cost: bool) -> tuple[np.ndarray, np.ndarray] | None:
+        """Every (before, after) pair of distinct patterns relabelled once: reward and
+        terminal, each patterns × patterns × K (what :meth:`Conditions.relabel` gives);
+        None where there are too many patterns for a table (:data:`TABLE_PATTERNS`)."""
+        n = len(self._codes)
+        if n > TABLE_PATTERNS:
+            return None
+        n = len(self._code_bits)
+        found = self._relabelled.get(step_cost)
+        if found is None:
+            b = np.repeat(self._code_bits, n, axis=0)
+            a = np.tile(self._code_bits, (n, 1))
+            reward, terminal, _ = self.conditions.relabel(b, a, step_cost=step_cost)
+            found = (reward.reshape(n, n, -1), terminal.reshape(n, n, -1))
+            self._relabelled[step_cost] = found
+        return found
 
     def add(
         self,
@@ -189,6 +247,7 @@ class Replay:
         self.action[i] = action
         self.actor[i] = actor
         self.before[i], self.after[i] = bits
+        self.before_code[i], self.after_code[i] = self._code(bits[0]), self._code(bits[1])
         self.trial[i], self.step[i] = where
         self.world_end[i] = world_end
         self.learns[i] = learns
@@ -239,14 +298,20 @@ class Replay:
         tops = np.arange(k_mod)[:, None, None]
         same &= self.learns[chain, tops]  # a step the TOP does not learn from is not its own
         same &= np.cumprod(same, axis=2).astype(bool)  # a break ends the chain
-        flat = chain.reshape(-1)
-        reward, terminal, _ = self.conditions.relabel(
-            self.before[flat], self.after[flat], step_cost=step_cost
-        )
-        own = np.arange(k_mod).repeat(batch * n)
-        r = reward[np.arange(flat.size), own].reshape(k_mod, batch, n).astype(np.float64)
-        t = terminal[np.arange(flat.size), own].reshape(k_mod, batch, n)
-        t |= self.world_end[chain]
+        table = self._relabel_table(step_cost)  # the same as relabelling the bits
+        if table is not None:
+            where = (self.before_code[chain], self.after_code[chain], tops)
+            r = table[0][where].astype(np.float64)
+            t = table[1][where]
+        else:
+            flat = chain.reshape(-1)
+            reward, terminal, _ = self.conditions.relabel(
+                self.before[flat], self.after[flat], step_cost=step_cost
+            )
+            own = np.arange(k_mod).repeat(batch * n)
+            r = reward[np.arange(flat.size), own].reshape(k_mod, batch, n).astype(np.float64)
+            t = terminal[np.arange(flat.size), own].reshape(k_mod, batch, n)
+        t = t | self.world_end[chain]
         # steps counted: up to and including the first terminal, within the chain
         ended_before = np.concatenate(
             [np.zeros((k_mod, batch, 1), dtype=bool), np.cumsum(t, axis=2)[:, :, :-1] > 0], axis=2
