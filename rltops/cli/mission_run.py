@@ -17,6 +17,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+MISSION_TRAIN_EVERY = 4
+"""Environment steps between network updates under ``--goal mission`` unless
+``--dqn-train-every`` says otherwise: SB3's DQN's own default (``train_freq = 4``); measured,
+every step's update costs about 3 × the throughput (docs/minigrid.md)."""
+
 EVAL_EPISODES = 100
 """Greedy evaluation episodes after learning, when ``--eval-episodes`` is not given."""
 
@@ -26,9 +31,10 @@ training episode's."""
 
 
 def mission_config(args: argparse.Namespace) -> Any:
-    """The learning settings for missions: the neural engine and one shared torso unless the
-    command line chooses otherwise (a domain's hundreds of ground TOPs as separate networks
-    would cost hundreds of updates a step)."""
+    """The learning settings for missions: the neural engine, one shared torso and an update
+    every :data:`MISSION_TRAIN_EVERY` steps unless the command line chooses otherwise (a
+    domain's hundreds of ground TOPs as separate networks would cost hundreds of updates a
+    step)."""
     from rltops.cli.args import given_settings
     from rltops.errors import CommandLineError, UsageError
     from rltops.exec import ExecutorConfig
@@ -37,6 +43,7 @@ def mission_config(args: argparse.Namespace) -> Any:
     settings = given_settings(args, LEARNING)
     settings.setdefault("learner", "dqn")
     settings.setdefault("dqn_shared_torso", True)
+    settings.setdefault("dqn_train_every", MISSION_TRAIN_EVERY)
     try:
         config = ExecutorConfig(**settings)
     except UsageError as exc:
@@ -111,17 +118,27 @@ def run_missions(args: argparse.Namespace, domain: Any, study: dict[str, Any]) -
             domain, env, config, library=library, rng=np.random.default_rng([seed, run])
         )
         steps = 0
+        learning = time.perf_counter()
         for trial in range(trials):
             record = executor.trial()
             steps += record.steps
             mission = str(getattr(env, "mission", "")).replace('"', "'")
             rows.append(f'{run},{trial},"{mission}",{record.steps},{int(record.capped)}')
+        rate = steps / max(time.perf_counter() - learning, 1e-9)
         measured = evaluate(executor, episodes, seed, run)
-        measured |= {"run": run, "train_env_steps": steps, "trees": len(executor.trees)}
+        measured |= {
+            "run": run,
+            "train_env_steps": steps,
+            "train_steps_per_second": round(rate, 1),
+            "trees": len(executor.trees),
+            "modules": executor.n_modules,
+        }
         results.append(measured)
         print(
-            f"run {run}: {trials} episodes ({steps:,} steps) over {len(executor.missions_seen)} "
-            f"mission(s), {len(executor.trees)} goal tree(s); greedy on {episodes} new seeds: "
+            f"run {run}: {trials} episodes ({steps:,} steps, {rate:.0f} steps/s) over "
+            f"{len(executor.missions_seen)} mission(s), {len(executor.trees)} goal tree(s), "
+            f"{executor.n_modules} of {len(domain.tops)} TOPs with modules; greedy on "
+            f"{episodes} new seeds: "
             f"success {measured['success_rate']:.2f}, mean reward {measured['mean_reward']:.3f}, "
             f"mean length {measured['mean_length']:.1f}"
         )
@@ -134,6 +151,7 @@ def run_missions(args: argparse.Namespace, domain: Any, study: dict[str, Any]) -
         "learner": str(config.learner),
         "concurrent": bool(config.concurrent),
         "shared_torso": bool(config.dqn_shared_torso),
+        "train_every": int(config.dqn_train_every),
         "observation": "egocentric view and heading (partially observed)",
         "trials": trials,
         "runs": runs,

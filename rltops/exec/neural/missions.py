@@ -8,7 +8,14 @@ executor follows stage 1's TR-tree until its goal holds, then stage 2's, and so 
 trial succeeds when the last stage's goal holds.
 
 * **Modules are shared** across missions (and, saved and loaded, across environments): one per
-  ground TOP of the domain, as for a fixed goal; a goal only chooses which of them act.
+  ground TOP, as for a fixed goal; a goal only chooses which of them act.
+* **Only the trees' TOPs have modules**: a domain such as ``domains/minigrid.tops`` grounds to
+  hundreds of TOPs, of which a mission's tree names a handful, so a TOP gets its module (its
+  head, on a shared torso) when a tree built or grown so far first names it; its initial
+  weights come from the run's seed and the TOP alone (``default_rng([seed, i])``, ``i`` its
+  index in the domain), whatever the order TOPs join in.  Until then it is neither stacked,
+  relabelled nor learnt; once it joins, with ``concurrent``, it learns from every stored
+  transition where its pre-image held.
 * **Trees are cached per goal**: built lazily (grown where a state met is not covered) the first
   time a goal is met, with the schema's tables and the tree's choices, and kept for every later
   episode with that goal.
@@ -19,22 +26,25 @@ Nothing here knows MiniGrid: any world with ``mission_goals()`` runs (``rltops.g
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+import torch
 
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.contract import ExecutorConfig, GreedySuccess
 from rltops.exec.core import TrialRecord, TRPolicy
 from rltops.exec.neural.executor import NeuralExecutor
+from rltops.exec.neural.replay import Conditions
 from rltops.exec.settings import TreeMode
-from rltops.learning import QLibrary
+from rltops.learning import ModuleSignature, QLibrary
+from rltops.learning.exploration import XS_SIZE
 from rltops.learning.schema import StateTables
-from rltops.model import Atom, Domain, Goal
+from rltops.model import Atom, Domain, Goal, Top
 from rltops.planning import TRTree, build_tree
 
-__all__ = ["MissionExecutor", "has_missions"]
+__all__ = ["MissionExecutor", "has_missions", "tree_tops"]
 
 _PROBE_SEED = 0
 """The reset that finds a first mission to set the executor up with (episodes draw their
@@ -52,6 +62,62 @@ def has_missions(env: Any) -> bool:
     return callable(getattr(env, "mission_goals", None))
 
 
+def tree_tops(tree: TRTree) -> tuple[Top, ...]:
+    """The TOPs a tree's nodes name, in node order, each once: the modules it needs."""
+    found: dict[str, Top] = {}
+    for node in tree.nodes():
+        top = tree.top(node)
+        if top is not None:
+            found.setdefault(top.name, top)
+    return tuple(found.values())
+
+
+@dataclasses.dataclass(frozen=True)
+class _Where:
+    """The world as a module's signature records it."""
+
+    state_space_id: str
+    actions: tuple[str, ...]
+    n_states: int = 1
+
+
+class _Policy(TRPolicy):
+    """The tree's choices over a set of TOPs that grows: a TOP the tree names that has no
+    module yet is given one (``admit``) before its code is read."""
+
+    def __init__(
+        self,
+        tree: TRTree,
+        tops: Sequence[Top],
+        tables: StateTables,
+        admit: Callable[[TRTree], None],
+    ) -> None:
+        super().__init__(tree, tops, tables, 1)
+        self._admit = admit
+
+    def code(self, atoms: frozenset[Atom]) -> int:
+        """The active code, the active TOP admitted first if it has no module yet."""
+        tree = self.tree
+        if tree is not None and atoms not in self._codes:
+            top = tree.active(atoms).top
+            if top is not None and top.name not in self._index:
+                self._admit(tree)
+        return super().code(atoms)
+
+    def cover(self, atoms: frozenset[Atom]) -> None:
+        """Grow the tree to cover ``atoms``; every TOP it names now gets a module."""
+        super().cover(atoms)
+        assert self.tree is not None
+        self._admit(self.tree)
+
+    def extend(self, tops: Sequence[Top], tables: StateTables) -> None:
+        """The TOPs (the old ones first, in their order) and their tables, after growth."""
+        self._tops = tuple(tops)
+        self._index = {t.name: i for i, t in enumerate(tops)}
+        self.width = len(tops) + 1
+        self.tables = tables
+
+
 @dataclasses.dataclass
 class _PerGoal:
     """What a goal needs, kept once built: its tree, the schema's tables, the tree's choices,
@@ -60,7 +126,7 @@ class _PerGoal:
     goal: Goal
     tree: TRTree
     tables: StateTables
-    policy: TRPolicy
+    policy: _Policy
     high: dict[frozenset[Atom], Any]
     """The executor's own high-level states (its ``_state`` rows)."""
 
@@ -71,6 +137,7 @@ class MissionExecutor(NeuralExecutor):
     ``config`` must choose the neural engine (``learner = "dqn"``); its trees are lazy whatever
     ``mode`` says (a universal tree over a whole domain's ground TOPs is not what a mission
     needs), and the monolithic baseline is refused (its one module's goal would change under it).
+    :attr:`tops` are the TOPs the trees built so far name, in the order they joined.
     """
 
     def __init__(
@@ -95,7 +162,12 @@ class MissionExecutor(NeuralExecutor):
         config = dataclasses.replace(config, mode=TreeMode.LAZY)
         probe = env.reset(np.random.default_rng(_PROBE_SEED))
         stages = tuple(env.mission_goals())
+        if not stages:
+            raise UsageError("the world's mission gave no goal")
         tree = _lazy_tree(domain, stages[0], env.atoms(probe))
+        self._full = domain
+        """The whole domain: what the trees are planned over."""
+        self._order = {t.name: i for i, t in enumerate(domain.tops)}
         self._goals: dict[tuple[Any, ...], _PerGoal] = {}
         self._stages: tuple[Goal, ...] = stages
         self._stage = 0
@@ -103,11 +175,172 @@ class MissionExecutor(NeuralExecutor):
         """Episodes run per mission text."""
         self.replans = 0
         """How often a goal's tree was planned afresh from a state it could not be grown to."""
-        super().__init__(domain, stages[0], env, config, library=library, rng=rng, tree=tree)
+        first = tree_tops(tree) or domain.tops[:1]  # a goal true at once still needs a module
+        super().__init__(
+            dataclasses.replace(domain, tops=first), stages[0], env, config,
+            library=library, rng=rng, tree=tree,
+        )  # fmt: skip
         assert self.tree is not None  # not monolithic: a tree
+        assert isinstance(self._policy, _Policy)
         self._goals[stages[0].condition] = _PerGoal(
             self.goal, self.tree, self._tables, self._policy, self._high
         )
+
+    # -- the set-up, restricted to the trees' TOPs --------------------------------------------
+
+    def _set_up_high_level(self) -> None:
+        """The neural executor's, with conditions whose atom bits cover every TOP of the
+        domain (stored transitions stay readable as TOPs join) and a growing tree policy."""
+        super()._set_up_high_level()
+        self._head_seed = int(self._init_rng.integers(0, 2**63 - 1))
+        """The seed of every TOP's initial weights (with the TOP's index in the domain)."""
+        self.conditions = self._conditions(self.tops)
+        assert self.tree is not None
+        self._policy = _Policy(self.tree, self.tops, self._tables, self._admit)
+
+    def _conditions(self, tops: Sequence[Top]) -> Conditions:
+        """The replay's conditions of ``tops`` over the bits of every TOP's atoms."""
+        full, goal = self._full, self.goal.condition
+        made = Conditions(full.tops, goal, full.facts, full.static_predicates)
+        # the pre-images and post-conditions of ``tops`` over the domain's atom layout
+        made.pre = made._masks([t.pre for t in tops], full.facts, full.static_predicates)
+        made.post = made._masks([t.post for t in tops], full.facts, full.static_predicates)
+        return made
+
+    def _set_up_networks(self) -> None:
+        """The neural executor's networks, each TOP's own weights (its head, or its whole
+        network without a shared torso) drawn from the run's seed and the TOP alone."""
+        super()._set_up_networks()
+        for k, top in enumerate(self.tops):
+            self._load_own(k, self._fresh(top))
+        self._initial = [self.net.module_arrays(k) for k in range(self.n_modules)]
+        self.learner.target.copy_from(self.net)
+
+    def _fresh(self, top: Top) -> dict[str, np.ndarray]:
+        """A TOP's initial weights of its own (the stacked parameters), as torch would draw
+        them (uniform in ±1/√fan-in), from ``default_rng([seed, index of the TOP])``."""
+        rng = np.random.default_rng([self._head_seed, self._order[top.name]])
+        out = {}
+        for name, size, fan_in in self.shape.layout():
+            if self.net.stacked(name):
+                bound = 1.0 / np.sqrt(fan_in)
+                out[name] = rng.uniform(-bound, bound, size=size).astype(np.float32)
+        return out
+
+    def _load_own(self, k: int, arrays: dict[str, np.ndarray], *, target: bool = False) -> None:
+        """Put module ``k``'s own parameters (not a shared torso) into the online network
+        (and the target's)."""
+        holders = [self.net, self.learner.target] if target else [self.net]
+        with torch.no_grad():
+            for holder in holders:
+                for name, values in arrays.items():
+                    if holder.stacked(name):
+                        holder.flat[name][k].copy_(torch.as_tensor(values, device=self.device))
+
+    def _signature(self, top: Top) -> ModuleSignature:
+        """The signature of ``top``'s module in this world (as the neural executor makes it)."""
+        where = _Where(str(self.env.state_space_id), tuple(self.env.actions))
+        network = self.shape.describe(self.encoder.describe())
+        sig = ModuleSignature.for_top(top, self._full.environment, where)
+        return dataclasses.replace(sig, network=network)
+
+    def _library_problem(self, library: QLibrary) -> str | None:
+        """The neural executor's check over every TOP of the domain (a module joins later)."""
+        mine = self._signatures
+        self._signatures = [self._signature(t) for t in self._full.tops]
+        try:
+            return super()._library_problem(library)
+        finally:
+            self._signatures = mine
+
+    # -- growing the set of TOPs ---------------------------------------------------------------
+
+    def _admit(self, tree: TRTree) -> None:
+        """Give every TOP ``tree`` names a module, if it has none yet."""
+        have = {t.name for t in self.tops}
+        new = [t for t in tree_tops(tree) if t.name not in have]
+        if new:
+            self._grow(new)
+
+    def _grow(self, new: Sequence[Top]) -> None:
+        """Add modules for ``new`` TOPs: their own weights, their columns of the replay, their
+        exploration schedules; the goals' tables and tree policies over the longer list."""
+        old = self.n_modules
+        self.tops = (*self.tops, *new)
+        k_all = self.n_modules = len(self.tops)
+        self.domain = dataclasses.replace(self._full, tops=self.tops)
+        self.executions._tops = self.tops
+        self._signatures = [*self._signatures, *(self._signature(t) for t in new)]
+        self.modules = [*self.modules, *([None] * len(new))]
+        self._widen_networks([self._fresh(t) for t in new])
+        self._initial += [self.net.module_arrays(k) for k in range(old, k_all)]
+        xs = self.exploration.state(k_all, self.n_actions)
+        xs[: old * XS_SIZE] = self._xs[: old * XS_SIZE]
+        self._xs = xs
+        self._widen_replay(old)
+        facts = self._full.facts
+        current = self._goals.get(self.goal.condition)
+        for per in self._goals.values():
+            per.tables = StateTables(self.tops, per.goal.condition, facts, 1, monolithic=False)
+            per.policy.extend(self.tops, per.tables)
+            per.high.clear()  # their rows are made again when met
+        if current is not None:
+            self._tables, self._policy, self._high = current.tables, current.policy, current.high
+        else:
+            self._tables = StateTables(self.tops, self.goal.condition, facts, 1, monolithic=False)
+            assert isinstance(self._policy, _Policy)
+            self._policy.extend(self.tops, self._tables)
+            self._high.clear()
+        for k in range(old, k_all):
+            self._take_one(k)
+
+    def _widen_networks(self, fresh: Sequence[dict[str, np.ndarray]]) -> None:
+        """Online and target networks, and Adam's moments and steps, grown by the new
+        modules' own parameters (a shared torso stays as it is)."""
+        net, learner = self.net, self.learner
+        with torch.no_grad():
+            for name in list(net.flat):
+                if not net.stacked(name):
+                    continue
+                rows = torch.as_tensor(np.stack([f[name] for f in fresh]), device=self.device)
+                net.flat[name] = torch.cat([net.flat[name].detach(), rows]).requires_grad_(True)
+                learner.target.flat[name] = torch.cat([learner.target.flat[name], rows])
+                for moments in (learner._m, learner._v):
+                    moments[name] = torch.cat([moments[name], torch.zeros_like(rows)])
+        net.n_modules = learner.target.n_modules = self.n_modules
+        learner.steps = np.concatenate([learner.steps, np.zeros(len(fresh), dtype=np.int64)])
+        for holder in (net, learner.target):
+            cached = getattr(holder, "_slices", None)  # one module's views of the old tensors
+            if isinstance(cached, dict):
+                cached.clear()
+
+    def _widen_replay(self, old: int) -> None:
+        """The replay over the new conditions, a column per new module: with ``concurrent``,
+        true where its pre-image held before the stored step."""
+        rp = self.replay
+        self.conditions = self._conditions(self.tops)
+        cols = np.zeros((rp.capacity, self.n_modules - old), dtype=bool)
+        if self.config.concurrent and rp.size:
+            patterns, which = np.unique(rp.before[: rp.size], axis=0, return_inverse=True)
+            held = self.conditions.pre.holds(self.conditions.unpack(patterns))[:, old:]
+            cols[: rp.size] = held[which.reshape(-1)]
+        rp.learns = np.concatenate([rp.learns, cols], axis=1)
+        rp.n_modules = self.n_modules
+        rp.conditions = self.conditions
+        cached = getattr(rp, "_relabelled", None)  # relabelled per pattern pair, over K
+        if isinstance(cached, dict):
+            cached.clear()
+
+    def _take_one(self, k: int) -> None:
+        """A joining module from the library if it has one (its own parameters: a shared torso
+        is the one learning), else, with ``concurrent``, a new module now."""
+        found = self.library.network(self._signatures[k].top)
+        if found is not None:
+            self._load_own(k, dict(found.params), target=True)
+            found.epsilon = self.config.epsilon
+            self.modules[k] = found
+        elif self.config.concurrent:
+            self._make(k)
 
     # -- goals ------------------------------------------------------------------------------
 
@@ -116,18 +349,20 @@ class MissionExecutor(NeuralExecutor):
         """The TR-tree of every goal met so far (built lazily, cached)."""
         return {p.goal: p.tree for p in self._goals.values()}
 
-    def tree_for(self, goal: Goal) -> TRTree:
-        """The TR-tree of ``goal``, built (and cached) if it was not yet."""
-        return self._per_goal(goal).tree
+    def tree_for(self, goal: Goal, atoms: frozenset[Atom] | None = None) -> TRTree:
+        """The TR-tree of ``goal``, built (and cached) if it was not yet (its search started
+        from the state ``atoms``, if given); the TOPs it names get their modules."""
+        return self._per_goal(goal, atoms).tree
 
     def _per_goal(self, goal: Goal, atoms: frozenset[Atom] | None = None) -> _PerGoal:
         found = self._goals.get(goal.condition)
         if found is None:
-            domain = self.domain
-            tree = _lazy_tree(domain, goal, atoms)
-            tables = StateTables(self.tops, goal.condition, domain.facts, 1, monolithic=False)
-            found = _PerGoal(goal, tree, tables, TRPolicy(tree, self.tops, tables, 1), {})
+            tree = _lazy_tree(self._full, goal, atoms)
+            facts = self._full.facts
+            tables = StateTables(self.tops, goal.condition, facts, 1, monolithic=False)
+            found = _PerGoal(goal, tree, tables, _Policy(tree, self.tops, tables, self._admit), {})
             self._goals[goal.condition] = found
+            self._admit(tree)
         return found
 
     def _use(self, goal: Goal, atoms: frozenset[Atom] | None = None) -> None:
@@ -157,13 +392,18 @@ class MissionExecutor(NeuralExecutor):
 
     def _state(self, observation: Any) -> Any:
         """The high-level state under the current stage's goal; a stage whose goal holds gives
-        way to the next (the last one's goal is the trial's)."""
+        way to the next (the last one's goal is the trial's); a row made while TOPs joined
+        is made again over the longer list."""
         high = super()._state(observation)
-        while high.goal and self._stage + 1 < len(self._stages):
-            self._stage += 1
-            self._use(self._stages[self._stage], self.env.atoms(observation))
-            high = super()._state(observation)
-        return high
+        while True:
+            if len(high.rew) != self.n_modules:
+                high = super()._state(observation)
+            elif high.goal and self._stage + 1 < len(self._stages):
+                self._stage += 1
+                self._use(self._stages[self._stage], self.env.atoms(observation))
+                high = super()._state(observation)
+            else:
+                return high
 
     def _active(self, atoms: frozenset[Atom]) -> int:
         """The active TOP's code; where the goal's tree cannot be grown to cover ``atoms`` (its
@@ -173,11 +413,14 @@ class MissionExecutor(NeuralExecutor):
             return super()._active(atoms)
         except RltopsError:
             per = self._goals[self.goal.condition]
-            per.tree = _lazy_tree(self.domain, per.goal, atoms)
-            per.policy = TRPolicy(per.tree, self.tops, per.tables, 1)
+            per.tree = _lazy_tree(self._full, per.goal, atoms)
+            growths = per.policy.growths
+            per.policy = _Policy(per.tree, self.tops, per.tables, self._admit)
+            per.policy.growths = growths
             self.tree, self._policy = per.tree, per.policy
             self._high.clear()  # their choices came from the old tree: made again when met
             self.replans += 1
+            self._admit(per.tree)
             return super()._active(atoms)
 
     # -- episodes ---------------------------------------------------------------------------
