@@ -461,6 +461,12 @@ def curve_table(runs: dict[str, list[Run] | str], every: int, budget: int) -> st
 # -- part 3: throughput -------------------------------------------------------------------------
 
 
+CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time.process_time}
+"""Part 3's clocks (``--clock``): wall time, or this process's CPU time, which moves far less
+with the load of a shared machine (the neural rows and SB3 run on one thread either way)."""
+clock = CLOCKS["wall"]
+
+
 def sb3_throughput(settings: dict[str, Any], steps: int, seed: int) -> float:
     """SB3 DQN's environment steps per second with learning on the local view, measured
     after ``learning_starts`` (the buffer filled, every update running)."""
@@ -473,9 +479,9 @@ def sb3_throughput(settings: dict[str, Any], steps: int, seed: int) -> float:
     model = DQN("MlpPolicy", env, seed=seed, device="cpu", verbose=0, **settings)
     warm = int(settings.get("learning_starts", 100)) + 1000
     model.learn(total_timesteps=warm)
-    start = time.perf_counter()
+    start = clock()
     model.learn(total_timesteps=steps, reset_num_timesteps=False)
-    return steps / (time.perf_counter() - start)
+    return steps / (clock() - start)
 
 
 SB3_DEFAULTS: dict[str, Any] = {}
@@ -518,10 +524,10 @@ def neural_throughput(settings: dict[str, Any], steps: int, seed: int) -> float:
     while executor.steps_total < cfg.dqn_learning_starts + 1000:  # type: ignore[attr-defined]
         executor.trial()
     first = executor.steps_total  # type: ignore[attr-defined]
-    start = time.perf_counter()
+    start = clock()
     while executor.steps_total - first < steps:  # type: ignore[attr-defined]
         executor.trial()
-    return (executor.steps_total - first) / (time.perf_counter() - start)  # type: ignore[attr-defined]
+    return (executor.steps_total - first) / (clock() - start)  # type: ignore[attr-defined]
 
 
 def neural_throughput_rows(steps: int, seeds: Sequence[int]) -> dict[str, list[float] | str]:
@@ -540,7 +546,8 @@ def neural_throughput_rows(steps: int, seeds: Sequence[int]) -> dict[str, list[f
 def throughput_table(rows: dict[str, list[float] | str]) -> str:
     """Part 3's table: steps per second, mean ± interval over seeds."""
     out = io.StringIO()
-    out.write("| learner, on the 7 × 7 local view | env steps per second with learning |\n")
+    unit = "CPU-second" if clock is CLOCKS["cpu"] else "second"
+    out.write(f"| learner, on the 7 × 7 local view | env steps per {unit} with learning |\n")
     out.write("| --- | --- |\n")
     for row, got in rows.items():
         out.write(f"| {row} | {got if isinstance(got, str) else shown(got)} |\n")
@@ -592,6 +599,7 @@ def main() -> int:
     p.add_argument("--mc-budget", type=int, default=120_000, help="env steps per run, part 2")
     p.add_argument("--throughput-steps", type=int, default=5_000)
     p.add_argument("--parts", default="views,mountain_car,throughput")
+    p.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help="part 3's clock")
     p.add_argument("--rows", default="", help="only rows whose name contains this text")
     p.add_argument("--csv", type=Path, default=None)
     args = p.parse_args()
@@ -609,6 +617,8 @@ def main() -> int:
         print(f"deep.py: needs the baselines extra (pip install -e '.[baselines]'): {exc}",
               file=sys.stderr)  # fmt: skip
         return 1
+    global clock
+    clock = CLOCKS[args.clock]
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     pick = lambda rows: {k: v for k, v in rows.items() if args.rows in k}  # noqa: E731
     print(f"# benchmarks/deep.py: {args.seeds} seeds; torch {torch.__version__}, "
