@@ -26,6 +26,7 @@ import hashlib
 import json
 from collections import deque
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -35,17 +36,20 @@ from gymnasium import spaces
 from rltops.envs.binding import binding_error
 from rltops.errors import RltopsError, UsageError
 from rltops.gym.environment import ObservedGymnasiumEnv
+from rltops.gym.minigrid_layout import MiniGridLayout, load_minigrid_layout
 from rltops.gym.missions import Mission, WorldObject, parse_mission
-from rltops.model import Atom, Domain, Environment, Goal
+from rltops.model import Atom, Domain, Environment, Goal, condition_holds
 
 __all__ = [
     "ACTIONS",
+    "LAYOUT_PARAMETERS",
     "PREDICATES",
     "Cell",
     "MiniGridWorld",
     "Snapshot",
     "from_binding",
     "labels",
+    "layout_env",
     "snapshot",
     "state_atoms",
 ]
@@ -317,14 +321,142 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> gymnasium.Env[Any, Any]:
         ) from None
 
 
+LAYOUT_PARAMETERS = ("layout", "mission", "max_steps", "agent_view_size", "see_through_walls")
+"""What ``environment minigrid(layout = …)`` takes (``max_steps`` by default 10 × cells)."""
+
+
+def layout_env(
+    layout: MiniGridLayout, mission: str, *, max_steps: int | None = None,
+    agent_view_size: int = 7, see_through_walls: bool = False, render_mode: str | None = None,
+) -> gymnasium.Env[Any, Any]:  # fmt: skip
+    """A MiniGrid environment of a drawn layout and a mission (parsed here: a mission the
+    grammar cannot read is an error now).  Every reset draws the same world; an episode
+    ends with MiniGrid's reward ``1 − 0.9 · steps / max_steps`` when the mission's stages
+    have held in order (or on the goal square, as MiniGrid's own), and is cut at
+    ``max_steps``."""
+    try:
+        from minigrid.core.grid import Grid
+        from minigrid.core.mission import MissionSpace
+        from minigrid.core.world_object import Ball, Box, Door, Key, Lava, Wall
+        from minigrid.core.world_object import Goal as GoalSquare
+        from minigrid.minigrid_env import MiniGridEnv
+    except ImportError:
+        raise UsageError(
+            "environment minigrid needs the minigrid package: pip install 'rltops[minigrid]'"
+        ) from None
+    parsed = parse_mission(mission)
+    makers: dict[str, Any] = {
+        "key": Key, "ball": Ball, "box": Box, "wall": Wall, "goal": GoalSquare, "lava": Lava,
+    }  # fmt: skip
+
+    def made(kind: str, colour: str) -> Any:
+        return makers[kind]() if kind in ("goal", "lava") else makers[kind](colour)
+
+    class LayoutEnv(MiniGridEnv):
+        """The drawn world (``layout_env``)."""
+
+        def __init__(self) -> None:
+            self._stages: tuple[Goal, ...] = ()
+            self._done = 0
+            super().__init__(
+                mission_space=MissionSpace(mission_func=lambda: mission),
+                width=layout.width, height=layout.height,
+                max_steps=max_steps if max_steps is not None else 10 * layout.width * layout.height,
+                agent_view_size=agent_view_size, see_through_walls=see_through_walls,
+                render_mode=render_mode,
+            )  # fmt: skip
+
+        def _gen_grid(self, width: int, height: int) -> None:
+            self.grid = Grid(width, height)
+            for (x, y), cell in layout.cells.items():
+                obj: Any
+                if cell.kind == "door":
+                    obj = Door(cell.colour, is_open=cell.is_open, is_locked=cell.is_locked)
+                elif cell.kind == "box" and cell.contains is not None:
+                    obj = Box(cell.colour, contains=made(*cell.contains))
+                else:
+                    obj = made(cell.kind, cell.colour)
+                self.grid.set(x, y, obj)
+            self.agent_pos = layout.agent
+            self.agent_dir = layout.heading
+            self.mission = mission
+
+        def reset(self, **kwargs: Any) -> Any:
+            out = super().reset(**kwargs)
+            snap = snapshot(self)
+            self._stages, self._done = parsed.resolve(snap.objects, snap.agent), 0
+            return out
+
+        def step(self, action: Any) -> Any:
+            obs, reward, terminated, truncated, info = super().step(action)
+            if not terminated:
+                atoms = state_atoms(snapshot(self))
+                while self._done < len(self._stages) and condition_holds(
+                    self._stages[self._done].condition, atoms
+                ):
+                    self._done += 1
+                if self._done == len(self._stages):
+                    terminated, reward = True, self._reward()
+            return obs, reward, terminated, truncated, info
+
+    return LayoutEnv()
+
+
+def _layout_world(binding: Environment, domain: Domain, render_mode: str | None) -> MiniGridWorld:
+    """``environment minigrid(layout = "path.txt", mission = "…", …)`` (the path from the
+    domain's folder first)."""
+    params = dict(binding.params)
+    unknown = [k for k in params if k not in LAYOUT_PARAMETERS]
+    if unknown:
+        raise UsageError(
+            f"minigrid with a layout has no parameter {unknown[0]!r} (parameters: "
+            f"{', '.join(LAYOUT_PARAMETERS)}; id is for MiniGrid's own environments)"
+        )
+    spec, mission = params.get("layout"), params.get("mission")
+    if not isinstance(spec, str) or not spec:
+        raise UsageError(
+            'minigrid layout must be a file path in quotes: layout = "layouts/mine.txt"'
+        )
+    if not isinstance(mission, str) or not mission.strip():
+        raise UsageError(
+            'a drawn MiniGrid world needs its mission: mission = "pick up the purple ball"'
+        )
+    options: dict[str, Any] = {}
+    for key, kind in (("max_steps", int), ("agent_view_size", int), ("see_through_walls", bool)):
+        value = params.get(key)
+        if value is not None:
+            if not isinstance(value, kind) or (
+                kind is int and (isinstance(value, bool) or value < 1)
+            ):
+                raise UsageError(
+                    f"minigrid {key} must be {'a positive whole number' if kind is int else 'true or false'}, not {value!r}"
+                )
+            options[key] = value
+    base = Path(domain.path).parent if Path(domain.path).is_file() else None
+    try:
+        layout = load_minigrid_layout(spec, base_dir=base)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    env = layout_env(layout, mission, render_mode=render_mode, **options)
+    desc = json.dumps([layout.fingerprint, mission, sorted(options.items())], default=str)
+    space_id = f"minigrid/layout/{hashlib.sha256(desc.encode()).hexdigest()[:12]}"
+    return MiniGridWorld(env, domain=domain, space_id=space_id)
+
+
 def from_binding(
     binding: Environment, domain: Domain, *, render_mode: str | None = None
 ) -> MiniGridWorld:
     """Build ``environment minigrid(id = "MiniGrid-…-v0", …)``: every key but ``id`` goes to
-    ``gymnasium.make`` (``max_steps = 100``, ``agent_view_size = 5``, …)."""
+    ``gymnasium.make`` (``max_steps = 100``, ``agent_view_size = 5``, …); or a drawn world,
+    ``environment minigrid(layout = "layouts/parcel.txt", mission = "…")``
+    (:mod:`rltops.gym.minigrid_layout`)."""
     params = dict(binding.params)
     env_id = params.pop("id", None)
     try:
+        if "layout" in params:
+            if env_id is not None:
+                raise UsageError("minigrid takes an id or a layout, not both")
+            return _layout_world(binding, domain, render_mode)
         if not isinstance(env_id, str) or not env_id:
             raise UsageError('minigrid needs id = "MiniGrid-…-v0" (or a BabyAI-… id)')
         made = params if render_mode is None else {**params, "render_mode": render_mode}
