@@ -40,9 +40,10 @@ sys.path.insert(0, str(ROOT))
 from rltops.lang.pddl import PddlTask, load_pddl  # noqa: E402
 from rltops.learning.sam import learn_sam, model_scores  # noqa: E402
 from rltops.learning.traces import Trace  # noqa: E402
-from rltops.model import Atom, Constraint, Domain, Literal  # noqa: E402
+from rltops.model import Atom, Constraint, Domain, Literal, Top  # noqa: E402
 from rltops.planning import applicable_tops, progress  # noqa: E402
 from rltops.strips.grounding import ground_reachable  # noqa: E402
+from rltops.strips.relaxed import h2_mutexes, operators_of  # noqa: E402
 from rltops.studies.traces import TraceTask, generate_traces, plan_from  # noqa: E402
 
 IPC = Path(os.environ.get("RLTOPS_PDDL_DATA", ROOT.parent / "shared" / "pddl"))
@@ -78,12 +79,33 @@ def _trace_task(name: str, task: PddlTask) -> TraceTask:
 
 
 def _with_schemas(task: PddlTask, learnt: Domain) -> Domain:
-    """The held-out task's domain (its objects and facts) with the learnt schemas, grounded;
-    a schema over a type the task has no object of is dropped (it could not ground)."""
+    """The held-out task's domain (its objects and facts) with the learnt schemas, grounded to
+    what is relaxed-reachable; a schema over a type the task has no object of is dropped (it
+    could not ground)."""
     types = {t.name for t in task.domain.types}
     schemas = tuple(s for s in learnt.schemas if all(p.type in types for p in s.params))
     domain = replace(task.domain, schemas=schemas, tops=())
-    return replace(domain, tops=ground_reachable(domain, task.initial).tops)
+    grounding = ground_reachable(domain, task.initial)
+    # `not p` holds wherever the rest of the pre-image does in a state the task reaches when p
+    # is unreachable or an h² mutex of a positive pre-image atom: dropped, which changes no
+    # plan and spares the regression planner subgoals (a learnt model has many)
+    reached, mutex = h2_mutexes(
+        operators_of(grounding.tops, domain.static_predicates), task.initial
+    )
+
+    def needed(lit: Literal, top: Top) -> bool:
+        if lit.positive:
+            return True
+        if lit.atom not in reached:
+            return False
+        never = mutex.get(lit.atom, frozenset())
+        return not any(q.positive and q.atom in never for q in top.pre)
+
+    tops = tuple(
+        replace(top, pre=tuple(lit for lit in top.pre if needed(lit, top)))
+        for top in grounding.tops
+    )
+    return replace(domain, tops=tops)
 
 
 def _valid(plan: tuple[object, ...], task: PddlTask) -> bool:
