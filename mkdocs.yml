@@ -76,6 +76,7 @@ nav:
       - Planning: planning.md
       - Planning with what was learnt: models.md
       - PDDL: pddl.md
+      - Learning TOPs from traces: induce.md
       - Execution: execution.md
       - Learning: learning.md
       - Contradictions: contradictions.md

@@ -10,7 +10,9 @@ names and parameters are taken, its pre-images and effects ignored — and obser
   as itself; atoms with an unbound argument are not liftable without ``constants``;
 * **pre-image** = the lifted atoms that held before in *every* observed transition (so it is a
   superset of the true one), plus ``x != y`` for each two parameters never bound to the same
-  object; negative pre-conditions are not learnt;
+  object, plus ``not p`` for each atom of a dynamic predicate over the parameters that was
+  false before every use and is not a learnt effect (it may be a delete never seen: deleting
+  a false atom shows nothing);
 * **add effects** = the lifted atoms that became true, **delete effects** = those that became
   false.  A change whose atom lifts more than one way (two arguments the same object) is
   ambiguous: it is not learnt from, but it is *explained* when one of its liftings is learnt
