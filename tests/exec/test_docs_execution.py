@@ -46,7 +46,7 @@ def test_top_level_api(tmp_path: Path) -> None:
 
     assert sorted(rltops.__all__) == [
         "Domain", "QLibrary", "RltopsError", "SourceError", "UsageError", "__version__",
-        "build_tree", "learn", "load", "loads",
+        "build_tree", "learn", "learnt_costs", "load", "load_statistics", "loads", "plan",
     ]  # fmt: skip
     assert rltops.__version__ == importlib.metadata.version("rltops")
     path = ROOT / "domains" / "five_rooms.tops"
