@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/deep.py [--seeds 5] [--budget 100000] [--eval-every 5000]
         [--mc-budget 120000] [--parts views,mountain_car,throughput] [--csv out/deep.csv]
+        [--first-seed 0] [--clock wall|cpu]
 
 Three markdown tables, every figure measured in this run, 5 seeds each by default
 (mean ± the half-width of a t-based 95 % interval over seeds, and the range):
@@ -23,7 +24,8 @@ Three markdown tables, every figure measured in this run, 5 seeds each by defaul
      ``hyperparams/ppo.yml`` (:data:`ZOO_PPO`: its MiniGrid defaults, ``n_steps`` 512);
    * RL-TOPs neural modules, concurrent, and monolithic neural Q: the neural engine
      (``--learner dqn``) through the library API (``make_executor`` with
-     ``ExecutorConfig(learner="dqn", ...)``), its own default settings; "not available",
+     ``ExecutorConfig(learner="dqn", ...)``), with :data:`SHORT_SUBTASKS` (settings chosen by
+     measurement, docs/deep.md) over the engine's defaults; "not available",
      with the reason, where it cannot run (not installed, or not landed).
 
    Both flat agents get the monolithic reward of the paper's schema (+1 on reaching the goal,
