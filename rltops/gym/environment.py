@@ -84,6 +84,7 @@ __all__ = [
     "TabularGymnasiumEnv",
     "bfs_distances",
     "from_binding",
+    "make_failed",
 ]
 
 EAGER_LABELS = 100_000
@@ -707,6 +708,15 @@ def _ints(key: str, value: EnvValue) -> int | list[int]:
         ) from None
 
 
+def make_failed(env_id: str, params: dict[str, Any], exc: Exception) -> UsageError:
+    """``gymnasium.make``'s own failure as one line naming the call, for the CLI to print."""
+    args = ", ".join(f"{k}={v!r}" for k, v in params.items())
+    return UsageError(
+        f"gymnasium.make({env_id!r}{', ' if args else ''}{args}) failed: "
+        f"{type(exc).__name__}: {exc}"
+    )
+
+
 def _make(env_id: str, max_steps: EnvValue | None, kwargs: dict[str, Any]) -> Any:
     if max_steps is None:
         return gymnasium.make(env_id, **kwargs)
@@ -882,11 +892,7 @@ def from_binding(
         except RltopsError:
             raise
         except Exception as exc:
-            args = ", ".join(f"{k}={v!r}" for k, v in params.items())
-            raise UsageError(
-                f"gymnasium.make({env_id!r}{', ' if args else ''}{args}) failed: "
-                f"{type(exc).__name__}: {exc}"
-            ) from None
+            raise make_failed(env_id, params, exc) from None
         obs = env.observation_space
         if neural_v:
             return _observed(env, env_id, params, domain, actions, labeller_spec)

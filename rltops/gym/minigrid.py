@@ -35,7 +35,7 @@ from gymnasium import spaces
 
 from rltops.envs.binding import binding_error
 from rltops.errors import RltopsError, UsageError
-from rltops.gym.environment import ObservedGymnasiumEnv
+from rltops.gym.environment import ObservedGymnasiumEnv, make_failed
 from rltops.gym.minigrid_layout import MiniGridLayout, load_minigrid_layout
 from rltops.gym.missions import Mission, WorldObject, parse_mission
 from rltops.model import Atom, Domain, Environment, Goal, condition_holds
@@ -314,11 +314,7 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> gymnasium.Env[Any, Any]:
     except RltopsError:
         raise
     except Exception as exc:
-        args = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
-        raise UsageError(
-            f"gymnasium.make({env_id!r}{', ' if args else ''}{args}) failed: "
-            f"{type(exc).__name__}: {exc}"
-        ) from None
+        raise make_failed(env_id, kwargs, exc) from None
 
 
 LAYOUT_PARAMETERS = ("layout", "mission", "max_steps", "agent_view_size", "see_through_walls")
