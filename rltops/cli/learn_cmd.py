@@ -55,6 +55,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     g.add_argument("--save", metavar="DIR", help="save each run's Q-modules in DIR/run-NNN")
     g.add_argument("--out", metavar="DIR", help="write trials.csv, summary.json and curve.png")
     g.add_argument(
+        "--traces",
+        metavar="FILE.jsonl",
+        help="write each run's successful TOP executions, the labelled atoms where each started "
+        "and ended, as a trace file for `rltops induce` (docs/induce.md)",
+    )
+    g.add_argument(
         "--no-eval", action="store_true", help="skip the greedy evaluation after learning"
     )
     g.add_argument(
@@ -115,6 +121,10 @@ def _check_outputs(args: argparse.Namespace) -> None:
     """Every folder ``learn`` writes, made and checked writable before any learning."""
     from rltops.fileio import folder_lock, remove_leftovers, writable_folder
 
+    if getattr(args, "traces", None) is not None:
+        from rltops.fileio import writable_file
+
+        writable_file(args.traces, "--traces")
     for option, value in (("--out", args.out), ("--save", args.save)):
         if value is not None:
             for marker in ("experiment.toml", "sweep.toml"):  # never mixed into a study
@@ -174,6 +184,9 @@ def _learn(args: argparse.Namespace) -> int:
     if args.goal == "mission" and all(g.name != "mission" for g in domain.goals):
         from rltops.cli.mission_run import run_missions  # each episode's own mission
 
+        if args.traces is not None:
+            raise CommandLineError("--traces is for one goal's learning, not --goal mission")
+
         _check_outputs(args)
         return run_missions(args, domain, study)
     if args.eval_episodes is not None:
@@ -197,6 +210,7 @@ def _learn(args: argparse.Namespace) -> int:
         backend=backend,
         address=address,
         tensorboard=args.tensorboard,
+        traces=args.traces is not None,
     )
     summary = result.summary()
     n = summary["runs"]
@@ -244,11 +258,30 @@ def _learn(args: argparse.Namespace) -> int:
         with interrupts_deferred():  # the files agree with each other: written together
             files = write_outputs(result, args.out)
         print("  wrote " + ", ".join(str(f) for f in files))
+    if args.traces and n:
+        _write_traces(args.traces, result)
     if result.interrupted:
         kept = f"; kept {n} finished run(s)" + (f" in {args.out}" if args.out and n else "")
         print(f"interrupted{kept}", file=sys.stderr)
         return 130
     return 0
+
+
+def _write_traces(path: str, result: Any) -> None:
+    """``--traces``: the runs' successful TOP executions as a trace file, and what was left out."""
+    from rltops.studies.run_traces import write_run_traces
+
+    found = write_run_traces(path, result)
+    left = []
+    if found.failures:
+        left.append(f"{found.failures} failed")
+    if found.interrupted:
+        left.append(f"{found.interrupted} interrupted")
+    out = f"; left out {' and '.join(left)}" if left else ""
+    print(
+        f"  wrote {path}: {len(found.traces)} traces (distinct successful TOP executions of "
+        f"{found.runs} run(s), {found.successes} executions{out})"
+    )
 
 
 def run_run(args: argparse.Namespace) -> int:

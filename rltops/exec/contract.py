@@ -44,7 +44,7 @@ from rltops.exec.settings import (
     TreeMode,
     default,
 )
-from rltops.exec.statistics import ExecutionLog
+from rltops.exec.statistics import ExecutionLog, TopExecution
 from rltops.learning import (
     ModuleMismatchError,
     ModuleSignature,
@@ -450,6 +450,11 @@ class Executor(ABC):
         """What each TOP's executions in this executor's learning trials did, counted
         (:mod:`rltops.learning.top_stats`): the same for the same seed on every engine."""
         return self.executions.table(self._high_level_atoms)
+
+    def top_executions(self) -> list[TopExecution]:
+        """This executor's learning trials' TOP executions, each with the labelled atoms where
+        it started and ended, counted (what ``rltops learn --traces`` writes)."""
+        return self.executions.executions(self._high_level_atoms)
 
     def _high_level_atoms(self, h: Hashable) -> frozenset[Atom]:
         """The atoms of a high-level state as :attr:`executions` keys it (here: the atoms)."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from rltops.exec import kernel as K
 from rltops.learning.top_stats import Execution, Outcome, StatisticsTable
 from rltops.model import Atom, Top
 
-__all__ = ["OUTCOME_NAMES", "ExecutionLog"]
+__all__ = ["OUTCOME_NAMES", "ExecutionLog", "TopExecution"]
 
 OUTCOME_NAMES: dict[int, Outcome] = {
     K.SEG_SUCCESS: "success",
@@ -34,6 +35,24 @@ OUTCOME_NAMES: dict[int, Outcome] = {
 
 PENDING_ROWS = 1 << 18
 """Recorded executions kept as rows (40 bytes each) before they are counted."""
+
+
+@dataclass(frozen=True)
+class TopExecution:
+    """Executions of one ground TOP from one labelled state to another with one outcome, counted:
+    what a run's TOP-level traces are made of (``rltops learn --traces``, docs/induce.md)."""
+
+    top: str
+    """The ground TOP's name (``go24``)."""
+    action: Atom
+    """The ground TOP as a trace names it: its schema and arguments (``go(r2, r4)``)."""
+    outcome: Outcome
+    start: frozenset[Atom]
+    """The labelled atoms true where it started."""
+    end: frozenset[Atom]
+    """The labelled atoms true where it ended."""
+    count: int
+    """How many executions went so (any number of primitive steps each)."""
 
 
 class ExecutionLog:
@@ -118,3 +137,35 @@ class ExecutionLog:
             )
         ]
         return StatisticsTable.from_executions(executions)
+
+    def executions(self, atoms_of: Callable[[Hashable], frozenset[Atom]]) -> list[TopExecution]:
+        """Every execution recorded, at the TOP level (durations summed out), in an order that
+        depends on the atoms' text alone: the same for a seed on every engine and any ``--jobs``."""
+        self._compact()
+        atoms: dict[Hashable, frozenset[Atom]] = {}
+        counts: Counter[tuple[int, int, frozenset[Atom], frozenset[Atom]]] = Counter()
+        for (k, start, end, outcome, _steps), n in self._counts.items():
+            for h in (start, end):
+                if h not in atoms:
+                    atoms[h] = atoms_of(h)
+            counts[(k, outcome, atoms[start], atoms[end])] += n
+        found = [
+            TopExecution(
+                self._tops[k].name,
+                Atom(self._tops[k].schema, self._tops[k].args),
+                OUTCOME_NAMES[outcome],
+                start,
+                end,
+                n,
+            )
+            for (k, outcome, start, end), n in counts.items()
+        ]
+        return sorted(
+            found,
+            key=lambda e: (
+                e.top,
+                e.outcome,
+                sorted(str(a) for a in e.start),
+                sorted(str(a) for a in e.end),
+            ),
+        )

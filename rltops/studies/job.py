@@ -32,6 +32,7 @@ from rltops.envs import make_environment
 from rltops.exec.core import TrialRecord
 from rltops.exec.executor import ExecutorConfig
 from rltops.exec.factory import make_executor
+from rltops.exec.statistics import TopExecution
 from rltops.learning import QLibrary
 from rltops.learning.top_stats import StatisticsTable
 from rltops.studies.dispatch import Tick, no_tick
@@ -83,6 +84,8 @@ class Job:
     """Which of the results folders run together (a sweep's points) the run belongs to."""
     fingerprint: str = ""
     """What the run depends on, hashed: written into its record."""
+    executions: bool = False
+    """Return the learning trials' TOP executions at the TOP level (``rltops learn --traces``)."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,9 @@ class JobResult:
     statistics: StatisticsTable = field(default_factory=StatisticsTable)
     """What each TOP's executions did in this job's learning trials (every phase's), counted;
     the library's :attr:`~rltops.learning.QLibrary.statistics` add them to what it had."""
+    executions: tuple[TopExecution, ...] = ()
+    """With :attr:`Job.executions`: each phase's TOP executions, in phase order (each phase's
+    sorted as :meth:`~rltops.exec.statistics.ExecutionLog.executions` sorts them)."""
 
 
 def job_seeds(seed: int, name: str, run: int, phases: int) -> list[np.random.SeedSequence]:
@@ -112,6 +118,7 @@ def run_job(job: Job, tick: Tick) -> JobResult:
     phases: list[PhaseRecord] = []
     details: list[TrialRecord] = []
     statistics = StatisticsTable()
+    executions: list[TopExecution] = []
     seeds = job_seeds(job.seed, job.name, job.run, len(job.phases))
     for phase, seed in zip(job.phases, seeds, strict=True):
         executor = make_executor(
@@ -130,6 +137,8 @@ def run_job(job: Job, tick: Tick) -> JobResult:
                 tick()
         seen = executor.statistics()  # before the greedy evaluation: learning trials only
         statistics = statistics.merge(seen)
+        if job.executions:
+            executions += executor.top_executions()
         library.statistics = library.statistics.merge(seen)
         evaluate = job.evaluate and phase.record
         greedy = greedy_summary(executor) if evaluate else None
@@ -142,4 +151,4 @@ def run_job(job: Job, tick: Tick) -> JobResult:
     seconds = time.perf_counter() - start
     record = RunRecord(job.name, job.run, seconds, tuple(phases), job.fingerprint)
     kept = library if job.keep_library else QLibrary()
-    return JobResult(job.folder, record, kept, tuple(details), statistics)
+    return JobResult(job.folder, record, kept, tuple(details), statistics, tuple(executions))

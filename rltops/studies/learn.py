@@ -34,6 +34,7 @@ import numpy as np
 from rltops.errors import UsageError
 from rltops.exec.continuous import GreedySuccess
 from rltops.exec.executor import ExecutorConfig, TrialRecord
+from rltops.exec.statistics import TopExecution
 from rltops.fileio import (
     MAX_SMALL_RECORD_BYTES,
     atomic_write_text,
@@ -95,6 +96,9 @@ class RunResult:
     """Continuous worlds: greedy episodes from held-out starts after learning."""
     statistics: StatisticsTable = field(default_factory=StatisticsTable)
     """What each TOP's executions did in this run's trials, counted (docs/contradictions.md)."""
+    executions: tuple[TopExecution, ...] = ()
+    """With the ``traces`` option: this run's TOP executions at the TOP level, counted
+    (:func:`rltops.studies.run_traces.run_traces` writes them as traces)."""
 
 
 @dataclass
@@ -195,6 +199,7 @@ def _result(res: JobResult, keep_library: bool) -> RunResult:
         library,
         phase.held_out,
         res.statistics,
+        res.executions,
     )
 
 
@@ -223,6 +228,9 @@ class LearnOptions(TypedDict, total=False):
     tensorboard: str | os.PathLike[str] | None
     """Log each run to TensorBoard in ``tensorboard/learn/run-NNN`` as it finishes, and the
     TR-tree once (:mod:`rltops.studies.tracking`, the ``track`` extra)."""
+    traces: bool
+    """Keep each run's TOP executions in its :class:`RunResult` (``executions``), for
+    :func:`rltops.studies.run_traces.run_traces` (default false)."""
     learner: str
     """The learner, over the configuration's (``learn(domain, goal, learner="dqn")``: the
     neural engine, docs/deep.md)."""
@@ -276,7 +284,7 @@ def learn(
     wanted = keep or save is not None or tracker is not None
     todo = [
         Job(sent, LEARN, phases, r, seed, _start(load, r), evaluate=evaluate, details=True,
-            keep_library=wanted)
+            keep_library=wanted, executions=options.get("traces", False))
         for r in range(runs)
     ]  # fmt: skip
     start = time.perf_counter()
