@@ -42,7 +42,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--constants",
         action="store_true",
         help="also learn literals naming objects that are not among an action's arguments "
-        "(constants), for operators whose true literals mention constants",
+        "(constants), for operators whose true literals mention constants (on by itself when "
+        "no operator has parameters)",
     )
     p.set_defaults(func=run)
 
@@ -115,10 +116,15 @@ def run(args: argparse.Namespace) -> int:
             f"{why}: give one of the PDDL domain's problems too (--domain DOMAIN PROBLEM)"
         )
     traces = read_traces(args.traces)
+    # a TOP without parameters (five_rooms' go02) binds nothing: its literals can only name
+    # constants, so a signature of such TOPs alone is learnt as --constants would
+    constants = args.constants or (
+        bool(signature.schemas) and all(not s.params for s in signature.schemas)
+    )
     result = learn_sam(
         traces.transitions(),
         signature,
-        constants=args.constants,
+        constants=constants,
         names=traces.places(str(args.traces)),
     )
     learnt = result.domain

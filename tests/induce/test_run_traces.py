@@ -28,9 +28,14 @@ def _learn(tmp_path: Path, domain: str, *extra: str, name: str = "t.jsonl") -> P
 
 
 def _induce(tmp_path: Path, traces: Path, domain: str) -> dict[str, object]:
-    out = tmp_path / "learnt.tops"
-    assert main(["induce", str(traces), "--domain", domain, "--out", str(out), "--constants"]) == 0
-    return {t.name: t for t in load(str(out)).tops}
+    """Induced without and with --constants: TOPs without parameters turn it on by themselves."""
+    plain, flagged = tmp_path / "learnt.tops", tmp_path / "learnt_constants.tops"
+    assert main(["induce", str(traces), "--domain", domain, "--out", str(plain)]) == 0
+    assert (
+        main(["induce", str(traces), "--domain", domain, "--out", str(flagged), "--constants"]) == 0
+    )
+    assert plain.read_bytes() == flagged.read_bytes()
+    return {t.name: t for t in load(str(plain)).tops}
 
 
 def test_five_rooms_loop_recovers_the_tops_it_executed(tmp_path: Path) -> None:
