@@ -119,17 +119,28 @@ def taxi_table(rainy: bool) -> tuple[np.ndarray, ...]:
     return sa, p.astype(np.float64), s2, r.astype(np.float64), done.astype(bool), start
 
 
-def optimum(table: tuple[np.ndarray, ...], horizon: int = HORIZON) -> float:
-    """The optimal expected return per episode within ``horizon`` steps: finite-horizon value
-    iteration (V₀ = 0, Vₜ(s) = maxₐ Σ p (r + [not done] Vₜ₋₁(s′))), averaged over the starts."""
+def value_iteration(
+    table: tuple[np.ndarray, ...], horizon: int = HORIZON
+) -> tuple[np.ndarray, np.ndarray]:
+    """Finite-horizon value iteration over ``table`` (V₀ = 0, Vₜ(s) = maxₐ Σ p (r + [not done]
+    Vₜ₋₁(s′))): the values ``V_horizon`` and the last step's Q, states × actions."""
     sa, p, s2, r, done, start = table
     n_s = len(start)
     n_a = (int(sa.max()) + 1) // n_s
     v = np.zeros(n_s)
+    q = np.zeros((n_s, n_a))
     for _ in range(horizon):
         q = np.bincount(sa, weights=p * (r + np.where(done, 0.0, v[s2])), minlength=n_s * n_a)
-        v = q.reshape(n_s, n_a).max(axis=1)
-    return float(start @ v)
+        q = q.reshape(n_s, n_a)
+        v = q.max(axis=1)
+    return v, q
+
+
+def optimum(table: tuple[np.ndarray, ...], horizon: int = HORIZON) -> float:
+    """The optimal expected return per episode within ``horizon`` steps, averaged over the
+    starts (:func:`value_iteration`)."""
+    v, _q = value_iteration(table, horizon)
+    return float(table[-1] @ v)
 
 
 def policy_value(
@@ -194,15 +205,8 @@ def optimal_on_evaluation(rainy: bool, episodes: int, seed: int) -> float:
     """The optimal (stationary, value-iteration) policy's mean return over the very evaluation
     episodes the greedy curves use (same seeded starts and rain): their yardstick, since a
     fixed set of episodes has a mean of its own."""
-    table = taxi_table(rainy)
-    sa, p, s2, r, done, start = table
-    n_s = len(start)
-    n_a = (int(sa.max()) + 1) // n_s
-    v = np.zeros(n_s)
-    for _ in range(HORIZON):
-        q = np.bincount(sa, weights=p * (r + np.where(done, 0.0, v[s2])), minlength=n_s * n_a)
-        v = q.reshape(n_s, n_a).max(axis=1)
-    best = q.reshape(n_s, n_a).argmax(axis=1)
+    _v, q = value_iteration(taxi_table(rainy))
+    best = q.argmax(axis=1)
     domain = rltops.loads(domain_text("plain", rainy), name=str(ROOT / "domains" / "taxi.tops"))
     env: Any = make_environment(domain)
     goal = domain.goals[0].condition
