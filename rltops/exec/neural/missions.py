@@ -201,11 +201,7 @@ class MissionExecutor(NeuralExecutor):
     def _conditions(self, tops: Sequence[Top]) -> Conditions:
         """The replay's conditions of ``tops`` over the bits of every TOP's atoms."""
         full, goal = self._full, self.goal.condition
-        made = Conditions(full.tops, goal, full.facts, full.static_predicates)
-        # the pre-images and post-conditions of ``tops`` over the domain's atom layout
-        made.pre = made._masks([t.pre for t in tops], full.facts, full.static_predicates)
-        made.post = made._masks([t.post for t in tops], full.facts, full.static_predicates)
-        return made
+        return Conditions(tops, goal, full.facts, full.static_predicates, layout=full.tops)
 
     def _set_up_networks(self) -> None:
         """The neural executor's networks, each TOP's own weights (its head, or its whole
@@ -324,12 +320,7 @@ class MissionExecutor(NeuralExecutor):
             patterns, which = np.unique(rp.before[: rp.size], axis=0, return_inverse=True)
             held = self.conditions.pre.holds(self.conditions.unpack(patterns))[:, old:]
             cols[: rp.size] = held[which.reshape(-1)]
-        rp.learns = np.concatenate([rp.learns, cols], axis=1)
-        rp.n_modules = self.n_modules
-        rp.conditions = self.conditions
-        cached = getattr(rp, "_relabelled", None)  # relabelled per pattern pair, over K
-        if isinstance(cached, dict):
-            cached.clear()
+        rp.widen(self.conditions, cols)
 
     def _take_one(self, k: int) -> None:
         """A joining module from the library if it has one (its own parameters: a shared torso

@@ -67,9 +67,14 @@ class Conditions:
         goal: Sequence[Literal],
         facts: frozenset[Atom],
         static: frozenset[str],
+        *,
+        layout: Sequence[Top] | None = None,
     ) -> None:
+        """``layout``: the TOPs whose atoms the bits cover (default ``tops``): a wider layout
+        keeps stored bits readable as more TOPs join (:meth:`Replay.widen`)."""
         names: dict[Atom, int] = {}
-        for cond in [*(t.pre for t in tops), *(t.post for t in tops), tuple(goal)]:
+        over = tops if layout is None else layout
+        for cond in [*(t.pre for t in over), *(t.post for t in over), tuple(goal)]:
             for lit in cond:
                 if lit.atom.predicate not in static and lit.atom not in names:
                     names[lit.atom] = len(names)
@@ -197,6 +202,14 @@ class Replay:
         """Each stored bit pattern's index among the distinct ones met (a cache: a world has
         few high-level states, so each is relabelled once, not once per sampled row)."""
         self._relabelled: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+
+    def widen(self, conditions: Conditions, columns: np.ndarray) -> None:
+        """More TOPs: ``conditions`` over them all (the same bit layout) and their
+        :attr:`learns` columns (capacity × new TOPs)."""
+        self.learns = np.concatenate([self.learns, columns], axis=1)
+        self.n_modules = self.learns.shape[1]
+        self.conditions = conditions
+        self._relabelled.clear()  # the tables were over the old TOPs
 
     def _code(self, bits: np.ndarray) -> int:
         """The index of a packed bit pattern among the distinct ones stored so far."""
