@@ -76,6 +76,17 @@ class DoubleDQN:
                     self._v[name][k].zero_()
         self.steps[k] = 0
 
+    def add_modules(self, rows: dict[str, torch.Tensor]) -> None:
+        """More modules (their stacked parameters ``rows``, new modules × shape) in the online
+        and target networks, with Adam's moments and steps at zero."""
+        self.online.add_modules(rows)
+        self.target.add_modules(rows)
+        for moments in (self._m, self._v):
+            for name, extra in rows.items():
+                moments[name] = torch.cat([moments[name], torch.zeros_like(extra)])
+        added = len(next(iter(rows.values())))
+        self.steps = np.concatenate([self.steps, np.zeros(added, dtype=np.int64)])
+
     def losses(self, batch: Batch) -> torch.Tensor:
         """Each module's Huber loss over its rows (K), with gradients to the online network.
 

@@ -293,22 +293,11 @@ class MissionExecutor(NeuralExecutor):
     def _widen_networks(self, fresh: Sequence[dict[str, np.ndarray]]) -> None:
         """Online and target networks, and Adam's moments and steps, grown by the new
         modules' own parameters (a shared torso stays as it is)."""
-        net, learner = self.net, self.learner
-        with torch.no_grad():
-            for name in list(net.flat):
-                if not net.stacked(name):
-                    continue
-                rows = torch.as_tensor(np.stack([f[name] for f in fresh]), device=self.device)
-                net.flat[name] = torch.cat([net.flat[name].detach(), rows]).requires_grad_(True)
-                learner.target.flat[name] = torch.cat([learner.target.flat[name], rows])
-                for moments in (learner._m, learner._v):
-                    moments[name] = torch.cat([moments[name], torch.zeros_like(rows)])
-        net.n_modules = learner.target.n_modules = self.n_modules
-        learner.steps = np.concatenate([learner.steps, np.zeros(len(fresh), dtype=np.int64)])
-        for holder in (net, learner.target):
-            cached = getattr(holder, "_slices", None)  # one module's views of the old tensors
-            if isinstance(cached, dict):
-                cached.clear()
+        stacked = [name for name in self.net.flat if self.net.stacked(name)]
+        rows = {
+            n: torch.as_tensor(np.stack([f[n] for f in fresh]), device=self.device) for n in stacked
+        }
+        self.learner.add_modules(rows)
 
     def _widen_replay(self, old: int) -> None:
         """The replay over the new conditions, a column per new module: with ``concurrent``,

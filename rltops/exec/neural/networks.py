@@ -187,6 +187,16 @@ class StackedQ:
             self._slices[k] = found
         return found
 
+    def add_modules(self, rows: dict[str, torch.Tensor]) -> None:
+        """More modules: each stacked parameter grown by ``rows`` (new modules × its shape;
+        a shared torso stays as it is)."""
+        with torch.no_grad():
+            for name, extra in rows.items():
+                old = self.flat[name]
+                self.flat[name] = torch.cat([old.detach(), extra]).requires_grad_(old.requires_grad)
+        self.n_modules += len(next(iter(rows.values())))
+        self._slices.clear()  # views of the old tensors
+
     # -- one module's arrays ----------------------------------------------------------------
 
     def module_arrays(self, k: int) -> dict[str, np.ndarray]:
