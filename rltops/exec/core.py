@@ -423,8 +423,9 @@ class Loop:
         self.path_tops = Buffer("q", 1)
         self.segments = Buffer("q", SEGMENT_BLOCK * K.SEG_SIZE)
         self.on_segments: Callable[[np.ndarray], None] | None = None
-        """Given each block of recorded executions (rows of ``SEG_SIZE`` ints, a copy) by a
-        batch run with ``LoopOptions(stats=True)``: the executor's statistics."""
+        """Given each block of recorded executions (rows of ``SEG_SIZE`` ints: a view of the
+        loop's buffer, valid during the call only) by a batch run with
+        ``LoopOptions(stats=True)``: the executor's statistics, which copy what they keep."""
         if trq is not None:
             self._trq = (trq.goal_values.floats, trq.goal_values.ints, trq.plan_values)
         else:
@@ -618,5 +619,5 @@ class Loop:
         """Hand the executions recorded so far to :attr:`on_segments`; the buffer starts over."""
         n = int(stp[K.ST_SEGS])
         if n and self.on_segments is not None:
-            self.on_segments(self.segments.np[: n * K.SEG_SIZE].reshape(n, K.SEG_SIZE).copy())
+            self.on_segments(self.segments.np[: n * K.SEG_SIZE].reshape(n, K.SEG_SIZE))
         stp[K.ST_SEGS] = 0

@@ -64,6 +64,10 @@ class ExecutionLog:
         self._pending: list[np.ndarray] = []
         self._pending_rows = 0
 
+    def add_tops(self, tops: Sequence[Top]) -> None:
+        """More TOPs, after those logged so far (their indices stay)."""
+        self._tops = (*self._tops, *tops)
+
     def __len__(self) -> int:
         """Executions recorded."""
         self._compact()
@@ -75,8 +79,9 @@ class ExecutionLog:
 
     def add_rows(self, rows: np.ndarray, state_ids: Callable[[np.ndarray], np.ndarray]) -> None:
         """A loop's rows (``SEG_SIZE`` ints each, low-level states), their states mapped to
-        high-level ids by ``state_ids`` now; counted later, in bulk (a batch of a compiled
-        loop's trials costs less than counting its rows one block at a time would)."""
+        high-level ids by ``state_ids`` now, in a copy (the loop reuses its buffer); counted
+        later, in bulk (a batch of a compiled loop's trials costs less than counting its rows
+        one block at a time would)."""
         if not len(rows):
             return
         mapped = np.array(rows, dtype=np.int64)
