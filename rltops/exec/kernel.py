@@ -45,6 +45,10 @@ from typing import NamedTuple
 
 from rltops.learning.exploration import (
     XP_BONUS,
+    XS_EPSILON,
+    XS_INV,
+    XS_SCALE,
+    XS_SIZE,
     XS_TEMPERATURE,
     boltzmann_index,
     cool,
@@ -192,11 +196,11 @@ OUT_USED = 5  # how many TOPs ran; their indices follow, in order
 OUT_SIZE = 6
 
 # floats fs[k * FS_SIZE + ...]: module k's exploration, then the schedule's parameters, scratch
-# and visit counts (rltops.learning.exploration's layout: FS_* are its XS_*)
-FS_EPSILON = 0
-FS_SCALE = 1  # n_actions / ε
-FS_INV = 2  # 1 / (1 − ε)
-FS_SIZE = 4
+# and visit counts: rltops.learning.exploration's layout, whose XS_* these are
+FS_EPSILON = XS_EPSILON
+FS_SCALE = XS_SCALE  # n_actions / ε
+FS_INV = XS_INV  # 1 / (1 − ε)
+FS_SIZE = XS_SIZE
 
 
 # -- the kernel's arguments, grouped by meaning -------------------------------------------------
