@@ -265,7 +265,7 @@ class MissionExecutor(NeuralExecutor):
         self.tops = (*self.tops, *new)
         k_all = self.n_modules = len(self.tops)
         self.domain = dataclasses.replace(self._full, tops=self.tops)
-        self.executions._tops = self.tops
+        self.executions.add_tops(new)
         self._signatures = [*self._signatures, *(self._signature(t) for t in new)]
         self.modules = [*self.modules, *([None] * len(new))]
         self._widen_networks([self._fresh(t) for t in new])
