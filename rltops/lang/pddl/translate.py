@@ -9,7 +9,7 @@ import itertools
 import math
 from collections.abc import Callable
 
-from rltops.errors import SourceError, Span
+from rltops.errors import SourceError
 from rltops.lang.diagnose import Unit
 from rltops.lang.pddl.names import tops_name
 from rltops.lang.pddl.reader import PAction, PAtom, Reader
@@ -91,8 +91,10 @@ def translate(reader: Reader, problem: Unit, domain_path: str) -> tuple[Domain, 
             facts.add(a)
         else:
             initial[a] = None
+    unit = reader.domain_unit  # where a report about an action's TOP points
+    assert unit is not None  # read_domain set it (its path is domain_path)
     schemas = [
-        dataclasses.replace(x, span=_action_span(domain_path, act))
+        dataclasses.replace(x, span=unit.span(act.loc))
         for act, x in ((act, _schema(act, type_name, reader.metric)) for act in actions)
         if x is not None
     ]
@@ -198,12 +200,6 @@ def _depth(reader: Reader, t: str) -> int:
 def _lit(atom: PAtom, positive: bool, rename: dict[str, str]) -> Literal:
     args = tuple(rename[t] if is_var else tops_name(t) for t, is_var in atom.args)
     return Literal(Atom(tops_name(atom.pred), args), positive)
-
-
-def _action_span(path: str, act: PAction) -> Span:
-    """Where an action is written in the domain file (a report about its TOP points there)."""
-    loc = act.loc
-    return Span(path, loc.line, loc.column, loc.end_line, loc.end_column)
 
 
 def _schema(
