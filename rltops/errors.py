@@ -127,9 +127,14 @@ def error_at(span: Span | None, message: str) -> RltopsError:
     the place is known (the file is read again for the line), else a one-line usage error."""
     if span is None:
         return UsageError(message)
+    return SourceError([Diagnostic(span, message, source_line(span))])
+
+
+def source_line(span: Span) -> str:
+    """The line ``span`` starts on, read again from its file (``""`` when it cannot be read):
+    what a diagnostic made after loading quotes."""
     try:
         with open(span.path, encoding="utf-8") as f:
-            line = next((text for i, text in enumerate(f, 1) if i == span.line), "")
+            return next((text for i, text in enumerate(f, 1) if i == span.line), "")
     except (OSError, UnicodeDecodeError):
-        line = ""
-    return SourceError([Diagnostic(span, message, line)])
+        return ""

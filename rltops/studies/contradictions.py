@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rltops.errors import Diagnostic, Span
+from rltops.errors import Diagnostic, Span, source_line
 from rltops.learning.top_stats import (
     Execution,
     Outcome,
@@ -37,8 +37,8 @@ from rltops.learning.top_stats import (
     TopStatistics,
     load_statistics,
 )
-from rltops.learning.traces import TraceFile, read_traces
-from rltops.model import Atom, Domain, Literal, Top, TopSchema, format_condition
+from rltops.learning.traces import TraceFile, parse_atom, read_traces
+from rltops.model import Domain, Literal, Top, TopSchema, format_condition
 from rltops.planning import progress
 
 __all__ = [
@@ -47,7 +47,6 @@ __all__ = [
     "ReportSettings",
     "contradictions",
     "load_evidence",
-    "parse_atom",
     "render_report",
     "trace_statistics",
     "unmatched",
@@ -89,7 +88,7 @@ class Contradiction:
     def diagnostic(self) -> Diagnostic:
         """The contradiction as a warning at the TOP, the fix as a note on its line."""
         span = self.span or Span("<domain>", 1, 1, 1, 1)
-        line = _source_line(span)
+        line = source_line(span)
         note = Diagnostic(span, f"fix: {self.fix}", "", severity="note")
         return Diagnostic(span, self.message, line, severity="warning", notes=(note,))
 
@@ -107,22 +106,6 @@ class Contradiction:
             "fix": self.fix,
             "where": where,
         }
-
-
-def _source_line(span: Span) -> str:
-    try:
-        with open(span.path, encoding="utf-8") as f:
-            return next((text for i, text in enumerate(f, 1) if i == span.line), "")
-    except (OSError, UnicodeDecodeError):
-        return ""
-
-
-def parse_atom(text: str) -> Atom:
-    """An atom from its text (``p``, ``p(a,b)``), as :class:`~rltops.model.Atom` prints it."""
-    if text.endswith(")") and "(" in text:
-        name, args = text[:-1].split("(", 1)
-        return Atom(name, tuple(a.strip() for a in args.split(",")) if args else ())
-    return Atom(text)
 
 
 def _literal(text: str) -> Literal:
