@@ -248,9 +248,11 @@ def run(args: argparse.Namespace) -> int:
     for option, target in (("--render", args.render), ("--plan-out", args.plan_out)):
         if target:
             writable_file(target, option)  # before any work: an unwritable place is one line
-    planning = given_settings(args, _planning_settings())
-    learnt_cost: str = planning.get("learnt_cost", "declared")
-    if learnt_cost != "declared" and args.stats is None:
+    from rltops.exec.settings import PLANNING, LearntCost
+
+    planning = {s.name: s.default for s in PLANNING} | given_settings(args, PLANNING)
+    learnt_cost: str = planning["learnt_cost"]
+    if learnt_cost != LearntCost.DECLARED and args.stats is None:
         raise CommandLineError(
             f"--learnt-cost {learnt_cost} prices the TOPs from execution statistics: "
             "give --stats RUN_DIR"
@@ -289,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
         from rltops.learning.top_stats import load_statistics
 
         stats = load_statistics(args.stats)
-        if learnt_cost != "declared":
+        if learnt_cost != LearntCost.DECLARED:
             if args.search == "bfs":
                 raise CommandLineError(
                     "--search bfs ignores the TOPs' costs: learnt costs need --search astar "
@@ -356,12 +358,6 @@ def run(args: argparse.Namespace) -> int:
         save(tree, args.render, highlight=highlight, stats=stats, **_drawing(args))
     sys.stdout.write(out)
     return 0
-
-
-def _planning_settings() -> tuple[Any, ...]:
-    from rltops.exec.settings import PLANNING
-
-    return PLANNING
 
 
 _COST_READING = {
