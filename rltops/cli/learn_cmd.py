@@ -117,11 +117,12 @@ def library_matches(domain: Any, library: Any, where: Any) -> int:
     return len(hits)
 
 
-def _check_outputs(args: argparse.Namespace) -> None:
-    """Every folder ``learn`` writes, made and checked writable before any learning."""
+def _check_outputs(args: argparse.Namespace, held: contextlib.ExitStack) -> None:
+    """Every folder ``learn`` writes, made and checked writable before any learning
+    (``--out``'s lock entered into ``held``)."""
     from rltops.fileio import folder_lock, remove_leftovers, writable_folder
 
-    if getattr(args, "traces", None) is not None:
+    if args.traces is not None:
         from rltops.fileio import writable_file
 
         writable_file(args.traces, "--traces")
@@ -135,7 +136,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
                     )
             writable_folder(value, option)
             if option == "--out":  # held until the outputs are written: a second writer refused
-                args.held_locks.enter_context(folder_lock(value, option))
+                held.enter_context(folder_lock(value, option))
                 remove_leftovers(value, depth=0)  # what a learn killed mid-write left
 
 
@@ -143,8 +144,7 @@ def run_learn(args: argparse.Namespace) -> int:
     """``rltops learn``: learn the goal's TOPs' Q-modules and write the outputs (the ``--out``
     folder locked from its check to its last file; ``--save``'s is locked by the study)."""
     with contextlib.ExitStack() as held:
-        args.held_locks = held
-        return _learn(args)
+        return _learn(args, held)
 
 
 def _library_to_load(load_from: str | None, domain: Any) -> str | None:
@@ -169,8 +169,8 @@ def _library_to_load(load_from: str | None, domain: Any) -> str | None:
     return load_from
 
 
-def _learn(args: argparse.Namespace) -> int:
-    """:func:`run_learn` once its folder locks can be held."""
+def _learn(args: argparse.Namespace, held: contextlib.ExitStack) -> int:
+    """:func:`run_learn` once its folder locks can be held (in ``held``)."""
     from rltops.exec.settings import STUDY
     from rltops.lang import load
     from rltops.studies import learn, write_outputs
@@ -187,13 +187,13 @@ def _learn(args: argparse.Namespace) -> int:
         if args.traces is not None:
             raise CommandLineError("--traces is for one goal's learning, not --goal mission")
 
-        _check_outputs(args)
+        _check_outputs(args, held)
         return run_missions(args, domain, study)
     if args.eval_episodes is not None:
         raise CommandLineError("--eval-episodes is for --goal mission")
     goal = goal_name(domain, args.goal)
     config = _config(args)
-    _check_outputs(args)
+    _check_outputs(args, held)
     load_from = _library_to_load(args.load, domain)
     result = learn(
         domain,
