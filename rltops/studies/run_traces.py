@@ -21,7 +21,6 @@ effects from what the world did (docs/induce.md, "Traces from rltops runs").
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 from rltops.learning.traces import Trace, write_traces
@@ -76,6 +75,5 @@ def run_traces(result: LearningResult) -> RunTraces:
 def write_run_traces(path: str | os.PathLike[str], result: LearningResult) -> RunTraces:
     """Write :func:`run_traces` of ``result`` to ``path`` atomically; what was written."""
     found = run_traces(result)
-    traces: Sequence[Trace] = found.traces
-    write_traces(path, result.domain, traces, facts_once=False)
+    write_traces(path, result.domain, found.traces, facts_once=False)
     return found
