@@ -51,10 +51,12 @@ from rltops.learning.exploration import (
     XS_SIZE,
     XS_TEMPERATURE,
     boltzmann_index,
+    chooses_by_schedule,
     cool,
     count_offset,
     decay_after_episode,
     decay_after_step,
+    decays_per_step,
     scratch_offset,
 )
 from rltops.learning.rules import (
@@ -500,9 +502,11 @@ def _choose_action(
     s: int,
     k: int,
     upos: int,
+    scheduled: bool,
 ) -> tuple[int, int, int]:
     """The TOP executor's action for TOP ``k`` in ``s`` (the greedy one at ε = 0 with first
-    ties, else ε-greedy on the next uniform): (action, coin, next upos)."""
+    ties, else ε-greedy on the next uniform, or the schedule's choice where ``scheduled``:
+    :func:`~rltops.learning.exploration.chooses_by_schedule`): (action, coin, next upos)."""
     n_a = cf[CF_N_ACTIONS]
     trq = cf[CF_TRQ] != 0
     ties_first = cf[CF_TIES_FIRST] != 0
@@ -515,11 +519,11 @@ def _choose_action(
     scale = fs[k * FS_SIZE + FS_SCALE]
     inv = fs[k * FS_SIZE + FS_INV]
     u = uniforms[upos]
-    n_mod = cf[CF_N_MODULES]
-    temperature = fs[k * FS_SIZE + XS_TEMPERATURE]
-    if temperature > 0 or fs[n_mod * FS_SIZE + XP_BONUS] > 0:
-        a, coin = _scheduled_choice(fs, fb, base, n_a, u, (k, n_mod))
-        return a, coin, upos + 1
+    if scheduled:
+        n_mod = cf[CF_N_MODULES]
+        if fs[k * FS_SIZE + XS_TEMPERATURE] > 0 or fs[n_mod * FS_SIZE + XP_BONUS] > 0:
+            a, coin = _scheduled_choice(fs, fb, base, n_a, u, (k, n_mod))
+            return a, coin, upos + 1
     coin = COIN_FIRED if u < eps else COIN_HELD
     if trq:
         a = act_trq(fb, gf, base, n_a, u, eps, scale, inv, ties_first)
@@ -737,6 +741,8 @@ def run(
     seg = scratch.segments
     seg_room = len(seg) // SEG_SIZE - SEG_PER_STEP
     nseg, s0, t0 = st[ST_SEGS], st[ST_SEG_S0], st[ST_SEG_T0]
+    scheduled = chooses_by_schedule(fs, n_mod)  # asked once: nothing in the loop sets them
+    decay_steps = learn and decays_per_step(fs, n_mod)
     event = DONE
     while True:
         if phase == PHASE_CHOOSE:
@@ -766,8 +772,10 @@ def run(
             if pol >= 0:
                 a, coin = pol, COIN_HELD
             else:
-                a, coin, upos = _choose_action(cf, fs, fb, ib, gf, proj, uniforms, s, k, upos)
-                if learn:
+                a, coin, upos = _choose_action(
+                    cf, fs, fb, ib, gf, proj, uniforms, s, k, upos, scheduled
+                )
+                if decay_steps:
                     decay_after_step(fs, n_mod, k)
             if record:
                 scratch.path_tops[steps] = k

@@ -46,6 +46,7 @@ from rltops.learning.exploration import (
     cool,
     decay_after_episode,
     decay_after_step,
+    decays_per_step,
     scratch_offset,
 )
 from rltops.learning.linear import (
@@ -354,7 +355,8 @@ def run_trial(
         if m == k or (learn and _fed(cf, high, h, m, k)):
             _code(coding, work, m, cf[CF_N_ACTIONS], p)
     a, coin = _choose(ctl, learners, work, p, k, coding.tilings[k])
-    if learn:
+    decay_steps = learn and decays_per_step(ctl.eps, n_mod)  # asked once a trial
+    if decay_steps:
         decay_after_step(ctl.eps, n_mod, k)
     steps = 0
     status = 0
@@ -379,7 +381,7 @@ def run_trial(
         coin2 = COIN_HELD
         if not over:
             a2, coin2 = _choose(ctl, learners, work, q, k2, coding.tilings[k2])
-            if learn:
+            if decay_steps:
                 decay_after_step(ctl.eps, n_mod, k2)
         r_k = high.rew[h2 * n_mod + k]
         if r_k > 0:

@@ -56,10 +56,12 @@ __all__ = [
     "XS_TEMPERATURE",
     "ExplorationSchedule",
     "boltzmann_index",
+    "chooses_by_schedule",
     "cool",
     "count_offset",
     "decay_after_episode",
     "decay_after_step",
+    "decays_per_step",
     "set_epsilon",
 ]
 
@@ -109,11 +111,29 @@ def _decay(xs: Array, k: int, p: int) -> None:
     set_epsilon(xs, k, max(eps, floor), int(xs[p + XP_N_ACTIONS]))
 
 
+def decays_per_step(xs: Array, n_modules: int) -> bool:
+    """Whether ε decays per step a module acts (else :func:`decay_after_step` does nothing):
+    the parameters never change, so a loop asks once, not every step."""
+    p = n_modules * XS_SIZE
+    return bool(xs[p + XP_KIND] != KIND_CONSTANT and xs[p + XP_PER_EPISODE] == 0)
+
+
+def chooses_by_schedule(xs: Array, n_modules: int) -> bool:
+    """Whether a module may choose by softmax or the bonus rather than plain ε-greedy (a
+    temperature > 0, or a bonus).  A temperature only cools (:func:`cool` leaves 0 alone), so
+    ``False`` holds for as long as the state is carried on: a loop asks once, not every step."""
+    if xs[n_modules * XS_SIZE + XP_BONUS] > 0:
+        return True
+    for k in range(n_modules):  # noqa: SIM110 - numba compiles loops, not generators
+        if xs[k * XS_SIZE + XS_TEMPERATURE] > 0:
+            return True
+    return False
+
+
 def decay_after_step(xs: Array, n_modules: int, k: int) -> None:
     """Module ``k`` acted (learning): its ε decays one unit if it decays per step."""
-    p = n_modules * XS_SIZE
-    if xs[p + XP_KIND] != KIND_CONSTANT and xs[p + XP_PER_EPISODE] == 0:
-        _decay(xs, k, p)
+    if decays_per_step(xs, n_modules):
+        _decay(xs, k, n_modules * XS_SIZE)
 
 
 def decay_after_episode(xs: Array, n_modules: int) -> None:
@@ -168,6 +188,8 @@ def boltzmann_index(v: Array, base: int, n: int, u: float, temperature: float) -
 JITTABLE = (
     set_epsilon,
     _decay,
+    decays_per_step,
+    chooses_by_schedule,
     decay_after_step,
     decay_after_episode,
     cool,
