@@ -48,9 +48,6 @@ from rltops.exec.settings import LearnerName, MonolithicReward, Reselect
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
 from rltops.learning.exploration import (
-    XS_EPSILON,
-    XS_SIZE,
-    XS_TEMPERATURE,
     ExplorationSchedule,
     count_offset,
     set_epsilon,
@@ -725,14 +722,7 @@ class ContinuousExecutor(Executor):
     def exploring(self) -> dict[str, tuple[float, float]]:
         """Each TOP's exploration now, (ε, temperature): where its schedule has brought it
         (docs/exploration.md); the configuration's ε and temperature under constant ε."""
-        if self._exploration is None:
-            eps = self._epsilons()
-            return {t.name: (eps[k], 0.0) for k, t in enumerate(self.tops)}
-        xs = self._exploration
-        return {
-            t.name: (float(xs[k * XS_SIZE + XS_EPSILON]), float(xs[k * XS_SIZE + XS_TEMPERATURE]))
-            for k, t in enumerate(self.tops)
-        }
+        return self._exploring(self._exploration)
 
     def trial_batch(self, n: int) -> TrialBatch:
         """Run ``n`` learning trials; their figures as arrays."""

@@ -53,7 +53,7 @@ from rltops.learning import (
     learner_class,
     require_off_policy,
 )
-from rltops.learning.exploration import ExplorationSchedule
+from rltops.learning.exploration import XS_EPSILON, XS_SIZE, XS_TEMPERATURE, ExplorationSchedule
 from rltops.learning.learners import learner_settings
 from rltops.learning.library import mismatch
 from rltops.learning.netmodule import NetModule
@@ -475,6 +475,17 @@ class Executor(ABC):
         """Each module's ε: the configuration's, or what its module says (it may be changed)."""
         eps = self.config.epsilon
         return [eps if m is None else m.epsilon for m in self.modules]
+
+    def _exploring(self, xs: np.ndarray | None) -> dict[str, tuple[float, float]]:
+        """Each TOP's exploration, (ε, temperature), in the schedule's state ``xs`` (None:
+        constant ε, each module's own): what an executor's ``exploring()`` reports."""
+        if xs is None:
+            eps = self._epsilons()
+            return {t.name: (eps[k], 0.0) for k, t in enumerate(self.tops)}
+        return {
+            t.name: (float(xs[k * XS_SIZE + XS_EPSILON]), float(xs[k * XS_SIZE + XS_TEMPERATURE]))
+            for k, t in enumerate(self.tops)
+        }
 
     # -- greedy evaluation ------------------------------------------------------------------
 

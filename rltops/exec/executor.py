@@ -65,7 +65,7 @@ from rltops.exec.settings import (
 )
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning.arrays import SEGMENT_LIMIT, Buffer, LearnerArrays, LearnerSpec
-from rltops.learning.exploration import XS_EPSILON, XS_SIZE, XS_TEMPERATURE, ExplorationSchedule
+from rltops.learning.exploration import ExplorationSchedule
 from rltops.learning.learners import learner_settings
 from rltops.learning.policy import Policy, PolicyModule
 from rltops.learning.schema import StateTables
@@ -564,14 +564,7 @@ class PlanExecutor(Executor):
     def exploring(self) -> dict[str, tuple[float, float]]:
         """Each TOP's exploration now, (ε, temperature): where its schedule has brought it
         (docs/exploration.md); the configuration's ε and temperature under constant ε."""
-        if self._exploration is None:
-            eps = self._epsilons()
-            return {t.name: (eps[k], 0.0) for k, t in enumerate(self.tops)}
-        xs = self._exploration.np
-        return {
-            t.name: (float(xs[k * XS_SIZE + XS_EPSILON]), float(xs[k * XS_SIZE + XS_TEMPERATURE]))
-            for k, t in enumerate(self.tops)
-        }
+        return self._exploring(None if self._exploration is None else self._exploration.np)
 
     # -- external policies ------------------------------------------------------------------
 
