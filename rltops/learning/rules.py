@@ -93,9 +93,7 @@ IO_PW = 16
 IP_NPW = 17  # trace weights kept
 IP_COIN = 18  # C-Trace: the acting module cuts where its ε coin fired (else: at non-greedy actions)
 IO_QOFF = 19  # offsets into fb of every module's table (K ints, at ib[ib[IO_QOFF] + k])
-IO_VISITS = (
-    20  # Q-learning with β by visits: the updates of every Q entry j, at ib[ib[IO_VISITS] + j]
-)
+IO_VISITS = 20  # β by visits (Q-learning): entry j's update count at ib[ib[IO_VISITS] + j]
 I_HEADER = 21
 
 # what the module's own ε coin did on the step a rule learns from (``coin`` of :func:`observe`)
