@@ -20,14 +20,12 @@ def saved_config(library: QLibrary) -> ExecutorConfig:
     """The greedy configuration whose networks have the saved modules' shape (from the
     learner each module records: its layers, units, CNN and torso)."""
     learnt = library.networks()[0].learner
-    return ExecutorConfig(
-        learner=LearnerName.DQN,
-        epsilon=0.0,
-        dqn_hidden=int(learnt.get("hidden", 64)),
-        dqn_layers=int(learnt.get("layers", 2)),
-        dqn_cnn=bool(learnt.get("cnn", True)),
-        dqn_shared_torso=bool(learnt.get("shared_torso", False)),
-    )
+    shape: dict[str, Any] = {  # a key a module does not record: the setting's default
+        f"dqn_{key}": kind(learnt[key])
+        for key, kind in (("hidden", int), ("layers", int), ("cnn", bool), ("shared_torso", bool))
+        if key in learnt
+    }
+    return ExecutorConfig(learner=LearnerName.DQN, epsilon=0.0, **shape)
 
 
 def run_neural(
