@@ -45,6 +45,7 @@ from pathlib import Path
 
 from rltops.errors import Diagnostic, SourceError, Span
 from rltops.fileio import FileRefused, read_regular
+from rltops.gym.missions import COLOURS as _COLOUR_NAMES
 
 __all__ = [
     "COLOURS",
@@ -57,8 +58,8 @@ __all__ = [
     "parse_minigrid_layout",
 ]
 
-COLOURS = {"r": "red", "g": "green", "b": "blue", "p": "purple", "y": "yellow", "e": "grey"}
-"""A cell's second character: MiniGrid's six colours."""
+COLOURS = dict(zip("rgbpye", _COLOUR_NAMES, strict=True))
+"""A cell's second character: MiniGrid's six colours (``r`` red, … ``e`` grey)."""
 
 KINDS = {"K": "key", "B": "ball", "X": "box", "D": "door", "L": "door", "O": "door"}
 """A coloured cell's first character: the object's kind (``D``/``L``/``O``: a door closed,
