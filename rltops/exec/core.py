@@ -325,6 +325,19 @@ class TRPolicy:
         if self._candidates:
             self._fill_choices(np.flatnonzero(seen))
 
+    def extend(self, tops: Sequence[Top], tables: StateTables) -> None:
+        """Take more TOPs after the tree grew (the old ones first, in their order) and the
+        schema's tables over all of them: a mission's new modules join without renumbering."""
+        old = self._tops
+        if tuple(t.name for t in tops[: len(old)]) != tuple(t.name for t in old):
+            raise ValueError("extend keeps the TOPs it had, first and in their order")
+        if self._candidates:
+            raise ValueError("extend does not resize the candidates' rows (TRQ)")
+        self._tops = tuple(tops)
+        self._index = {t.name: i for i, t in enumerate(tops)}
+        self.width = len(tops) + 1
+        self.tables = tables
+
     def resolve(self, s: int) -> None:
         """State ``s`` is not covered: grow the tree to cover it and refresh every entry."""
         atoms = self.tables.atoms[s]

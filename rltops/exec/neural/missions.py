@@ -110,13 +110,6 @@ class _Policy(TRPolicy):
         assert self.tree is not None
         self._admit(self.tree)
 
-    def extend(self, tops: Sequence[Top], tables: StateTables) -> None:
-        """The TOPs (the old ones first, in their order) and their tables, after growth."""
-        self._tops = tuple(tops)
-        self._index = {t.name: i for i, t in enumerate(tops)}
-        self.width = len(tops) + 1
-        self.tables = tables
-
 
 @dataclasses.dataclass
 class _PerGoal:
