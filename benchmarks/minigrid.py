@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/minigrid.py [--envs DoorKey-5x5,Unlock] [--seeds 3]
         [--first-seed 0] [--budget 50000] [--eval-every 10000] [--eval-episodes 100]
         [--rows TEXT] [--out out/minigrid] [--csv docs/data/minigrid.csv]
-        [--plot docs/img/minigrid_curves.png] [--table-only]
+        [--plot docs/img/minigrid_curves.png] [--source-budget 50000] [--table-only]
 
 Every figure is MiniGrid's own, measured in this run: after every ``--eval-every``
 environment steps of learning (and at the end of the budget) the greedy policy runs on
@@ -24,7 +24,12 @@ Rows (:data:`AGENTS`):
   ``eval.json``.  The egocentric 7 × 7 image and the heading are the modules' observation.
   ``RL-TOPs, defaults`` is the CLI's configuration unchanged; :data:`MINIGRID_TUNED` was
   chosen by measurement on DoorKey-5x5 (docs/minigrid.md, "Choosing the settings"); the
-  ``tune:`` rows are the candidates of that measurement.
+  ``tune:`` rows are the candidates of that measurement.  Each RL-TOPs run's modules are
+  kept (``--out/libs``, a ``QLibrary``).
+* **RL-TOPs, tuned, from DoorKey-5x5's modules** (the transfer row): the modules the tuned
+  row learnt on DoorKey-5x5 (the same seed, ``--source-budget`` steps) loaded unchanged into
+  another environment's world: its checkpoint at 0 steps is the zero-shot success, the later
+  ones learning on from them (the steps saved, against the tuned row from scratch).
 * **SB3 PPO, flat**: rl-baselines3-zoo's ``hyperparams/ppo.yml`` MiniGrid entry of each
   environment (:data:`ZOO_PPO`: ``MiniGrid-Empty-Random-5x5-v0``'s ``minigrid-defaults``, which
   DoorKey-5x5, Unlock and KeyCorridorS3R1 take unchanged but for ``n_timesteps``): 8
@@ -241,15 +246,22 @@ def rltops_config(settings: dict[str, Any]) -> Any:
 
 def rltops_run(
     env: str, row: str, settings: dict[str, Any], seed: int, budget: int, every: int,
-    episodes: int, *, library: Any = None, save: Path | None = None,
+    episodes: int, *, library: Any = None, save: Path | None = None, space_of: str | None = None,
 ) -> Run:  # fmt: skip
-    """RL-TOPs on ``env`` for ``budget`` steps (whole episodes), greedy checkpoints."""
+    """RL-TOPs on ``env`` for ``budget`` steps (whole episodes), greedy checkpoints
+    (``space_of``: build the world under that environment's state-space id, see
+    :func:`_transfer`)."""
     from rltops.cli.mission_run import evaluate
     from rltops.envs import make_environment
     from rltops.exec.neural.missions import MissionExecutor
+    from rltops.gym.minigrid import MiniGridWorld
 
     domain = domain_for(ENVS[env][0])
-    world = make_environment(domain)
+    if space_of is None:
+        world = make_environment(domain)
+    else:
+        space = make_environment(domain_for(ENVS[space_of][0])).state_space_id
+        world = MiniGridWorld(gymnasium.make(ENVS[env][0]), domain=domain, space_id=space)
     executor = MissionExecutor(
         domain, world, rltops_config(settings), library=library,
         rng=np.random.default_rng([seed, 0]),
@@ -376,38 +388,103 @@ def sb3_run(env: str, algo: str, seed: int, budget: int, every: int, episodes: i
 # -- rows, kept runs ----------------------------------------------------------------------------
 
 
-Maker = Callable[[str, int, int, int, int], Run]
+@dataclass(frozen=True)
+class Job:
+    """What one run is asked for."""
+
+    env: str
+    seed: int
+    budget: int
+    every: int
+    episodes: int
+    out: Path
+    source_budget: int
 
 
-def _rltops_row(row: str, settings: dict[str, Any]) -> Maker:
-    return lambda env, s, b, e, n: rltops_run(env, row, settings, s, b, e, n)
+Maker = Callable[[Job, str, dict[str, Any]], Run]
+
+
+def _rltops(job: Job, row: str, settings: dict[str, Any]) -> Run:
+    """An RL-TOPs row: its modules kept under ``out/libs`` (for the transfer rows)."""
+    save = libs_dir(job, row, settings)
+    return rltops_run(job.env, row, settings, job.seed, job.budget, job.every, job.episodes,
+                      save=save)  # fmt: skip
+
+
+SOURCE_ENV = "DoorKey-5x5"
+"""The transfer rows' source: the tuned row's modules learnt there."""
+
+
+def _transfer(job: Job, row: str, settings: dict[str, Any]) -> Run:
+    """DoorKey-5x5's tuned modules (the same seed, ``--source-budget`` steps), loaded
+    unchanged: greedy at 0 steps (zero-shot), then learning on from them.
+
+    A module's signature names its state space by the environment's id
+    (``minigrid/<id>/…``), so a library learnt in DoorKey-5x5 is refused in another id's
+    world although the observation (the 7 × 7 × 3 image and the heading) and the network are
+    the same; the target world is therefore built under DoorKey-5x5's state-space id."""
+    from rltops.learning import QLibrary
+
+    source = dataclasses.replace(job, env=SOURCE_ENV, budget=job.source_budget)
+    folder = libs_dir(source, "RL-TOPs, tuned", MINIGRID_TUNED)
+    if not (folder / "manifest.json").exists():
+        raise NotAvailable(
+            f"no kept modules of {SOURCE_ENV}'s tuned row, seed {job.seed}, at "
+            f"{job.source_budget:,} steps ({folder}): run --envs {SOURCE_ENV} --rows "
+            f"'RL-TOPs, tuned' --budget {job.source_budget} first"
+        )
+    return rltops_run(job.env, row, MINIGRID_TUNED, job.seed, job.budget, job.every,
+                      job.episodes, library=QLibrary.load(folder), space_of=SOURCE_ENV)  # fmt: skip
+
+
+def _sb3(algo: str) -> Maker:
+    return lambda job, row, settings: sb3_run(
+        job.env, algo, job.seed, job.budget, job.every, job.episodes
+    )
+
+
+class NotAvailable(Exception):
+    """A run that cannot be made here, with the reason."""
 
 
 def agents() -> dict[str, tuple[dict[str, Any], Maker]]:
     """Every row: its settings (for the kept runs' digest) and how to run one seed."""
     rows: dict[str, tuple[dict[str, Any], Maker]] = {
-        "RL-TOPs, tuned": (MINIGRID_TUNED, _rltops_row("RL-TOPs, tuned", MINIGRID_TUNED)),
-        "RL-TOPs, defaults": ({}, _rltops_row("RL-TOPs, defaults", {})),
-        "SB3 PPO, flat": (
-            {"zoo": "ppo.yml minigrid-defaults", **ZOO_PPO},
-            lambda env, s, b, e, n: sb3_run(env, "PPO", s, b, e, n),
+        "RL-TOPs, tuned": (MINIGRID_TUNED, _rltops),
+        "RL-TOPs, defaults": ({}, _rltops),
+        "RL-TOPs, tuned, from DoorKey-5x5's modules": (
+            {**MINIGRID_TUNED, "from": SOURCE_ENV}, _transfer,
         ),
-        "SB3 DQN, flat": (
-            {"zoo": "dqn.yml MountainCar-v0", **ZOO_DQN},
-            lambda env, s, b, e, n: sb3_run(env, "DQN", s, b, e, n),
-        ),
-    }
+        "SB3 PPO, flat": ({"zoo": "ppo.yml minigrid-defaults", **ZOO_PPO}, _sb3("PPO")),
+        "SB3 DQN, flat": ({"zoo": "dqn.yml MountainCar-v0", **ZOO_DQN}, _sb3("DQN")),
+    }  # fmt: skip
     for row, settings in TUNING.items():
-        rows[row] = (settings, _rltops_row(row, settings))
+        rows[row] = (settings, _rltops)
     return rows
+
+
+def libs_dir(job: Job, row: str, settings: dict[str, Any]) -> Path:
+    """Where an RL-TOPs run's modules are kept (beside its run file)."""
+    path = run_path(job.out, job.env, row, settings, job.seed, job.budget, job.every,
+                    job.episodes)  # fmt: skip
+    return job.out / "libs" / path.stem
+
+
+def agent_of(row: str) -> str:
+    """What a row runs, apart from its settings: ``RL-TOPs`` for every RL-TOPs row (tuning
+    candidates too: a candidate and a row with the same settings are the same runs), else the
+    row's name."""
+    return "RL-TOPs" if row.startswith(("RL-TOPs", "tune:")) else row
 
 
 def run_path(out: Path, env: str, row: str, settings: dict[str, Any], seed: int,
              budget: int, every: int, episodes: int) -> Path:  # fmt: skip
-    """Where one run is kept: named by environment, row, seed and a digest of what it ran."""
-    what = json.dumps([env, row, settings, budget, every, episodes], sort_keys=True, default=str)
+    """Where one run is kept: named by environment, agent, seed and a digest of what it ran
+    (the agent, its settings, the budget, the evaluation schedule: not the row's label)."""
+    agent = agent_of(row)
+    what = json.dumps([env, agent, settings, budget, every, episodes], sort_keys=True, default=str)
     digest = hashlib.sha256(what.encode()).hexdigest()[:10]
-    slug = "".join(ch if ch.isalnum() else "-" for ch in row).strip("-")
+    slug = "".join(ch if ch.isalnum() else "-" for ch in agent).strip("-")
     return out / "runs" / f"{env}--{slug}--{digest}--seed{seed}.json"
 
 
@@ -431,11 +508,11 @@ def table(runs: dict[tuple[str, str], list[Run]], budget: int, marks: Sequence[i
     ``marks`` and at the end, mean ± interval [range] over seeds, the zoo's figure beside."""
     out = io.StringIO()
     out.write(
-        "| environment (zoo PPO: mean reward at its budget) | agent (seeds) | "
-        + " | ".join(f"success at {m:,}" for m in marks)
-        + f" | success at the end (≤ {budget:,}) | mean reward at the end | CPU s per run |\n"
+        "| environment (zoo PPO: mean reward at its budget) | agent (seeds) | zero-shot | "
+        + "".join(f"success at {m:,} | " for m in marks)
+        + f"success at the end (≤ {budget:,}) | mean reward at the end | CPU s per run |\n"
     )
-    out.write("| --- | --- |" + " --- |" * (len(marks) + 3) + "\n")
+    out.write("| --- | --- |" + " --- |" * (len(marks) + 4) + "\n")
     for (env, row), got in runs.items():
         zoo = ENVS[env]
         cells = []
@@ -443,10 +520,12 @@ def table(runs: dict[tuple[str, str], list[Run]], budget: int, marks: Sequence[i
             at = [c["success_rate"] for r in got if (c := r.at(m)) is not None and c["steps"] > 0]
             cells.append(shown(at))
         ends = [r.curve[-1] for r in got]
+        zero = [r.curve[0]["success_rate"] for r in got if r.curve[0]["steps"] == 0]
         out.write(
             f"| {env} ({zoo[1]:.3f} at {zoo[2]:,}) | {row} ({len(got)}) | "
-            + " | ".join(cells)
-            + f" | {shown([c['success_rate'] for c in ends])} at "
+            + f"{shown(zero) if zero else '—'} | "
+            + "".join(f"{c} | " for c in cells)
+            + f"{shown([c['success_rate'] for c in ends])} at "
             f"{shown([c['steps'] for c in ends], 0)} | "
             f"{shown([c['mean_reward'] for c in ends], 3)} | "
             f"{shown([r.seconds for r in got], 0)} |\n"
@@ -518,6 +597,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("out/minigrid"), help="kept runs")
     p.add_argument("--csv", type=Path, default=None)
     p.add_argument("--plot", type=Path, default=None)
+    p.add_argument("--source-budget", type=int, default=50_000,
+                   help="the transfer rows' DoorKey-5x5 run: its budget")  # fmt: skip
     p.add_argument("--table-only", action="store_true", help="run nothing; report kept runs")
     args = p.parse_args(argv)
     envs = [e.strip() for e in args.envs.split(",") if e.strip()]
@@ -549,12 +630,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                 path = run_path(args.out, env, row, settings, seed, args.budget,
                                 args.eval_every, args.eval_episodes)  # fmt: skip
                 if path.exists():
-                    kept.setdefault((env, row), []).append(load_run(path))
+                    got = load_run(path)
+                    got.row = row  # the same runs may serve two rows (agent_of)
+                    kept.setdefault((env, row), []).append(got)
                     continue
                 if args.table_only:
                     continue
                 print(f"  {env}, {row}, seed {seed} …", file=sys.stderr, flush=True)
-                run = make(env, seed, args.budget, args.eval_every, args.eval_episodes)
+                job = Job(env, seed, args.budget, args.eval_every, args.eval_episodes,
+                          args.out, args.source_budget)  # fmt: skip
+                try:
+                    run = make(job, row, settings)
+                except NotAvailable as why:
+                    print(f"  not run: {why}", file=sys.stderr, flush=True)
+                    continue
                 save_run(path, run, {"budget": args.budget, "eval_every": args.eval_every,
                                      "eval_episodes": args.eval_episodes,
                                      "load_average": os.getloadavg()[0]})  # fmt: skip

@@ -43,6 +43,7 @@ def test_table_csv_and_kept_runs(tmp_path: Path) -> None:
     text = bench.table(kept, 30_000, [10_000, 20_000])
     row = next(line for line in text.splitlines() if "RL-TOPs" in line)
     cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells.pop(2) == "—"  # no zero-shot checkpoint
     assert cells[0] == "DoorKey-5x5 (0.964 at 100,000)"
     assert cells[1] == "RL-TOPs, tuned (2)"
     # two seeds: mean ± t(1) · sd / √2, then the range
@@ -57,6 +58,12 @@ def test_table_csv_and_kept_runs(tmp_path: Path) -> None:
     other = bench.run_path(tmp_path, "DoorKey-5x5", "RL-TOPs, tuned", {"gamma": 0.98}, 0,
                            30_000, 10_000, 100)  # fmt: skip
     assert path != other
+    # a tuning candidate with the tuned row's settings is the same runs
+    tune = bench.run_path(tmp_path, "DoorKey-5x5", "tune: x", {"gamma": 0.98}, 0,
+                          30_000, 10_000, 100)  # fmt: skip
+    assert tune == other
+    sb3 = bench.run_path(tmp_path, "DoorKey-5x5", "SB3 PPO, flat", {}, 0, 30_000, 10_000, 100)
+    assert sb3 != path
     bench.save_run(path, runs[0], {"budget": 30_000})
     back = bench.load_run(path)
     assert back.curve == runs[0].curve and back.seed == 0 and back.seconds == 100.0
