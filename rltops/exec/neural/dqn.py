@@ -15,6 +15,7 @@ One update of every module at once, each from its own minibatch (K × B rows):
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,9 @@ ADAM_BETAS = (0.9, 0.999)
 """Adam's moment decays (torch's and SB3's defaults)."""
 ADAM_EPS = 1e-8
 """Adam's ε (torch's default)."""
+_LAYOUT_WARNING = "grad and param do not obey the gradient layout contract"
+"""torch's note that a gradient is not laid out as a lone tensor would be (ours are views into
+one tensor per group, :attr:`StackedQ.grad`): the gradients are the same."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,22 +62,23 @@ class DoubleDQN:
         self.lr = lr
         self.grad_clip = grad_clip
         self.tau = tau
-        self._m = {k: torch.zeros_like(v) for k, v in online.flat.items()}
-        self._v = {k: torch.zeros_like(v) for k, v in online.flat.items()}
+        self._m = {g: torch.zeros_like(t) for g, t in online.data.items()}
+        self._v = {g: torch.zeros_like(t) for g, t in online.data.items()}
+        """Adam's moments, laid out as the parameters' groups (:attr:`StackedQ.data`)."""
         self.steps = np.zeros(online.n_modules, dtype=np.int64)
         """Adam's step count per module."""
         self.torso_steps = 0
         """A shared torso's step count (updates in which any module learnt)."""
         self.updates = 0
         self.target_updates = 0
+        self._decays: dict[bytes, tuple[torch.Tensor, ...]] = {}
+        """Adam's per-module decays (K × 1 columns), per set of learning modules."""
 
     def reset_module(self, k: int) -> None:
         """Forget module ``k``'s optimiser state (its slice was replaced)."""
         with torch.no_grad():
-            for name in self._m:
-                if self.online.stacked(name):
-                    self._m[name][k].zero_()
-                    self._v[name][k].zero_()
+            self._m[True][k].zero_()
+            self._v[True][k].zero_()
         self.steps[k] = 0
 
     def add_modules(self, rows: dict[str, torch.Tensor]) -> None:
@@ -81,26 +86,32 @@ class DoubleDQN:
         and target networks, with Adam's moments and steps at zero."""
         self.online.add_modules(rows)
         self.target.add_modules(rows)
-        for moments in (self._m, self._v):
-            for name, extra in rows.items():
-                moments[name] = torch.cat([moments[name], torch.zeros_like(extra)])
         added = len(next(iter(rows.values())))
+        for moments in (self._m, self._v):
+            old = moments[True]
+            moments[True] = torch.cat([old, old.new_zeros((added, old.shape[1]))])
         self.steps = np.concatenate([self.steps, np.zeros(added, dtype=np.int64)])
+        self._decays.clear()
 
     def losses(self, batch: Batch) -> torch.Tensor:
         """Each module's Huber loss over its rows (K), with gradients to the online network.
 
-        Only the modules that learn from this batch are computed (a module whose TOP's
-        pre-image held for no stored transition costs nothing: its parameters are gathered
-        out, so its gradient is 0); the online network's forward over s carries gradients,
-        its forward over s' (the double-DQN argmax) and the target's do not, so the backward
-        pass runs over the B rows of s alone."""
+        A module with nothing to learn from (a TOP whose pre-image held for no stored
+        transition) gets a gradient of 0.  Without a CNN it is computed with the rest and its
+        loss weighted by 0 — the batched matrix products give every module's rows the same
+        values whoever else is in the batch, so this is what gathering it out gives, without
+        the gathers — unless most modules rest; with a CNN (grouped convolutions, whose values
+        depend on the groups) the learning modules' slices are always gathered out.  The
+        online network's forward over s carries gradients, its forward over s' (the
+        double-DQN argmax) and the target's do not, so the backward pass runs over the B rows
+        of s alone."""
         net = self.online
         k_mod = net.n_modules
         on = batch.active.to("cpu").numpy() > 0
-        pick = (
-            None if on.all() or net.shared else torch.from_numpy(np.flatnonzero(on)).to(net.device)
+        gather = not (on.all() or net.shared) and (
+            net.shape.image is not None or 2 * int(on.sum()) <= k_mod
         )
+        pick = torch.from_numpy(np.flatnonzero(on)).to(net.device) if gather else None
         online, target = net.flat, self.target.flat
         vec, img, nvec, nimg = batch.vec, batch.img, batch.next_vec, batch.next_img
         action, returns, discount = batch.action, batch.returns, batch.discount
@@ -111,7 +122,7 @@ class DoubleDQN:
                 return t if t.shape[0] == 1 else t.index_select(0, pick)
 
             online = {n: t.index_select(0, pick) for n, t in online.items()}
-            target = {n: t.index_select(0, pick) for n, t in target.items()}
+            target = self.target.views({g: rows(t) for g, t in self.target.data.items()})
             vec, nvec, action = rows(vec), rows(nvec), rows(action)
             returns, discount = rows(returns), rows(discount)
             img = None if img is None else rows(img)
@@ -141,10 +152,12 @@ class DoubleDQN:
     def update(self, batch: Batch) -> torch.Tensor:
         """One gradient step of every active module; returns the K losses (detached)."""
         net = self.online
-        for p in net.parameters():
-            p.grad = None
+        for grad in net.grad.values():
+            grad.zero_()
         losses = self.losses(batch)
-        losses.sum().backward()  # type: ignore[no-untyped-call]
+        with warnings.catch_warnings():  # each .grad is a view into its group's tensor
+            warnings.filterwarnings("ignore", message=_LAYOUT_WARNING, category=UserWarning)
+            losses.sum().backward()  # type: ignore[no-untyped-call]
         active = batch.active.detach()
         self._adam(active, self._clip_scale())
         self.updates += 1
@@ -159,10 +172,10 @@ class DoubleDQN:
             return torch.ones(k_mod, dtype=torch.float32, device=net.device)
         own = torch.zeros(k_mod, dtype=torch.float32, device=net.device)
         shared = torch.zeros((), dtype=torch.float32, device=net.device)
-        for name, p in net.params.items():
-            assert p.grad is not None
-            g2 = p.grad.reshape(p.shape[0], -1).pow(2).sum(dim=1)
-            if net.stacked(name):
+        squares = {g: grad.pow(2) for g, grad in net.grad.items()}
+        for group, a, b, _size in net.spans.values():  # layer by layer, as one network's norm
+            g2 = squares[group][:, a:b].sum(dim=1)
+            if group:
                 own += g2
             else:
                 shared += g2.sum()
@@ -185,27 +198,28 @@ class DoubleDQN:
         t = np.maximum(self.steps, 1).astype(np.float64)
         dev = net.device
 
-        def column(values: np.ndarray) -> torch.Tensor:
-            return torch.as_tensor(values, dtype=torch.float32).to(dev).reshape(-1, 1)
-
-        d1, s1 = column(np.where(on, b1, 1.0)), column(np.where(on, 1.0 - b1, 0.0))
-        d2, s2 = column(np.where(on, b2, 1.0)), column(np.where(on, 1.0 - b2, 0.0))
-        root = column(np.sqrt(1.0 - b2**t))
-        step = column(np.where(on, -self.lr / (1.0 - b1**t), 0.0))
+        key = on.tobytes()
+        decays = self._decays.get(key)
+        if decays is None:  # per set of learning modules: their decays (1 and 0 at rest)
+            table = np.stack([np.where(on, b1, 1.0), np.where(on, 1.0 - b1, 0.0),
+                              np.where(on, b2, 1.0), np.where(on, 1.0 - b2, 0.0)])  # fmt: skip
+            decays = torch.from_numpy(table.astype(np.float32)).to(dev).unsqueeze(2).unbind(0)
+            if len(self._decays) < 64:
+                self._decays[key] = decays
+        d1, s1, d2, s2 = decays
+        now = np.stack([np.sqrt(1.0 - b2**t), np.where(on, -self.lr / (1.0 - b1**t), 0.0)])
+        root, step = torch.from_numpy(now.astype(np.float32)).to(dev).unsqueeze(2).unbind(0)
         ts = float(self.torso_steps)
         with torch.no_grad():
-            for name, leaf in net.params.items():
-                assert leaf.grad is not None
-                lead = leaf.shape[0]
-                p, g = leaf.view(lead, -1), leaf.grad.view(lead, -1)
-                m, v = self._m[name].view(lead, -1), self._v[name].view(lead, -1)
-                if net.stacked(name):
+            for group, p in net.data.items():
+                g, m, v = net.grad[group], self._m[group], self._v[group]
+                if group:  # one slice per module: its own decays and step
                     g.mul_(scale.reshape(-1, 1))
                     m.mul_(d1).add_(g * s1)
                     v.mul_(d2).add_(g * g * s2)
                     denom = v.add(1e-30).sqrt_().div_(root).add_(ADAM_EPS)
                     p.addcdiv_(m * step, denom)
-                else:
+                else:  # a shared torso: one network's Adam
                     g.mul_(scale[0])
                     m.mul_(b1).add_(g, alpha=1.0 - b1)
                     v.mul_(b2).addcmul_(g, g, value=1.0 - b2)

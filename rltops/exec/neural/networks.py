@@ -4,7 +4,10 @@ Every parameter carries a leading axis of K, one slice per TOP's network, so the
 run as batched matrix products (``torch.matmul`` over the K axis) and grouped convolutions
 (``groups = K``): K concurrent modules cost one pass, not K.  With a shared torso the torso's
 parameters have a leading axis of 1 (one torso, broadcast) and only the last layer, the head,
-has K.
+has K.  Each group of parameters (the modules' own; a shared torso's) lives in one contiguous
+tensor, modules × the group's columns (:attr:`StackedQ.data`), every layer's weight and bias a
+view into it, and the gradients likewise (:attr:`StackedQ.grad`): the optimiser, the gradient
+clipping and the target's copy run once per group, not once per layer.
 
 The networks: an MLP (``dqn_layers`` hidden layers of ``dqn_hidden`` units, ReLU) over the
 encoded vector; where the observation holds an image, the usual MiniGrid CNN first (2×2
@@ -114,13 +117,56 @@ class StackedQ:
         self.shared = shared_torso
         self.device = device
         heads = set(shape.head())
-        self.flat: dict[str, torch.Tensor] = {}
+        spans: dict[str, tuple[bool, int, int, tuple[int, ...]]] = {}
+        drawn: dict[str, np.ndarray] = {}
+        ends = {True: 0, False: 0}
         for name, size, fan_in in shape.layout():  # in layout order: one draw per parameter
-            lead = n_modules if (name in heads or not shared_torso) else 1
+            own = name in heads or not shared_torso
+            lead = n_modules if own else 1
             bound = 1.0 / math.sqrt(fan_in)
-            values = rng.uniform(-bound, bound, size=(lead, *size)).astype(np.float32)
-            self.flat[name] = torch.tensor(values, device=device, requires_grad=True)
+            drawn[name] = rng.uniform(-bound, bound, size=(lead, *size)).astype(np.float32)
+            start = ends[own]
+            ends[own] = start + math.prod(size)
+            spans[name] = (own, start, ends[own], size)
+        self.spans = spans
+        """Each parameter's place: its group (True: one slice per module), its columns there
+        and its shape in one network."""
+        self.data: dict[bool, torch.Tensor] = {}
+        """The parameters, one contiguous tensor per group (modules × the group's columns);
+        every parameter of :attr:`flat` is a view into it."""
+        for own, width in ends.items():
+            if width:
+                lead = n_modules if own else 1
+                block = np.zeros((lead, width), dtype=np.float32)
+                for name, (group, a, b, _size) in spans.items():
+                    if group is own:
+                        block[:, a:b] = drawn[name].reshape(lead, -1)
+                self.data[own] = torch.tensor(block, device=device)
+        self.grad: dict[bool, torch.Tensor] = {}
+        """The gradients, laid out as :attr:`data` (each parameter's ``.grad`` a view)."""
+        self.flat: dict[str, torch.Tensor] = {}
+        self._bind(requires_grad=True)
         self._slices: dict[int, dict[str, torch.Tensor]] = {}
+
+    def _bind(self, *, requires_grad: bool) -> None:
+        """The parameters (and their gradients) as views into the groups' tensors, so an
+        update runs once per group, not once per layer."""
+        self.grad = {g: torch.zeros_like(t) for g, t in self.data.items()} if requires_grad else {}
+        self.flat = self.views(self.data)
+        for name, leaf in self.flat.items():
+            if requires_grad:
+                group, a, b, size = self.spans[name]
+                leaf.requires_grad_(True)
+                leaf.grad = self.grad[group][:, a:b].view(leaf.shape[0], *size)
+
+    def views(self, data: Mapping[bool, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Every parameter as a view into ``data``, tensors laid out as :attr:`data` (a
+        gathered subset of the modules, say)."""
+        out = {}
+        for name, (group, a, b, size) in self.spans.items():
+            block = data[group]
+            out[name] = block[:, a:b].view(block.shape[0], *size)
+        return out
 
     @property
     def params(self) -> dict[str, torch.Tensor]:
@@ -190,11 +236,15 @@ class StackedQ:
     def add_modules(self, rows: dict[str, torch.Tensor]) -> None:
         """More modules: each stacked parameter grown by ``rows`` (new modules × its shape;
         a shared torso stays as it is)."""
+        added = len(next(iter(rows.values())))
         with torch.no_grad():
-            for name, extra in rows.items():
-                old = self.flat[name]
-                self.flat[name] = torch.cat([old.detach(), extra]).requires_grad_(old.requires_grad)
-        self.n_modules += len(next(iter(rows.values())))
+            block = torch.zeros((added, self.data[True].shape[1]), device=self.device)
+            for name, (group, a, b, _size) in self.spans.items():
+                if group:
+                    block[:, a:b] = rows[name].reshape(added, -1)
+            self.data[True] = torch.cat([self.data[True], block])
+        self._bind(requires_grad=bool(self.grad))
+        self.n_modules += added
         self._slices.clear()  # views of the old tensors
 
     # -- one module's arrays ----------------------------------------------------------------
@@ -217,17 +267,18 @@ class StackedQ:
     def copy_from(self, other: StackedQ, tau: float = 1.0) -> None:
         """``self += tau (other − self)``: a target network's update (1: a copy)."""
         with torch.no_grad():
-            for g, t in self.flat.items():
+            for g, t in self.data.items():
                 if tau >= 1.0:
-                    t.copy_(other.flat[g])
+                    t.copy_(other.data[g])
                 else:
-                    t.lerp_(other.flat[g], tau)
+                    t.lerp_(other.data[g], tau)
 
     def clone(self) -> StackedQ:
         """An independent copy (the target network), without gradients."""
         twin = object.__new__(StackedQ)
         twin.shape, twin.n_modules, twin.shared = self.shape, self.n_modules, self.shared
-        twin.device = self.device
-        twin.flat = {k: v.detach().clone() for k, v in self.flat.items()}
+        twin.device, twin.spans = self.device, self.spans
+        twin.data = {g: t.detach().clone() for g, t in self.data.items()}
+        twin._bind(requires_grad=False)
         twin._slices = {}
         return twin
