@@ -130,7 +130,8 @@ entry)."""
 
 MINIGRID_TUNED: dict[str, Any] = {}
 """The RL-TOPs row's settings over the CLI's, chosen by measurement on DoorKey-5x5 (one seed,
-docs/minigrid.md, "Choosing the settings"); filled in from that table."""
+docs/minigrid.md, "Choosing the settings"): none of the candidates of :data:`TUNING` did better
+than the CLI's own configuration, so none is changed."""
 
 _EPS_STEP = {
     "epsilon": 1.0,
@@ -173,9 +174,9 @@ class Run:
     settings: dict[str, Any] = field(default_factory=dict)
 
     def at(self, steps: int) -> dict[str, float] | None:
-        """The last checkpoint at or before ``steps`` (None before the first)."""
-        got = [c for c in self.curve if c["steps"] <= steps]
-        return got[-1] if got else None
+        """The checkpoint of the mark ``steps``: the first at or after it (a checkpoint waits
+        for the episode under way to end; None past the last)."""
+        return next((c for c in self.curve if c["steps"] >= steps), None)
 
 
 def interval(values: Sequence[float]) -> tuple[float, float]:
@@ -517,7 +518,7 @@ def table(runs: dict[tuple[str, str], list[Run]], budget: int, marks: Sequence[i
         zoo = ENVS[env]
         cells = []
         for m in marks:
-            at = [c["success_rate"] for r in got if (c := r.at(m)) is not None and c["steps"] > 0]
+            at = [c["success_rate"] for r in got if (c := r.at(max(m, 1))) is not None]
             cells.append(shown(at))
         ends = [r.curve[-1] for r in got]
         zero = [r.curve[0]["success_rate"] for r in got if r.curve[0]["steps"] == 0]
@@ -549,7 +550,7 @@ def csv_text(runs: dict[tuple[str, str], list[Run]]) -> str:
 
 def plot(runs: dict[tuple[str, str], list[Run]], path: Path) -> None:
     """Success rate against env steps, one panel per environment, a line per row (the mean
-    over seeds at each checkpoint, the seeds' range shaded)."""
+    over seeds at each checkpoint, at the seeds' mean steps; the seeds' range shaded)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -561,9 +562,9 @@ def plot(runs: dict[tuple[str, str], list[Run]], path: Path) -> None:
         for (e, row), got in runs.items():
             if e != env:
                 continue
-            marks = sorted({int(c["steps"]) for r in got for c in r.curve})
-            grid = [m for m in marks if all(r.at(m) is not None for r in got)]
-            vals = np.array([[r.at(m)["success_rate"] for m in grid] for r in got])  # type: ignore[index]
+            n = min(len(r.curve) for r in got)  # the seeds' checkpoints, aligned by schedule
+            grid = np.array([[r.curve[k]["steps"] for k in range(n)] for r in got]).mean(0)
+            vals = np.array([[r.curve[k]["success_rate"] for k in range(n)] for r in got])
             line = ax.plot(grid, vals.mean(0), marker="o", label=f"{row} ({len(got)})")[0]
             ax.fill_between(grid, vals.min(0), vals.max(0), color=line.get_color(), alpha=0.15)
         ax.axhline(0.95, color="grey", linestyle=":", linewidth=1)

@@ -67,7 +67,7 @@ def test_table_csv_and_kept_runs(tmp_path: Path) -> None:
     bench.save_run(path, runs[0], {"budget": 30_000})
     back = bench.load_run(path)
     assert back.curve == runs[0].curve and back.seed == 0 and back.seconds == 100.0
-    assert back.at(25_000) == runs[0].curve[1] and back.at(5_000) is None
+    assert back.at(20_000) == runs[0].curve[1] and back.at(35_000) is None
 
 
 def test_flat_agents_are_evaluated_on_rltops_layouts() -> None:
