@@ -436,6 +436,11 @@ class ContinuousExecutor(Executor):
                 "the count bonus counts visits of table entries; a continuous world's states "
                 "never repeat (use a decaying ε or Boltzmann exploration)"
             )
+        if cfg.known_after > 0:
+            raise UsageError(
+                "known_after counts a table's (state, action) updates; the linear modules of a "
+                "continuous world share their weights across states"
+            )
         super().__init__(domain, goal, env, cfg, rng, tree)
         self.n_modules = len(self.tops)
         self.n_actions = len(env.actions)

@@ -136,6 +136,13 @@ class ExecutorConfig:
     temperature_cooling: float = _field("temperature_cooling")
     temperature_floor: float = _field("temperature_floor")
     count_bonus: float = _field("count_bonus")
+    known_after: int = _field("known_after")
+    """Above 0: the behaviour acts on exploration values, optimistic (``initial_q``) until a
+    pair is tried this many times; Q (from 0) is what greedy reads (docs/exploration.md)."""
+    explore_beta: float = _field("explore_beta")
+    """The exploration values' β with ``known_after`` (0: ``beta``'s)."""
+    explore_fades: bool = _field("explore_fades")
+    """With ``known_after``: the exploration values weigh ε / ``epsilon`` against Q."""
     engine: Engine = _field("engine")
     dqn_hidden: int = _field("dqn_hidden")
     """The neural engine's settings (docs/deep.md): network sizes, Adam, replay, targets."""
@@ -168,16 +175,23 @@ class ExecutorConfig:
         """The rules between settings (each setting's own range is the table's)."""
         if self.monolithic_reward is MonolithicReward.STEP_COST and not self.monolithic:
             raise UsageError("the step-cost reward is the monolithic baseline's: add --monolithic")
+        if self.known_after == 0 and (self.explore_beta > 0 or self.explore_fades):
+            raise UsageError(
+                "explore_beta and explore_fades shape known_after's exploration values: set "
+                "known_after above 0"
+            )
         if self.learner in NEURAL_LEARNERS:
             self._check_neural()
             return
         cls = learner_class(self.learner)
-        if self.beta_schedule is BetaSchedule.VISITS and cls.kind != Q_LEARNING:
+        if self.beta_schedule is not BetaSchedule.CONSTANT and cls.kind != Q_LEARNING:
             raise UsageError(
-                f"beta_schedule visits is one-step Q-learning's (--learner q), not {cls.title}'s: "
-                "a trace moves many pairs by one error, and which count should set its rate is "
+                f"beta_schedule {self.beta_schedule} is one-step Q-learning's (--learner q), "
+                f"not {cls.title}'s: a trace moves many pairs by one error, and which count should set its rate is "
                 "not settled"
             )
+        if self.known_after > 0:
+            self._check_known_after(cls.kind, cls.title)
         if self.concurrent:
             require_off_policy(cls)
             if self.monolithic:
@@ -194,6 +208,23 @@ class ExecutorConfig:
                 "the count bonus run without --trq"
             )
 
+    def _check_known_after(self, kind: int, title: str) -> None:
+        """Exploration values are one-step Q-learning's tables, chosen on ε-greedily."""
+        if kind != Q_LEARNING:
+            raise UsageError(
+                f"known_after is one-step Q-learning's (--learner q), not {title}'s: its "
+                "exploration values are learnt by the one-step rule beside Q"
+            )
+        if self.trq:
+            raise UsageError(
+                "known_after runs without --trq (TRQ acts on its goal-specific values)"
+            )
+        if self.temperature > 0 or self.count_bonus > 0:
+            raise UsageError(
+                "known_after explores ε-greedily on its exploration values; Boltzmann "
+                "exploration and the count bonus run without it"
+            )
+
     def exploration(self) -> ExplorationSchedule:
         """The run's exploration schedule (:mod:`rltops.learning.exploration`)."""
         return ExplorationSchedule(
@@ -206,6 +237,7 @@ class ExecutorConfig:
             cooling=self.temperature_cooling,
             temperature_floor=self.temperature_floor,
             bonus=self.count_bonus,
+            fades=self.explore_fades,
         )
 
     def _check_neural(self) -> None:
@@ -216,15 +248,19 @@ class ExecutorConfig:
                 f"learner {self.learner} takes no --param ({names}); its settings are the "
                 "dqn_* settings (rltops settings)"
             )
-        if self.beta_schedule is BetaSchedule.VISITS:
+        if self.beta_schedule is not BetaSchedule.CONSTANT:
             raise UsageError(
-                "beta_schedule visits counts a table's (state, action) updates; a network "
-                "learns at dqn_lr (Adam)"
+                f"beta_schedule {self.beta_schedule} counts a table's (state, action) updates; "
+                "a network learns at dqn_lr (Adam)"
             )
         if self.trq:
             raise UsageError("TRQ runs on tables; the neural engine (--learner dqn) has no TRQ")
         if self.concurrent and self.monolithic:
             raise UsageError("concurrent learning needs TOPs; a monolithic learner has one module")
+        if self.known_after > 0:
+            raise UsageError(
+                "known_after counts a table's (state, action) updates; a network has none"
+            )
         if self.count_bonus > 0:
             raise UsageError(
                 "the count bonus counts a table's (state, action) pairs; a network has none "
@@ -239,7 +275,7 @@ class ExecutorConfig:
 
     def learner_kwargs(self) -> dict[str, ParamValue]:
         """β, γ and the learner's own parameters, as the learner takes them."""
-        visits = {"visits": True} if self.beta_schedule is BetaSchedule.VISITS else {}
+        visits = {"visits": True} if self.beta_schedule is not BetaSchedule.CONSTANT else {}
         return {"beta": self.beta, "gamma": self.gamma, **visits, **dict(self.learner_params)}
 
 

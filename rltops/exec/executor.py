@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Hashable, Sequence
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
@@ -57,6 +58,7 @@ from rltops.exec.core import (
 )
 from rltops.exec.settings import (
     DEFAULT_STEP_CAP,
+    BetaSchedule,
     LearnerName,
     MonolithicReward,
     Reselect,
@@ -280,6 +282,12 @@ class PlanExecutor(Executor):
         super().__init__(domain, goal, env, cfg, rng, tree)
         self._top_index = {t.name: i for i, t in enumerate(self.tops)}
         spec, self._description = _learner_settings(cfg)
+        if cfg.beta_schedule is BetaSchedule.POLYNOMIAL:  # by visits, at n^-3/4
+            spec = replace(spec, polynomial=True)
+        if cfg.known_after > 0:  # exploration values beside Q (rltops.learning.rules)
+            spec = replace(
+                spec, known=cfg.known_after, optimism=cfg.initial_q, explore_beta=cfg.explore_beta
+            )
         sizes, projection = abstraction(self.tops, env, domain)
         self._set_up_loop(spec, sizes, projection)
         self._set_up_streams()
@@ -399,7 +407,9 @@ class PlanExecutor(Executor):
                 if module is not None:
                     module.q = module.to_array()
             self.modules[k] = None
-            self._arrays.table(k)[:] = self.config.initial_q
+            # with exploration values (known_after) the optimism is theirs and Q starts at 0
+            fresh = 0.0 if self.config.known_after > 0 else self.config.initial_q
+            self._arrays.table(k)[:] = fresh
             self._arrays.set_visits(k, learnt=False)
         if self._trq is not None:
             values = self.library.goals.get(self.goal.name)

@@ -57,6 +57,7 @@ from rltops.learning.exploration import (
     decay_after_episode,
     decay_after_step,
     decays_per_step,
+    explore_weight,
     scratch_offset,
 )
 from rltops.learning.rules import (
@@ -64,11 +65,13 @@ from rltops.learning.rules import (
     COIN_HELD,
     FP_BETA,
     FP_GAMMA,
+    IO_EXPLORE,
     IO_FP,
     IO_QOFF,
     NOT_ACTING,
     Array,
     end_episode,
+    explore_row,
     observe,
     row_max,
 )
@@ -512,7 +515,8 @@ def _choose_action(
     ties_first = cf[CF_TIES_FIRST] != 0
     base = ib[ib[IO_QOFF] + k] + proj[k * cf[CF_N_STATES] + s] * n_a
     eps = fs[k * FS_SIZE + FS_EPSILON]
-    if ties_first and eps == 0.0:
+    explores = ib[IO_EXPLORE] > 0 and cf[CF_LEARN] != 0  # acts on X̃ (known_after)
+    if ties_first and eps == 0.0 and not explores:
         if trq:
             return act_trq(fb, gf, base, n_a, 0.0, 0.0, 0.0, 1.0, True), COIN_HELD, upos
         return act(fb, base, n_a, 0.0, 0.0, 0.0, 1.0, True), COIN_HELD, upos
@@ -527,6 +531,12 @@ def _choose_action(
     coin = COIN_FIRED if u < eps else COIN_HELD
     if trq:
         a = act_trq(fb, gf, base, n_a, u, eps, scale, inv, ties_first)
+    elif explores:
+        # exploration values (known_after): learning acts on X̃, written to the scratch
+        n_mod = cf[CF_N_MODULES]
+        w = scratch_offset(n_mod)
+        explore_row(fb, ib, base, n_a, fs, w, explore_weight(fs, n_mod, k))
+        a = act(fs, w, n_a, u, eps, scale, inv, ties_first)
     else:
         a = act(fb, base, n_a, u, eps, scale, inv, ties_first)
     return a, coin, upos + 1
@@ -743,6 +753,7 @@ def run(
     nseg, s0, t0 = st[ST_SEGS], st[ST_SEG_S0], st[ST_SEG_T0]
     scheduled = chooses_by_schedule(fs, n_mod)  # asked once: nothing in the loop sets them
     decay_steps = learn and decays_per_step(fs, n_mod)
+    explores = learn and ib[IO_EXPLORE] > 0  # the choice acts on X̃ and always draws
     event = DONE
     while True:
         if phase == PHASE_CHOOSE:
@@ -757,7 +768,8 @@ def run(
                 event = _no_top_event(k, learn)
                 break
             pol = policy[k * n_s + s]
-            if pol < 0 and upos >= n_u and not (ties_first and fs[k * FS_SIZE + FS_EPSILON] == 0.0):
+            drawless = ties_first and fs[k * FS_SIZE + FS_EPSILON] == 0.0 and not explores
+            if pol < 0 and upos >= n_u and not drawless:
                 event = NEED_UNIFORMS
                 break
             if k != cur:

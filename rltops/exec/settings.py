@@ -159,6 +159,9 @@ class BetaSchedule(enum.StrEnum):
     VISITS = "visits"
     """Q-learning: an update at max(β, 1/n), ``n`` the pair's updates so far (a sample average
     until 1/n falls to β)."""
+    POLYNOMIAL = "polynomial"
+    """Q-learning: an update at max(β, n^−¾) (Even-Dar & Mansour's polynomial rate: early,
+    bootstrapped targets weigh less than in a sample average)."""
 
 
 class ScheduleUnit(enum.StrEnum):
@@ -332,7 +335,8 @@ LEARNING: tuple[Setting, ...] = (
     Setting("beta", "float", PAPER_BETA, "learning rate β", low=0.0, high=1.0, low_open=True),
     Setting("beta_schedule", "choice", str(BetaSchedule.CONSTANT),
             "constant β (the paper's), or visits: Q-learning's update at max(β, 1/n), n the "
-            "pair's updates so far", enum_type=BetaSchedule, fingerprint=Fingerprint.CHANGED),
+            "pair's updates so far, or polynomial: at max(β, n^-3/4)", enum_type=BetaSchedule,
+            fingerprint=Fingerprint.CHANGED),
     Setting("gamma", "float", PAPER_GAMMA, "discount γ", low=0.0, high=1.0),
     Setting("step_cap", "int", DEFAULT_STEP_CAP,
             "primitive steps per trial at most; a trial cut there is reported as capped",
@@ -375,6 +379,17 @@ LEARNING: tuple[Setting, ...] = (
     Setting("count_bonus", "float", 0.0,
             "c of a count-based bonus: a module acts on Q(s, a) + c / sqrt(1 + n(s, a)), "
             "n its visits of the pair", low=0.0, fingerprint=_C),
+    Setting("known_after", "int", 0,
+            "above 0: exploration values apart from Q (Q-learning's tables): the behaviour "
+            "acts on values that start at initial_q and stay there for a pair tried fewer "
+            "than this many times; Q starts at 0 and is what greedy reads",
+            low=0, high=1_000_000, fingerprint=_C),
+    Setting("explore_beta", "float", 0.0,
+            "with known_after: the exploration values' learning rate (with beta_schedule "
+            "visits, the β of their max(β, 1/n)); 0: beta's", low=0.0, high=1.0, fingerprint=_C),
+    Setting("explore_fades", "bool", False,
+            "with known_after: the behaviour acts on Q + (ε now / epsilon)·(exploration "
+            "values − Q), so the optimism is spent on ε's schedule", fingerprint=_C),
     Setting("engine", "choice", str(Engine.AUTO),
             "the trial loop's engine: compiled (numba) where it can run, or python; "
             "identical results", enum_type=Engine, fingerprint=Fingerprint.NEVER),

@@ -62,6 +62,15 @@ class LearnerSpec:
     trace_cutoff: float = 1e-3
     visits: bool = False
     """Q-learning's β by visits: each update at max(β, 1/n), ``n`` the entry's updates so far."""
+    polynomial: bool = False
+    """With ``visits``: each update at max(β, n^−¾) instead of max(β, 1/n)."""
+    known: int = 0
+    """Q-learning's exploration values (``known_after``): a pair is known after this many
+    updates (0: no exploration values; :mod:`rltops.learning.rules`)."""
+    optimism: float = 0.0
+    """An unknown pair's exploration value (with ``known``)."""
+    explore_beta: float = 0.0
+    """The exploration values' β (0: ``beta``'s)."""
 
     def horizon(self) -> int:
         """Ages at which a replacing trace's weight (γλ)^age falls below the cut-off."""
@@ -128,9 +137,11 @@ class LearnerArrays:
         o_ret = o_values + (n_modules * cap if ctrace else 0)
         o_pw = o_ret + (cap if ctrace else 0)
         o_visits = o_stamp + 1
-        n_visits = o_fp if spec.visits else 0
+        counted = spec.visits or spec.known > 0
+        n_visits = o_fp if counted else 0
+        o_explore = o_pw + n_pw  # the exploration values X, a copy of every table's layout
         self.ints = Buffer("q", o_visits + n_visits)
-        self.floats = Buffer("d", o_pw + n_pw)
+        self.floats = Buffer("d", o_explore + (o_fp if spec.known > 0 else 0))
         ib = self.ints.py
         ib[R.IP_KIND] = spec.kind
         ib[R.IP_EVERY_VISIT] = int(spec.every_visit)
@@ -148,7 +159,10 @@ class LearnerArrays:
         ib[R.IO_TIMES] = o_times
         ib[R.IO_MARK] = o_mark
         ib[R.IO_STAMP] = o_stamp
-        ib[R.IO_VISITS] = o_visits if spec.visits else 0
+        ib[R.IO_VISITS] = o_visits if counted else 0
+        ib[R.IP_BETA_VISITS] = (2 if spec.polynomial else 1) if spec.visits else 0
+        ib[R.IP_KNOWN] = spec.known
+        ib[R.IO_EXPLORE] = o_explore if spec.known > 0 else 0
         ib[R.IO_FP] = o_fp
         ib[R.IO_MF] = o_mf
         ib[R.IO_VALUES] = o_values
@@ -159,19 +173,38 @@ class LearnerArrays:
         fb[o_fp + R.FP_BETA] = spec.beta
         fb[o_fp + R.FP_GAMMA] = spec.gamma
         fb[o_fp + R.FP_LAM] = spec.lam
+        fb[o_fp + R.FP_OPTIMISM] = spec.optimism
+        fb[o_fp + R.FP_EXPLORE_BETA] = spec.explore_beta or spec.beta
         for d in range(n_pw):
             fb[o_pw + d] = 1.0 if decay >= 1.0 else decay**d
 
     def set_visits(self, k: int, learnt: bool) -> None:
-        """β by visits: module ``k``'s update counts as a fresh table's (0) or, for a table
-        taken with learnt values (``learnt``), as if every entry had been updated 1/β times,
-        so its values move at β from the first update (nothing happens with constant β)."""
+        """Module ``k``'s update counts as a fresh table's (0) or, for a table taken with learnt
+        values (``learnt``), as if every entry had been updated 1/β times (β by visits: its
+        values move at β from the first update) and at least ``known`` times (exploration
+        values: every pair known, X a copy of the learnt Q; fresh, X is the optimism).
+        Nothing happens with constant β and no exploration values."""
         base = self.ints.py[R.IO_VISITS]
         if base == 0:
             return
         off, size = self.offsets[k], self.sizes[k] * self.n_actions
-        n = math.ceil(1.0 / self.spec.beta) if learnt else 0
+        n = 0
+        if learnt:
+            n = max(math.ceil(1.0 / self.spec.beta) if self.spec.visits else 0, self.spec.known)
         self.ints.np[base + off : base + off + size] = n
+        x = self.ints.py[R.IO_EXPLORE]
+        if x > 0:
+            fresh = self.floats.np[off : off + size] if learnt else self.spec.optimism
+            self.floats.np[x + off : x + off + size] = fresh
+
+    def explore_table(self, k: int) -> np.ndarray | None:
+        """Module ``k``'s exploration values X (``known_after``), ``sizes[k] × n_actions``, a
+        view; None without them."""
+        x = self.ints.py[R.IO_EXPLORE]
+        if x == 0:
+            return None
+        off, rows = x + self.offsets[k], self.sizes[k]
+        return self.floats.np[off : off + rows * self.n_actions].reshape(rows, self.n_actions)
 
     def table(self, k: int) -> np.ndarray:
         """Module ``k``'s Q-table, ``sizes[k] × n_actions``, a view that the loop writes into."""

@@ -62,6 +62,7 @@ __all__ = [
     "decay_after_episode",
     "decay_after_step",
     "decays_per_step",
+    "explore_weight",
     "set_epsilon",
 ]
 
@@ -81,7 +82,9 @@ XP_COOLING = 4  # the temperature's factor per termination of the module's TOP
 XP_TEMPERATURE_FLOOR = 5
 XP_BONUS = 6  # c of the count-based bonus c / √(1 + n(s, a)) (0: none)
 XP_N_ACTIONS = 7
-XP_SIZE = 8
+XP_EPSILON = 8  # ε at the schedule's start
+XP_FADES = 9  # 1: exploration values (known_after) weigh ε / XP_EPSILON against Q
+XP_SIZE = 10
 
 KIND_CONSTANT = 0
 KIND_LINEAR = 1
@@ -155,6 +158,17 @@ def cool(xs: Array, n_modules: int, k: int) -> None:
         xs[b] = max(t * xs[p + XP_COOLING], xs[p + XP_TEMPERATURE_FLOOR])
 
 
+def explore_weight(xs: Array, n_modules: int, k: int) -> float:
+    """How much module ``k``'s exploration values (``known_after``) weigh against Q in the
+    values it acts on, ``Q + w·(X̃ − Q)``: 1, or with ``explore_fades`` ε now over ε at the
+    start (1 where that was 0), so the optimism is spent on ε's schedule."""
+    p = n_modules * XS_SIZE
+    e0 = xs[p + XP_EPSILON]
+    if xs[p + XP_FADES] == 0 or e0 <= 0:
+        return 1.0
+    return xs[k * XS_SIZE + XS_EPSILON] / e0  # type: ignore[no-any-return]
+
+
 def scratch_offset(n_modules: int) -> int:
     """Where the ``A`` floats of scratch start (the values a choice is made on)."""
     return n_modules * XS_SIZE + XP_SIZE
@@ -193,6 +207,7 @@ JITTABLE = (
     decay_after_step,
     decay_after_episode,
     cool,
+    explore_weight,
     scratch_offset,
     count_offset,
     boltzmann_index,
@@ -222,6 +237,9 @@ class ExplorationSchedule:
     cooling: float = 1.0
     temperature_floor: float = 0.0
     bonus: float = 0.0
+    fades: bool = False
+    """Exploration values (``known_after``) weigh ε / ``epsilon`` against Q
+    (:func:`explore_weight`)."""
 
     def __post_init__(self) -> None:
         if self.kind not in ("constant", "linear", "exponential"):
@@ -274,6 +292,8 @@ class ExplorationSchedule:
         xs[p + XP_TEMPERATURE_FLOOR] = self.temperature_floor
         xs[p + XP_BONUS] = self.bonus
         xs[p + XP_N_ACTIONS] = n_actions
+        xs[p + XP_EPSILON] = self.epsilon
+        xs[p + XP_FADES] = 1.0 if self.fades else 0.0
         return xs
 
     # -- for engines that run their own loop (the neural one) -------------------------------

@@ -26,8 +26,18 @@ passes, and at a few calls per step that would cost more than the learning):
     pair), the per-module buffers of ``cap`` entries (C-Trace's open segment
     of pair keys ``s·A + a``, or a trace's pair keys and visit times), and
     first-visit stamps (``S·A``) with the current stamp; with β by visits (Q-learning's
-    ``beta_schedule = visits``), one update count per Q entry (``ib[ib[IO_VISITS] + j]`` for
-    ``fb[j]``; ``ib[IO_VISITS]`` is 0 when β is constant).
+    ``beta_schedule = visits``, ``ib[IP_BETA_VISITS]`` 1) or exploration values
+    (``known_after``), one update count per Q entry (``ib[ib[IO_VISITS] + j]`` for
+    ``fb[j]``; ``ib[IO_VISITS]`` is 0 when neither is asked).
+
+With exploration values (Q-learning's ``known_after = m > 0``, ``ib[IP_KNOWN]`` = m), ``fb``
+also holds a second copy of every table, X (``fb[ib[IO_EXPLORE] + j]`` beside ``fb[j]``): X is
+learnt from the same transitions as Q, at its own β (``FP_EXPLORE_BETA``; by visits when Q's
+is), and its bootstrap reads X̃ — X where
+the pair has been updated at least m times, the optimism ``fb[ib[IO_FP] + FP_OPTIMISM]``
+where not (R-max's "known after m visits") — and the behaviour acts on X̃ while learning
+(:func:`explore_row`), so optimism propagates to the pairs that lead to untried ones and ends
+pair by pair after m tries, while Q (read by greedy evaluation) never held any.
 
 The rules are the ones ``docs/learning.md`` derives; :mod:`rltops.learning.learners`
 wraps them as objects for one module at a time.
@@ -35,6 +45,7 @@ wraps them as objects for one module at a time.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 __all__ = [
@@ -44,9 +55,11 @@ __all__ = [
     "FP_BETA",
     "FP_GAMMA",
     "FP_LAM",
+    "IO_EXPLORE",
     "IO_FP",
     "IO_QOFF",
     "IO_VISITS",
+    "IP_BETA_VISITS",
     "IP_CAP",
     "IP_COIN",
     "IP_CORRECT_TAKEN",
@@ -54,6 +67,7 @@ __all__ = [
     "IP_EVERY_VISIT",
     "IP_HORIZON",
     "IP_KIND",
+    "IP_KNOWN",
     "IP_MAX_SEGMENT",
     "MI",
     "MI_LEN",
@@ -62,6 +76,7 @@ __all__ = [
     "Q_LEARNING",
     "SARSA_LAMBDA",
     "end_episode",
+    "explore_row",
     "observe",
     "row_max",
 ]
@@ -93,8 +108,11 @@ IO_PW = 16
 IP_NPW = 17  # trace weights kept
 IP_COIN = 18  # C-Trace: the acting module cuts where its ε coin fired (else: at non-greedy actions)
 IO_QOFF = 19  # offsets into fb of every module's table (K ints, at ib[ib[IO_QOFF] + k])
-IO_VISITS = 20  # β by visits (Q-learning): entry j's update count at ib[ib[IO_VISITS] + j]
-I_HEADER = 21
+IO_VISITS = 20  # entry j's update count at ib[ib[IO_VISITS] + j] (0: no counts kept)
+IP_BETA_VISITS = 21  # β by visits (Q-learning): 1, each update at max(β, 1/n); 2, max(β, n^-3/4)
+IP_KNOWN = 22  # m of exploration values: a pair is known after m updates (0: none)
+IO_EXPLORE = 23  # offset into fb of the exploration values X (entry j's at fb[ib[IO_EXPLORE] + j])
+I_HEADER = 24
 
 # what the module's own ε coin did on the step a rule learns from (``coin`` of :func:`observe`)
 COIN_HELD = 0  # the module acted and chose greedily
@@ -105,7 +123,9 @@ NOT_ACTING = -1  # another module acted (concurrent learning), or the caller doe
 FP_BETA = 0
 FP_GAMMA = 1
 FP_LAM = 2
-FP_SIZE = 3
+FP_OPTIMISM = 3  # an unknown pair's exploration value (known_after)
+FP_EXPLORE_BETA = 4  # the exploration values' β (with β by visits: their max(β, 1/n)'s β)
+FP_SIZE = 5
 
 # per-module ints, at ib[ib[IO_MI] + k·MI + ...]
 MI_LEN = 0  # entries in the open segment or trace
@@ -137,6 +157,43 @@ def _count(q: Array, base: int, n: int, m: float) -> int:
         if q[base + i] == m:
             c += 1
     return c
+
+
+def _visit_rate(kind: int, n: int) -> float:
+    """β by visits' rate after ``n`` updates: 1/n (``kind`` 1) or n^−¾ (2, the polynomial
+    rate, as 1/(√n·√√n): square roots are correctly rounded on every engine)."""
+    if kind == 1:
+        return 1.0 / n
+    root = math.sqrt(n)
+    return 1.0 / (root * math.sqrt(root))
+
+
+# -- exploration values (known_after) ---------------------------------------------------------
+
+
+def _explored(fb: Array, ib: Array, j: int) -> float:
+    """X̃ of entry ``j``: its exploration value once known (``m`` updates), else the optimism."""
+    if ib[ib[IO_VISITS] + j] < ib[IP_KNOWN]:
+        return fb[ib[IO_FP] + FP_OPTIMISM]  # type: ignore[no-any-return]
+    return fb[ib[IO_EXPLORE] + j]  # type: ignore[no-any-return]
+
+
+def explore_row(fb: Array, ib: Array, base: int, n: int, out: Array, w: int, weight: float) -> None:
+    """The row ``Q + weight·(X̃ − Q)`` at Q's ``base`` (``n`` entries) into ``out[w : w + n]``:
+    what the behaviour acts on while learning with exploration values (``weight`` 1: X̃)."""
+    for i in range(n):
+        x = _explored(fb, ib, base + i)
+        out[w + i] = x if weight == 1.0 else fb[base + i] + weight * (x - fb[base + i])
+
+
+def _explored_max(fb: Array, ib: Array, base: int, n: int) -> float:
+    """max of X̃ over the row at Q's ``base``: the exploration values' bootstrap."""
+    m = _explored(fb, ib, base)
+    for i in range(1, n):
+        v = _explored(fb, ib, base + i)
+        if v > m:
+            m = v
+    return m
 
 
 # -- C-Trace ----------------------------------------------------------------------------------
@@ -412,16 +469,30 @@ def observe(
         j = ib[ib[IO_QOFF] + k] + s * n_actions + a
         fo = ib[IO_FP]
         beta = fb[fo + FP_BETA]
-        if ib[IO_VISITS] > 0:  # β by visits: max(β, 1/n), n this entry's updates
+        if ib[IO_VISITS] > 0:  # counted: β by visits is max(β, 1/n), n this entry's updates
             v = ib[IO_VISITS] + j
             ib[v] += 1
-            if 1.0 / ib[v] > beta:
-                beta = 1.0 / ib[v]
+            if ib[IP_BETA_VISITS] != 0:
+                rate = _visit_rate(ib[IP_BETA_VISITS], ib[v])
+                if rate > beta:
+                    beta = rate
+        nxt = ib[ib[IO_QOFF] + k] + s_next * n_actions
         if terminal:
             fb[j] += beta * (r - fb[j])
         else:
-            boot = row_max(fb, ib[ib[IO_QOFF] + k] + s_next * n_actions, n_actions)
-            fb[j] += beta * (r + fb[fo + FP_GAMMA] * boot - fb[j])
+            fb[j] += beta * (r + fb[fo + FP_GAMMA] * row_max(fb, nxt, n_actions) - fb[j])
+        if ib[IP_KNOWN] > 0:  # the exploration values, at their own rate, bootstrapping X̃
+            x = ib[IO_EXPLORE] + j
+            beta = fb[fo + FP_EXPLORE_BETA]
+            if ib[IP_BETA_VISITS] != 0:
+                rate = _visit_rate(ib[IP_BETA_VISITS], ib[ib[IO_VISITS] + j])
+                if rate > beta:
+                    beta = rate
+            if terminal:
+                fb[x] += beta * (r - fb[x])
+            else:
+                boot = _explored_max(fb, ib, nxt, n_actions)
+                fb[x] += beta * (r + fb[fo + FP_GAMMA] * boot - fb[x])
     elif kind == Q_LAMBDA:
         _qlambda_observe(fb, ib, k, n_states, n_actions, s, a, r, s_next, terminal)
     else:
@@ -447,6 +518,10 @@ def end_episode(fb: Array, ib: Array, k: int, n_states: int, n_actions: int) -> 
 JITTABLE = (
     row_max,
     _count,
+    _visit_rate,
+    _explored,
+    explore_row,
+    _explored_max,
     _ctrace_close,
     _ctrace_observe,
     _backup,

@@ -31,6 +31,27 @@ SCHEDULES: list[dict[str, Any]] = [
     {"epsilon_schedule": "exponential", "epsilon_span": 10.0, "trq": True},
     {"learner": "q", "beta_schedule": "visits", "beta": 0.05, "initial_q": 0.5, "concurrent": True},
     {"learner": "q", "beta_schedule": "visits", "monolithic": True, "epsilon_schedule": "linear"},
+    {
+        "learner": "q",
+        "known_after": 2,
+        "initial_q": 0.7,
+        "beta_schedule": "polynomial",
+        "beta": 0.02,
+        "concurrent": True,
+        "epsilon_schedule": "exponential",
+        "epsilon_span": 20.0,
+    },
+    {
+        "learner": "q",
+        "known_after": 3,
+        "initial_q": 1.0,
+        "monolithic": True,
+        "explore_fades": True,
+        "explore_beta": 0.2,
+        "epsilon_schedule": "linear",
+        "epsilon_span": 30.0,
+    },
+    {"learner": "q", "known_after": 1, "initial_q": 0.5, "epsilon": 0.0},
 ]
 
 
@@ -49,6 +70,8 @@ def _run(domain: rltops.Domain, engine: Engine, **kw: Any) -> tuple[Any, ...]:
     batch = ex.trial_batch(40)
     records = [ex.trial() for _ in range(3)]
     tables = b"".join(ex.greedy_module(k).q.tobytes() for k in range(len(ex.tops)))
+    explore = [ex._arrays.explore_table(k) for k in range(len(ex.tops))]  # known_after's
+    tables += b"".join(x.tobytes() for x in explore if x is not None)
     lengths = ex.greedy_lengths(range(0, ex.env.n_states, 5))
     return batch.steps.tolist(), records, tables, lengths, ex.exploring()
 
