@@ -68,12 +68,14 @@ SCHEDULE: dict[str, Any] = {
     "epsilon_schedule": "exponential",
     "epsilon_per": "episode",
     "epsilon_span": 80.0,
-    "initial_q": 0.5,
-    "beta_schedule": "visits",
+    "initial_q": 0.7,
+    "known_after": 1,
+    "beta_schedule": "polynomial",
     "beta": 0.02,
 }
 """The exploration schedule the best configuration and flat Q-learning share (tuned by
-measurement: docs/exploration.md)."""
+measurement on seed 99: docs/exploration.md): the behaviour acts on exploration values that
+start at 0.7 (``known_after``), greedy evaluation on Q from 0."""
 
 BEST = "RL-TOPs, Q-learning, goto sees the taxi's cell, concurrent"
 FLAT = "flat Q-learning (monolithic)"
