@@ -210,17 +210,20 @@ class DoubleDQN:
         now = np.stack([np.sqrt(1.0 - b2**t), np.where(on, -self.lr / (1.0 - b1**t), 0.0)])
         root, step = torch.from_numpy(now.astype(np.float32)).to(dev).unsqueeze(2).unbind(0)
         ts = float(self.torso_steps)
+        clipped = bool((scale < 1.0).any())  # else g × 1 is g: a pass over everything saved
         with torch.no_grad():
             for group, p in net.data.items():
                 g, m, v = net.grad[group], self._m[group], self._v[group]
                 if group:  # one slice per module: its own decays and step
-                    g.mul_(scale.reshape(-1, 1))
+                    if clipped:
+                        g.mul_(scale.reshape(-1, 1))
                     m.mul_(d1).add_(g * s1)
                     v.mul_(d2).add_(g * g * s2)
                     denom = v.add(1e-30).sqrt_().div_(root).add_(ADAM_EPS)
                     p.addcdiv_(m * step, denom)
                 else:  # a shared torso: one network's Adam
-                    g.mul_(scale[0])
+                    if clipped:
+                        g.mul_(scale[0])
                     m.mul_(b1).add_(g, alpha=1.0 - b1)
                     v.mul_(b2).addcmul_(g, g, value=1.0 - b2)
                     denom = v.add(1e-30).sqrt_().div_(math.sqrt(1.0 - b2**ts)).add_(ADAM_EPS)
