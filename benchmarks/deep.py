@@ -37,7 +37,8 @@ Three markdown tables, every figure measured in this run, 5 seeds each by defaul
    MountainCar-v0 with the zoo's own ``MountainCar-v0`` settings (:data:`ZOO_DQN`); RL-TOPs'
    three energy TOPs (``domains/mountain_car.tops``) with today's tile-coded modules
    (experiments/mountain_car.toml's ``tops-sarsa``: SARSA(λ), λ = 0.9, β = 0.5, γ = 0.99,
-   ε = 0, Q₀ = 1, 8 tilings of 8 × 8); the same TOPs with neural modules (when available).
+   ε = 0, Q₀ = 1, 8 tilings of 8 × 8); the same TOPs with neural modules, concurrent, with
+   the engine's defaults (:func:`mc_neural`: they learn without tuning, docs/deep.md).
    rltops's native Mountain Car has Gymnasium's dynamics and start distribution
    (rltops/envs/mountain_car.py); its learning episodes are capped at 200 steps here too.
 
@@ -426,7 +427,10 @@ def rltops_mc_run(label: str, cfg: ExecutorConfig, seed: int, budget: int, every
 
 
 def mc_neural(seed: int, budget: int, every: int) -> Run:
-    """The same TOPs with neural modules (the engine's defaults, concurrent)."""
+    """The same TOPs with neural modules, concurrent, with the engine's defaults: a 64 × 64
+    MLP per TOP over the two features scaled to [−1, 1], γ 0.9, constant ε 0.1, 1-step
+    returns, a batch of 32 every step from step 500, the target copied every 500 (measured
+    with these, docs/deep.md: no setting needed choosing)."""
     cfg = neural_config(step_cap=MC_CAP, concurrent=True)
     return rltops_mc_run("RL-TOPs neural modules, concurrent", cfg, seed, budget, every)
 
