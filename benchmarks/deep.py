@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/deep.py [--seeds 5] [--budget 100000] [--eval-every 5000]
         [--mc-budget 120000] [--parts views,mountain_car,throughput] [--csv out/deep.csv]
-        [--first-seed 0] [--clock wall|cpu]
+        [--first-seed 0] [--clock wall|cpu] [--plot PNG] [--plot-from CSV]
 
 Three markdown tables, every figure measured in this run, 5 seeds each by default
 (mean ± the half-width of a t-based 95 % interval over seeds, and the range):
@@ -320,12 +320,14 @@ SHORT_SUBTASKS: dict[str, Any] = {
     "epsilon_floor": 0.05,
     "dqn_n_step": 10,
     "dqn_target_every": 250,
+    "dqn_lr": 5e-4,
 }
 """The neural rows' settings on the local view, chosen by measurement (docs/deep.md, "Choosing
 the settings"): every one a setting of the one table, the rest the engine's defaults.  The
 7 × 7 view flattened into the MLP (as SB3's MlpPolicy), γ 0.98, ε from 1 falling linearly
 over each module's own first 10,000 steps to 0.05, 10-step returns, the target copied every
-250 steps.  The same for the modules and for the monolithic network."""
+250 steps, Adam's rate 5e-4 (half the engine's 1e-3: 4 of 5 seeds reached the target
+instead of 1 of 5).  The same for the modules and for the monolithic network."""
 
 VIEW_ROWS: dict[str, Callable[[int, int, int], Run]] = {
     "SB3 DQN (flat; zoo MountainCar-v0 entry)": lambda s, b, e: sb3_view_run("DQN", s, b, e),
@@ -595,6 +597,50 @@ def csv_rows(part: str, runs: dict[str, list[Run] | str]) -> list[list[Any]]:
     return lines
 
 
+def plot_curves(table: Path, picture: Path) -> None:
+    """Part 1's (and 2's) curves from a ``--csv`` file, one line per run, coloured by row:
+    seeds that stop at the target end there, so a mean over them would mislead."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with table.open(newline="") as f:
+        rows = [
+            r for r in csv.DictReader(f) if r["part"] in ("views", "mountain_car") and r["steps"]
+        ]
+    parts = [p for p in ("views", "mountain_car") if any(r["part"] == p for r in rows)]
+    if not parts:
+        raise RltopsError(f"{table}: no curve rows (part views or mountain_car)")
+    fig, axes = plt.subplots(1, len(parts), figsize=(6.5 * len(parts), 4.2), squeeze=False)
+    for ax, part in zip(axes[0], parts, strict=True):
+        mine = [r for r in rows if r["part"] == part]
+        for i, name in enumerate(dict.fromkeys(r["row"] for r in mine)):
+            colour = f"C{i}"
+            runs: dict[str, list[tuple[int, float]]] = {}
+            for r in mine:
+                if r["row"] == name:
+                    runs.setdefault(r["seed"], []).append((int(r["steps"]), float(r["figure"])))
+            for j, points in enumerate(runs.values()):
+                xs, ys = zip(*sorted(points), strict=True)
+                scale = 100.0 if part == "views" else 1.0
+                ax.plot(xs, [y * scale for y in ys], color=colour, alpha=0.45, lw=1,
+                        label=f"{name} ({len(runs)} seeds)" if j == 0 else None)  # fmt: skip
+        if part == "views":
+            ax.axhline(100 * TARGET, color="grey", ls="--", lw=1)
+            ax.set_ylabel("greedy reach of room 4 (% of 384 starts)")
+            ax.set_title("local-view five rooms: each seed until it reaches 90 %")
+        else:
+            ax.set_ylabel(f"greedy return ({MC_EPISODES} held-out starts)")
+            ax.set_title("Mountain Car")
+        ax.set_xlabel("environment steps")
+        ax.legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    picture.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(picture, dpi=110)
+    plt.close(fig)
+
+
 def main() -> int:
     """Parse the flags, run the parts asked for, print their tables (and write the CSV)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -608,7 +654,19 @@ def main() -> int:
     p.add_argument("--clock", choices=sorted(CLOCKS), default="wall", help="part 3's clock")
     p.add_argument("--rows", default="", help="only rows whose name contains this text")
     p.add_argument("--csv", type=Path, default=None)
+    p.add_argument("--plot", type=Path, default=None, help="draw the CSV's curves into this PNG")
+    p.add_argument("--plot-from", type=Path, default=None,
+                   help="draw --plot from this earlier --csv file instead of running")  # fmt: skip
     args = p.parse_args()
+    if args.plot_from is not None:
+        if args.plot is None or not args.plot_from.is_file():
+            print("deep.py: --plot-from needs an existing CSV and --plot PNG", file=sys.stderr)
+            return 1
+        plot_curves(args.plot_from, args.plot)
+        return 0
+    if args.plot is not None and args.csv is None:
+        print("deep.py: --plot draws the run's --csv file: give --csv too", file=sys.stderr)
+        return 1
     parts = {x.strip() for x in args.parts.split(",") if x.strip()}
     unknown = parts - {"views", "mountain_car", "throughput"}
     if unknown or args.seeds < 1 or args.first_seed < 0 or args.budget < 1 or args.eval_every < 1:
@@ -664,6 +722,8 @@ def main() -> int:
         writer.writerow(["part", "row", "seed", "steps", "figure", "note"])
         writer.writerows(lines)
         atomic_write_text(args.csv, text.getvalue())
+        if args.plot is not None:
+            plot_curves(args.csv, args.plot)
     return 0
 
 
