@@ -283,7 +283,8 @@ def rltops_run(
         steps += executor.trial().steps
         if schedule.due(steps) and steps < budget:
             check(steps)
-    check(steps)
+    if not run.curve or run.curve[-1]["steps"] != steps:  # --budget 0: the zero-shot check only
+        check(steps)
     run.seconds = time.process_time() - start
     if save is not None:
         executor.library.save(save)
@@ -527,7 +528,7 @@ def table(runs: dict[tuple[str, str], list[Run]], budget: int, marks: Sequence[i
             + f"{shown(zero) if zero else '—'} | "
             + "".join(f"{c} | " for c in cells)
             + f"{shown([c['success_rate'] for c in ends])} at "
-            f"{shown([c['steps'] for c in ends], 0)} | "
+            f"{np.mean([c['steps'] for c in ends]):,.0f} | "
             f"{shown([c['mean_reward'] for c in ends], 3)} | "
             f"{shown([r.seconds for r in got], 0)} |\n"
         )
@@ -590,7 +591,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--envs", default="DoorKey-5x5,Unlock", help=f"of {', '.join(ENVS)}")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--first-seed", type=int, default=0, help="seeds first .. first + seeds - 1")
-    p.add_argument("--budget", type=int, default=50_000, help="env steps per run")
+    p.add_argument("--budget", type=int, default=50_000,
+                   help="env steps per run (0: the transfer row's zero-shot check alone)")  # fmt: skip
     p.add_argument("--eval-every", type=int, default=10_000, help="env steps between checks")
     p.add_argument("--eval-episodes", type=int, default=100)
     p.add_argument("--rows", default="RL-TOPs, tuned;SB3",
@@ -604,7 +606,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     envs = [e.strip() for e in args.envs.split(",") if e.strip()]
     bad = [e for e in envs if e not in ENVS]
-    if bad or args.seeds < 1 or args.first_seed < 0 or args.budget < 1 or args.eval_every < 1:
+    if bad or args.seeds < 1 or args.first_seed < 0 or args.budget < 0 or args.eval_every < 1:
         print(f"minigrid.py: unknown --envs {bad} (known: {', '.join(ENVS)}) or a count below 1",
               file=sys.stderr)  # fmt: skip
         return 1
