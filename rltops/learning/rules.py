@@ -32,12 +32,12 @@ passes, and at a few calls per step that would cost more than the learning):
 
 With exploration values (Q-learning's ``known_after = m > 0``, ``ib[IP_KNOWN]`` = m), ``fb``
 also holds a second copy of every table, X (``fb[ib[IO_EXPLORE] + j]`` beside ``fb[j]``): X is
-learnt from the same transitions as Q, at its own β (``FP_EXPLORE_BETA``; by visits when Q's
-is), and its bootstrap reads X̃ — X where
-the pair has been updated at least m times, the optimism ``fb[ib[IO_FP] + FP_OPTIMISM]``
-where not (R-max's "known after m visits") — and the behaviour acts on X̃ while learning
-(:func:`explore_row`), so optimism propagates to the pairs that lead to untried ones and ends
-pair by pair after m tries, while Q (read by greedy evaluation) never held any.
+learnt from the same transitions as Q, at its own β (``FP_EXPLORE_BETA``; by visits or
+polynomial when Q's is), and its bootstrap reads X̃ — X where the pair has been updated at
+least m times, the optimism ``fb[ib[IO_FP] + FP_OPTIMISM]`` where not (R-max's "known after
+m visits") — and the behaviour acts on X̃ while learning (:func:`explore_row`), so optimism
+propagates to the pairs that lead to untried ones and ends pair by pair after m tries,
+while Q (read by greedy evaluation) never held any.
 
 The rules are the ones ``docs/learning.md`` derives; :mod:`rltops.learning.learners`
 wraps them as objects for one module at a time.

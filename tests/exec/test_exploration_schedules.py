@@ -205,6 +205,41 @@ def test_five_rooms_greedy_reaches_the_goal_from_every_start(
     assert np.isfinite(float(text.split("path/BFS length ratio")[1].split()[0]))
 
 
+TAXI_SCHEDULE = [
+    "--learner", "q", "--concurrent", "--epsilon-schedule", "exponential",
+    "--epsilon-span", "80", "--initial-q", "0.7", "--known-after", "1",
+    "--beta-schedule", "polynomial", "--beta", "0.02",
+]  # fmt: skip
+"""benchmarks/taxi_maxq.py's SCHEDULE as flags (docs/exploration.md: the same configuration
+on the five rooms)."""
+
+
+@pytest.mark.skipif(compiled_unavailable() is not None, reason="numba is missing")
+def test_the_taxi_schedule_reaches_the_goal_from_every_start_on_five_rooms(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Taxi's measured schedule, unchanged, with `rltops learn`'s default budget: greedy (Q
+    from 0, never the exploration values' optimism) reaches room4 from all 384 starts."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from taxi_maxq import SCHEDULE
+
+    flags = {
+        k.removeprefix("--").replace("-", "_"): v
+        for k, v in zip(TAXI_SCHEDULE[3::2], TAXI_SCHEDULE[4::2], strict=True)
+    }
+    flags["epsilon_per"] = "episode"  # the default
+    assert set(flags) == set(SCHEDULE)
+    for key, want in SCHEDULE.items():
+        assert float(flags[key]) == want if isinstance(want, int | float) else flags[key] == want
+    code = cli_main(["learn", str(FIVE), "--goal", "room4", "--out", str(tmp_path / "r"),
+                     *TAXI_SCHEDULE])  # fmt: skip
+    text = capsys.readouterr().out
+    assert code == 0, text
+    assert "reached the goal from 384.0 of 384 states" in text
+
+
 @pytest.mark.slow  # the linear loop compiled afresh (numba does not cache it)
 @pytest.mark.numba
 @pytest.mark.parametrize(
