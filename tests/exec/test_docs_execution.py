@@ -18,7 +18,12 @@ def test_doc_examples_run(doc: str, tmp_path: Path) -> None:
     text = (ROOT / "docs" / doc).read_text(encoding="utf-8")
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert blocks
-    cwd = ROOT if doc == "execution.md" else tmp_path  # experiments.md writes out/small
+    # each example writes its out/ in tmp_path, reading the shipped domains (and experiments)
+    # there: a library another version of the code saved under the checkout's out/ would be
+    # refused as another study's
+    for shipped in ("domains", "experiments"):
+        (tmp_path / shipped).symlink_to(ROOT / shipped, target_is_directory=True)
+    cwd = tmp_path
     for block in blocks:
         proc = subprocess.run(
             [sys.executable, "-c", block], cwd=cwd, capture_output=True, text=True, timeout=1200

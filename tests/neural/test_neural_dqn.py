@@ -152,6 +152,24 @@ def test_the_same_seed_gives_the_same_weights_and_steps(five_rooms: Domain) -> N
     assert not all(np.array_equal(w1[n], w3[n]) for n in w1)
 
 
+def test_denormals_are_flushed_only_while_the_engine_computes(five_rooms: Domain) -> None:
+    """Learning flushes denormal floats (Adam's decaying moments) but hands the thread back as
+    it was: numpy and property-based tests after it still see subnormal numbers."""
+    from rltops.exec.neural.executor import _flushing_denormals, flushed_denormals
+
+    tiny = np.float32(1e-39)
+    ex = executor(five_rooms, rng=0)
+    ex.trial_batch(2)
+    ex.greedy_choice(ex.env.reset(np.random.default_rng(0)))
+    assert tiny * np.float32(1.0) > 0 and not _flushing_denormals()
+    with flushed_denormals():
+        assert _flushing_denormals()
+        with flushed_denormals():  # nested: the outer setting survives the inner one
+            pass
+        assert _flushing_denormals()
+    assert not _flushing_denormals()
+
+
 def test_a_library_of_networks_round_trips_and_refuses_what_does_not_fit(
     tmp_path: Path, five_rooms: Domain
 ) -> None:

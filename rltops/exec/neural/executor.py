@@ -18,10 +18,12 @@ thread, so the same seed gives the same weights and steps in any process.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import operator
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 import torch
@@ -59,6 +61,8 @@ ObservationPolicy = Callable[[Any], int]
 through :func:`rltops.exec.neural.sb3.sb3_policy`)."""
 
 Encoded = tuple[np.ndarray, np.ndarray | None]
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
 def set_up_torch(device: str) -> torch.device:
@@ -66,10 +70,45 @@ def set_up_torch(device: str) -> torch.device:
     where it is asked for and missing is refused in one line."""
     torch.set_num_threads(1)
     torch.use_deterministic_algorithms(True)
-    torch.set_flush_denormal(True)  # denormal moments cost 30 × a normal number's time
     if device == "cuda" and not torch.cuda.is_available():
         raise UsageError("device cuda: this torch has no CUDA device (use --device cpu)")
     return torch.device(device)
+
+
+_DENORMAL = torch.tensor([1e-39], dtype=torch.float32)
+"""A float32 below the least normal one: it survives ``× 1`` only while denormals are kept."""
+
+
+def _flushing_denormals() -> bool:
+    """Whether this thread flushes denormal floats to zero now (torch offers no getter)."""
+    return bool((_DENORMAL * 1.0).item() == 0.0)
+
+
+@contextmanager
+def flushed_denormals() -> Iterator[None]:
+    """Denormal floats flushed to zero while the neural engine computes (Adam's decaying
+    moments would otherwise run about 30 × slower), and the caller's setting back afterwards:
+    the process's floating-point state is not changed for the code around it (numpy, a
+    property-based test's subnormal floats)."""
+    before = _flushing_denormals()
+    if not before:
+        torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        if not before:
+            torch.set_flush_denormal(False)
+
+
+def _flushing(method: Callable[P, R]) -> Callable[P, R]:
+    """``method`` run under :func:`flushed_denormals`."""
+
+    @functools.wraps(method)
+    def run(*args: P.args, **kwargs: P.kwargs) -> R:
+        with flushed_denormals():
+            return method(*args, **kwargs)
+
+    return run
 
 
 @dataclass
@@ -386,6 +425,7 @@ class NeuralExecutor(Executor):
         goal = self.goal.condition if self.config.starts is Starts.OUTSIDE_GOAL else None
         return self.env.reset(self._reset_rng, avoid=goal)
 
+    @_flushing
     def _run_trial(self, observation: Any, *, learn: bool, cap: int,
                    on_step: Callable[[int, int, Any], None] | None = None,
                    stream: UniformStream | None = None) -> tuple[TrialRecord, list[int], Any]:  # fmt: skip
@@ -480,6 +520,7 @@ class NeuralExecutor(Executor):
         if t % cfg.dqn_target_every == 0:
             self.learner.update_target()
 
+    @_flushing
     def learn_once(self) -> np.ndarray:
         """One update of every module that has transitions to learn from; their losses (K)."""
         cfg = self.config
@@ -570,6 +611,7 @@ class NeuralExecutor(Executor):
         shown = tuple(states) if is_tabular(self.env) else (-1,) * (record.steps + 1)
         return GreedyPath(shown, tuple(tops), not record.capped, end)
 
+    @_flushing
     def greedy_choice(self, observation: Any, *, ties: str = "first") -> tuple[str, int] | None:
         """The active TOP's name and its greedy action for ``observation``; None at the goal."""
         check_ties(ties)
