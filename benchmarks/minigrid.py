@@ -26,7 +26,7 @@ Rows (:data:`AGENTS`):
   chosen by measurement on DoorKey-5x5 (docs/minigrid.md, "Choosing the settings"); the
   ``tune:`` rows are the candidates of that measurement.  Each RL-TOPs run's modules are
   kept (``--out/libs``, a ``QLibrary``).
-* **RL-TOPs, tuned, from DoorKey-5x5's modules** (the transfer row): the modules the tuned
+* **RL-TOPs from DoorKey-5x5's modules** (the transfer row): the modules the tuned
   row learnt on DoorKey-5x5 (the same seed, ``--source-budget`` steps) loaded unchanged into
   another environment's world: its checkpoint at 0 steps is the zero-shot success, the later
   ones learning on from them (the steps saved, against the tuned row from scratch).
@@ -128,11 +128,6 @@ ZOO_DQN: dict[str, Any] = {
 """rl-baselines3-zoo, hyperparams/dqn.yml, ``MountainCar-v0`` (tuned; dqn.yml has no MiniGrid
 entry)."""
 
-MINIGRID_TUNED: dict[str, Any] = {}
-"""The RL-TOPs row's settings over the CLI's, chosen by measurement on DoorKey-5x5 (one seed,
-docs/minigrid.md, "Choosing the settings"): none of the candidates of :data:`TUNING` did better
-than the CLI's own configuration, so none is changed."""
-
 _EPS_STEP = {
     "epsilon": 1.0,
     "epsilon_schedule": "linear",
@@ -147,12 +142,19 @@ TUNING: dict[str, dict[str, Any]] = {
     "tune: concurrent, ε 1 → 0.05 over 10k, n-step 10, γ 0.98, target 250": {
         "concurrent": True, **_EPS_STEP, "dqn_n_step": 10, "gamma": 0.98, "dqn_target_every": 250,
     },
+    "tune: ε 1 → 0.05 over 10k own steps": dict(_EPS_STEP),
     "tune: ε 1 → 0.05 over 10k, n-step 10, γ 0.98, target 250": {
         **_EPS_STEP, "dqn_n_step": 10, "gamma": 0.98, "dqn_target_every": 250,
     },
 }  # fmt: skip
 """The candidates tried on DoorKey-5x5 before the benchmark (settings of the one table, over
 the CLI's; the engine's defaults are not changed)."""
+
+MINIGRID_TUNED: dict[str, Any] = dict(TUNING["tune: ε 1 → 0.05 over 10k own steps"])
+"""The RL-TOPs row's settings over the CLI's, chosen by measurement on DoorKey-5x5 (one seed,
+docs/minigrid.md, "Choosing the settings"): ε from 1 falling linearly over each module's own
+first 10,000 steps to 0.05, the best of :data:`TUNING` at 50,000 steps (0.77 against the
+CLI's 0.48)."""
 
 _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228)
 """Student's t, 97.5 % quantile, for 1..10 degrees of freedom (1.96 beyond)."""
@@ -454,7 +456,7 @@ def agents() -> dict[str, tuple[dict[str, Any], Maker]]:
     rows: dict[str, tuple[dict[str, Any], Maker]] = {
         "RL-TOPs, tuned": (MINIGRID_TUNED, _rltops),
         "RL-TOPs, defaults": ({}, _rltops),
-        "RL-TOPs, tuned, from DoorKey-5x5's modules": (
+        "RL-TOPs from DoorKey-5x5's modules": (
             {**MINIGRID_TUNED, "from": SOURCE_ENV}, _transfer,
         ),
         "SB3 PPO, flat": ({"zoo": "ppo.yml minigrid-defaults", **ZOO_PPO}, _sb3("PPO")),
