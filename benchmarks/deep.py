@@ -81,6 +81,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import rltops  # noqa: E402
+from benchmarks.intervals import interval, shown  # noqa: E402
 from rltops.envs import LocalView, make_environment, reach_fraction_of_actions  # noqa: E402
 from rltops.errors import RltopsError  # noqa: E402
 from rltops.exec import ExecutorConfig, make_executor  # noqa: E402
@@ -137,9 +138,6 @@ TILES_SARSA = ExecutorConfig(
 )
 """experiments/mountain_car.toml's ``tops-sarsa``, with Gymnasium's 200-step episodes."""
 
-_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228)
-"""Student's t, 97.5 % quantile, for 1..10 degrees of freedom (1.96 beyond)."""
-
 
 # -- what a run leaves --------------------------------------------------------------------------
 
@@ -158,24 +156,6 @@ class Run:
 
 class NotAvailable(Exception):
     """A row that cannot run here, with the reason printed in its place."""
-
-
-def interval(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and the half-width of its t-based 95 % interval (0 for one value)."""
-    a = np.asarray(values, dtype=np.float64)
-    if a.size < 2:
-        return float(a.mean()) if a.size else math.nan, 0.0
-    t = _T975[a.size - 2] if a.size - 1 <= len(_T975) else 1.96
-    return float(a.mean()), t * float(a.std(ddof=1)) / math.sqrt(a.size)
-
-
-def shown(values: Sequence[float], digits: int = 0) -> str:
-    """``mean ± half-width [min, max]`` of a row's seeds."""
-    if not values:
-        return "—"
-    m, h = interval(values)
-    lo, hi = min(values), max(values)
-    return f"{m:,.{digits}f} ± {h:,.{digits}f} [{lo:,.{digits}f}, {hi:,.{digits}f}]"
 
 
 # -- part 1: the local-view five rooms ----------------------------------------------------------

@@ -78,6 +78,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.intervals import interval  # noqa: E402
 from rltops.envs import make_environment  # noqa: E402
 from rltops.exec import ExecutorConfig, make_executor  # noqa: E402
 from rltops.exec.evaluate import greedy_episode  # noqa: E402
@@ -141,8 +142,6 @@ PAIRS = {
         "out/hexapod-continuous-two-sees",
     ),
 }
-_T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228]
-"""Student's t, 97.5 % quantile, for 1..10 degrees of freedom (1.96 beyond)."""
 
 
 @dataclass
@@ -220,15 +219,6 @@ def run_job(job: Job) -> Outcome:
 
 
 # -- statistics -------------------------------------------------------------------------------
-
-
-def interval(values: list[float]) -> tuple[float, float]:
-    """Mean and the half-width of its t-based 95 % interval (0 for one value)."""
-    a = np.asarray(values, dtype=np.float64)
-    if a.size < 2:
-        return float(a.mean()), 0.0
-    t = _T975[a.size - 2] if a.size - 1 <= len(_T975) else 1.96
-    return float(a.mean()), float(t * a.std(ddof=1) / math.sqrt(a.size))
 
 
 def _fmt(values: list[float], digits: int = 1) -> str:

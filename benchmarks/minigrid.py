@@ -62,7 +62,6 @@ import dataclasses
 import hashlib
 import io
 import json
-import math
 import os
 import sys
 import time
@@ -82,6 +81,7 @@ import gymnasium  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rltops  # noqa: E402
+from benchmarks.intervals import shown  # noqa: E402
 from rltops.fileio import atomic_write_text  # noqa: E402
 
 DOMAIN = ROOT / "domains" / "minigrid.tops"
@@ -156,9 +156,6 @@ docs/minigrid.md, "Choosing the settings"): ε from 1 falling linearly over each
 first 10,000 steps to 0.05, the best of :data:`TUNING` at 50,000 steps (0.77 against the
 CLI's 0.48)."""
 
-_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228)
-"""Student's t, 97.5 % quantile, for 1..10 degrees of freedom (1.96 beyond)."""
-
 
 # -- what a run leaves --------------------------------------------------------------------------
 
@@ -179,26 +176,6 @@ class Run:
         """The checkpoint of the mark ``steps``: the first at or after it (a checkpoint waits
         for the episode under way to end; None past the last)."""
         return next((c for c in self.curve if c["steps"] >= steps), None)
-
-
-def interval(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and the half-width of its t-based 95 % interval (0 for one value)."""
-    a = np.asarray(values, dtype=np.float64)
-    if a.size < 2:
-        return float(a.mean()) if a.size else math.nan, 0.0
-    t = _T975[a.size - 2] if a.size - 1 <= len(_T975) else 1.96
-    return float(a.mean()), t * float(a.std(ddof=1)) / math.sqrt(a.size)
-
-
-def shown(values: Sequence[float], digits: int = 2) -> str:
-    """``mean ± half-width [min, max]`` over seeds (the value alone for one seed)."""
-    if not values:
-        return "—"
-    if len(values) == 1:
-        return f"{values[0]:,.{digits}f}"
-    m, h = interval(values)
-    lo, hi = min(values), max(values)
-    return f"{m:,.{digits}f} ± {h:,.{digits}f} [{lo:,.{digits}f}, {hi:,.{digits}f}]"
 
 
 def eval_seeds(seed: int, episodes: int) -> list[int]:
@@ -522,14 +499,14 @@ def table(runs: dict[tuple[str, str], list[Run]], budget: int, marks: Sequence[i
         cells = []
         for m in marks:
             at = [c["success_rate"] for r in got if (c := r.at(max(m, 1))) is not None]
-            cells.append(shown(at))
+            cells.append(shown(at, 2))
         ends = [r.curve[-1] for r in got]
         zero = [r.curve[0]["success_rate"] for r in got if r.curve[0]["steps"] == 0]
         out.write(
             f"| {env} ({zoo[1]:.3f} at {zoo[2]:,}) | {row} ({len(got)}) | "
-            + f"{shown(zero) if zero else '—'} | "
+            + f"{shown(zero, 2) if zero else '—'} | "
             + "".join(f"{c} | " for c in cells)
-            + f"{shown([c['success_rate'] for c in ends])} at "
+            + f"{shown([c['success_rate'] for c in ends], 2)} at "
             f"{np.mean([c['steps'] for c in ends]):,.0f} | "
             f"{shown([c['mean_reward'] for c in ends], 3)} | "
             f"{shown([r.seconds for r in got], 0)} |\n"
