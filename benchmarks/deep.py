@@ -82,6 +82,7 @@ sys.path.insert(0, str(ROOT))
 
 import rltops  # noqa: E402
 from benchmarks.intervals import interval, shown  # noqa: E402
+from benchmarks.zoo import ZOO_DQN  # noqa: E402
 from rltops.envs import LocalView, make_environment, reach_fraction_of_actions  # noqa: E402
 from rltops.errors import RltopsError  # noqa: E402
 from rltops.exec import ExecutorConfig, make_executor  # noqa: E402
@@ -100,20 +101,6 @@ VIEW_DOMAIN = ROOT / "domains" / "five_rooms_view.tops"
 MC_DOMAIN = ROOT / "domains" / "mountain_car.tops"
 ROOM4 = (Literal(Atom("room", ("4",))),)
 
-ZOO_DQN: dict[str, Any] = {
-    "learning_rate": 4e-3,
-    "batch_size": 128,
-    "buffer_size": 10_000,
-    "learning_starts": 1000,
-    "gamma": 0.98,
-    "target_update_interval": 600,
-    "train_freq": 16,
-    "gradient_steps": 8,
-    "exploration_fraction": 0.2,
-    "exploration_final_eps": 0.07,
-    "policy_kwargs": {"net_arch": [256, 256]},
-}
-"""rl-baselines3-zoo, hyperparams/dqn.yml, ``MountainCar-v0`` (tuned; n_timesteps 1.2e5)."""
 ZOO_PPO: dict[str, Any] = {
     "n_steps": 512,
     "batch_size": 64,

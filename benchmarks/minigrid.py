@@ -82,6 +82,7 @@ import numpy as np  # noqa: E402
 
 import rltops  # noqa: E402
 from benchmarks.intervals import shown  # noqa: E402
+from benchmarks.zoo import ZOO_DQN  # noqa: E402
 from rltops.fileio import atomic_write_text  # noqa: E402
 
 DOMAIN = ROOT / "domains" / "minigrid.tops"
@@ -112,21 +113,6 @@ ZOO_PPO: dict[str, Any] = {
 """rl-baselines3-zoo, hyperparams/ppo.yml, ``minigrid-defaults`` (``MiniGrid-DoorKey-5x5-v0``,
 ``MiniGrid-Unlock-v0``, ``MiniGrid-KeyCorridorS3R1-v0``; n_envs 8, normalize true)."""
 ZOO_PPO_ENVS = 8
-ZOO_DQN: dict[str, Any] = {
-    "learning_rate": 4e-3,
-    "batch_size": 128,
-    "buffer_size": 10_000,
-    "learning_starts": 1000,
-    "gamma": 0.98,
-    "target_update_interval": 600,
-    "train_freq": 16,
-    "gradient_steps": 8,
-    "exploration_fraction": 0.2,
-    "exploration_final_eps": 0.07,
-    "policy_kwargs": {"net_arch": [256, 256]},
-}
-"""rl-baselines3-zoo, hyperparams/dqn.yml, ``MountainCar-v0`` (tuned; dqn.yml has no MiniGrid
-entry)."""
 
 _EPS_STEP = {
     "epsilon": 1.0,

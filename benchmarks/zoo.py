@@ -1,0 +1,25 @@
+"""rl-baselines3-zoo hyper-parameters the benchmarks share (read at commit 22e3ff2; values
+only, none of the zoo's code).
+
+Imported by the benchmark scripts as ``benchmarks.zoo``; not part of the ``rltops`` package.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+ZOO_DQN: dict[str, Any] = {
+    "learning_rate": 4e-3,
+    "batch_size": 128,
+    "buffer_size": 10_000,
+    "learning_starts": 1000,
+    "gamma": 0.98,
+    "target_update_interval": 600,
+    "train_freq": 16,
+    "gradient_steps": 8,
+    "exploration_fraction": 0.2,
+    "exploration_final_eps": 0.07,
+    "policy_kwargs": {"net_arch": [256, 256]},
+}
+"""hyperparams/dqn.yml, ``MountainCar-v0`` (tuned; n_timesteps 1.2e5): dqn.yml has no MiniGrid
+entry, and this is its tuned discrete task whose only signal is reaching a goal."""
