@@ -82,7 +82,7 @@ sys.path.insert(0, str(ROOT))
 
 import rltops  # noqa: E402
 from benchmarks.intervals import interval, shown  # noqa: E402
-from benchmarks.zoo import ZOO_DQN  # noqa: E402
+from benchmarks.zoo import ZOO_DQN, ZOO_PPO_MINIGRID  # noqa: E402
 from rltops.envs import LocalView, make_environment, reach_fraction_of_actions  # noqa: E402
 from rltops.errors import RltopsError  # noqa: E402
 from rltops.exec import ExecutorConfig, make_executor  # noqa: E402
@@ -101,16 +101,7 @@ VIEW_DOMAIN = ROOT / "domains" / "five_rooms_view.tops"
 MC_DOMAIN = ROOT / "domains" / "mountain_car.tops"
 ROOM4 = (Literal(Atom("room", ("4",))),)
 
-ZOO_PPO: dict[str, Any] = {
-    "n_steps": 512,
-    "batch_size": 64,
-    "gae_lambda": 0.95,
-    "gamma": 0.99,
-    "n_epochs": 10,
-    "ent_coef": 0.0,
-    "learning_rate": 2.5e-4,
-    "clip_range": 0.2,
-}
+ZOO_PPO: dict[str, Any] = {**ZOO_PPO_MINIGRID, "n_steps": 512}
 """rl-baselines3-zoo, hyperparams/ppo.yml, ``MiniGrid-FourRooms-v0`` (its MiniGrid defaults,
 n_steps 512; n_envs 8, normalize true, n_timesteps 5e6)."""
 ZOO_PPO_ENVS = 8

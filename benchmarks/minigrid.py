@@ -82,7 +82,7 @@ import numpy as np  # noqa: E402
 
 import rltops  # noqa: E402
 from benchmarks.intervals import shown  # noqa: E402
-from benchmarks.zoo import ZOO_DQN  # noqa: E402
+from benchmarks.zoo import ZOO_DQN, ZOO_PPO_MINIGRID  # noqa: E402
 from rltops.fileio import atomic_write_text  # noqa: E402
 
 DOMAIN = ROOT / "domains" / "minigrid.tops"
@@ -100,16 +100,7 @@ ENVS: dict[str, tuple[str, float, int]] = {
 """Short name → (Gymnasium id, rl-baselines3-zoo's PPO mean reward, its n_timesteps), from the
 zoo's ``benchmark.md`` (one training run, deterministic policy, ~150k evaluation steps)."""
 
-ZOO_PPO: dict[str, Any] = {
-    "n_steps": 128,
-    "batch_size": 64,
-    "gae_lambda": 0.95,
-    "gamma": 0.99,
-    "n_epochs": 10,
-    "ent_coef": 0.0,
-    "learning_rate": 2.5e-4,
-    "clip_range": 0.2,
-}
+ZOO_PPO: dict[str, Any] = ZOO_PPO_MINIGRID
 """rl-baselines3-zoo, hyperparams/ppo.yml, ``minigrid-defaults`` (``MiniGrid-DoorKey-5x5-v0``,
 ``MiniGrid-Unlock-v0``, ``MiniGrid-KeyCorridorS3R1-v0``; n_envs 8, normalize true)."""
 ZOO_PPO_ENVS = 8
