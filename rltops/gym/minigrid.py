@@ -52,6 +52,7 @@ __all__ = [
     "layout_env",
     "snapshot",
     "state_atoms",
+    "view_space_id",
 ]
 
 ACTIONS = ("left", "right", "forward", "pickup", "drop", "toggle", "done")
@@ -434,9 +435,20 @@ def _layout_world(binding: Environment, domain: Domain, render_mode: str | None)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     env = layout_env(layout, mission, render_mode=render_mode, **options)
-    desc = json.dumps([layout.fingerprint, mission, sorted(options.items())], default=str)
-    space_id = f"minigrid/layout/{hashlib.sha256(desc.encode()).hexdigest()[:12]}"
-    return MiniGridWorld(env, domain=domain, space_id=space_id)
+    return MiniGridWorld(env, domain=domain, space_id=view_space_id(env))
+
+
+def view_space_id(env: gymnasium.Env[Any, Any]) -> str:
+    """The state space a MiniGrid world's modules learn over: the egocentric view (its size,
+    whether walls hide what lies behind them) and the heading, the same for every id and
+    drawn layout seen that way, so modules learnt in one world load into another."""
+    world = env.unwrapped
+    view = [
+        int(getattr(world, "agent_view_size", 7)),
+        bool(getattr(world, "see_through_walls", False)),
+    ]
+    desc = json.dumps(["egocentric image + heading", *view])
+    return f"minigrid/view/{hashlib.sha256(desc.encode()).hexdigest()[:12]}"
 
 
 def from_binding(
@@ -459,8 +471,6 @@ def from_binding(
         env = _make(env_id, made)
         if not hasattr(env.unwrapped, "grid") or not hasattr(env.unwrapped, "mission"):
             raise UsageError(f"{env_id} is not a MiniGrid environment (no grid, no mission)")
-        desc = json.dumps([env_id, sorted(params.items())], default=str)
-        space_id = f"minigrid/{env_id}/{hashlib.sha256(desc.encode()).hexdigest()[:12]}"
-        return MiniGridWorld(env, domain=domain, space_id=space_id)
+        return MiniGridWorld(env, domain=domain, space_id=view_space_id(env))
     except UsageError as exc:
         raise binding_error(binding, str(exc)) from None

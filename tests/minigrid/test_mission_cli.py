@@ -46,3 +46,33 @@ def test_goal_mission_on_a_world_without_missions_is_refused(
     code = main(["learn", "domains/five_rooms_view.tops", "--goal", "mission", "--trials", "1"])
     assert code != 0
     assert "gives no mission per episode" in capsys.readouterr().err
+
+
+def test_modules_saved_in_one_minigrid_load_into_another_id(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A module's state space is the egocentric view, not the id: DoorKey's modules load into
+    another MiniGrid world seen the same way, and a different view size is refused."""
+    import gymnasium
+
+    from rltops.gym.minigrid import view_space_id
+
+    root = Path("domains").resolve()
+    seen = {
+        view_space_id(gymnasium.make(i, **kw))
+        for i, kw in (("MiniGrid-DoorKey-5x5-v0", {}), ("MiniGrid-Unlock-v0", {}))
+    }
+    small = view_space_id(gymnasium.make("MiniGrid-DoorKey-5x5-v0", agent_view_size=5))
+    assert len(seen) == 1 and small not in seen
+    lib = tmp_path / "lib"
+    args = ["--goal", "mission", "--trials", "1", "--step-cap", "30", "--runs", "1"]
+    assert main(["learn", "domains/minigrid.tops", *args, "--save", str(lib)]) == 0
+    other = tmp_path / "doorkey6.tops"
+    other.write_text(
+        f'domain doorkey6\n\nimport "{root / "minigrid.tops"}"\n\n'
+        'environment minigrid(id = "MiniGrid-DoorKey-6x6-v0")\n',
+        encoding="utf-8",
+    )
+    capsys.readouterr()
+    assert main(["learn", str(other), *args, "--load", str(lib / "run-000")]) == 0
+    assert "another state space" not in capsys.readouterr().err
