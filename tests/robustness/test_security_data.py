@@ -363,7 +363,9 @@ def test_a_second_writer_is_refused_naming_the_holder(
 @pytest.mark.slow
 def test_two_live_writers_and_a_killed_one(tmp_path: Path) -> None:
     """A second experiment into a folder another is writing is refused (its pid named); once
-    the first is killed (SIGKILL), the lock is gone and ``--resume`` finishes it."""
+    the first is killed (SIGKILL), the lock is gone and ``--resume`` finishes it.  The first
+    is stopped (SIGSTOP) as soon as it holds the lock and has begun: on a fast machine it would otherwise
+    finish its 16,000 trials before the second had started, and the lock would be free."""
     require_linux()
     definition = small_definition(tmp_path, runs=40, trials=400)
     out = tmp_path / "out"
@@ -373,10 +375,12 @@ def test_two_live_writers_and_a_killed_one(tmp_path: Path) -> None:
         deadline = time.monotonic() + 600  # generous: a stuck start fails, never hangs
         lock = out / LOCK_NAME
         while time.monotonic() < deadline:  # the lock file names its holder once it is held
-            if lock.is_file() and lock.read_text().strip() == str(first.pid):
+            held = lock.is_file() and lock.read_text().strip() == str(first.pid)
+            if held and any((out / "runs").glob("a/run-*.json")):  # begun: a resume checks runs
                 break
             assert first.poll() is None, first.communicate()
-            time.sleep(0.05)
+            time.sleep(0.01)
+        os.killpg(first.pid, signal.SIGSTOP)  # alive, holding the lock, no further
         # --resume gets past the "already holds results" check (which, once the first has
         # written its fingerprint, refuses a plain --out before the lock is asked for)
         second = run([*base, "--resume", str(out)], tmp_path)
@@ -385,8 +389,6 @@ def test_two_live_writers_and_a_killed_one(tmp_path: Path) -> None:
         plain = run([*base, "--out", str(out)], tmp_path)  # refused either way, never mixed in
         assert plain.code == 1
         assert f"(pid {first.pid})" in plain.err or "already holds results" in plain.err
-        while not any((out / "runs").glob("a/run-*.json")) and time.monotonic() < deadline:
-            time.sleep(0.05)
         os.killpg(first.pid, signal.SIGKILL)
         first.wait(timeout=600)
     finally:
