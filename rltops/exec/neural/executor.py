@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import operator
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -84,27 +85,38 @@ def _flushing_denormals() -> bool:
     return bool((_DENORMAL * 1.0).item() == 0.0)
 
 
+_ENGINE = threading.local()
+"""``depth``: how many :func:`flushed_denormals` blocks this thread is inside (an update
+inside a trial asks no second time)."""
+
+
 @contextmanager
 def flushed_denormals() -> Iterator[None]:
     """Denormal floats flushed to zero while the neural engine computes (Adam's decaying
     moments would otherwise run about 30 × slower), and the caller's setting back afterwards:
     the process's floating-point state is not changed for the code around it (numpy, a
     property-based test's subnormal floats)."""
-    before = _flushing_denormals()
+    depth = getattr(_ENGINE, "depth", 0)
+    before = depth > 0 or _flushing_denormals()
     if not before:
         torch.set_flush_denormal(True)
+    _ENGINE.depth = depth + 1
     try:
         yield
     finally:
+        _ENGINE.depth = depth
         if not before:
             torch.set_flush_denormal(False)
 
 
 def _flushing(method: Callable[P, R]) -> Callable[P, R]:
-    """``method`` run under :func:`flushed_denormals`."""
+    """``method`` run under :func:`flushed_denormals`; inside one already, called as it is
+    (an update of the per-step loop pays nothing for it)."""
 
     @functools.wraps(method)
     def run(*args: P.args, **kwargs: P.kwargs) -> R:
+        if getattr(_ENGINE, "depth", 0):
+            return method(*args, **kwargs)
         with flushed_denormals():
             return method(*args, **kwargs)
 
