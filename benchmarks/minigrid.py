@@ -133,6 +133,10 @@ docs/minigrid.md, "Choosing the settings"): ε from 1 falling linearly over each
 first 10,000 steps to 0.05, the best of :data:`TUNING` at 50,000 steps (0.77 against the
 CLI's 0.48)."""
 
+MINIGRID_LIFTED: dict[str, Any] = {**MINIGRID_TUNED, "dqn_lifted": True}
+"""The tuned row with modules lifted over colour (``dqn_lifted``, docs/minigrid.md): one network
+per TOP schema, each ground TOP reading the view with its own colours first."""
+
 
 # -- what a run leaves --------------------------------------------------------------------------
 
@@ -374,25 +378,24 @@ SOURCE_ENV = "DoorKey-5x5"
 
 
 def _transfer(job: Job, row: str, settings: dict[str, Any]) -> Run:
-    """DoorKey-5x5's tuned modules (the same seed, ``--source-budget`` steps), loaded
-    unchanged: greedy at 0 steps (zero-shot), then learning on from them.
-
-    A module's signature names its state space by the environment's id
-    (``minigrid/<id>/…``), so a library learnt in DoorKey-5x5 is refused in another id's
-    world although the observation (the 7 × 7 × 3 image and the heading) and the network are
-    the same; the target world is therefore built under DoorKey-5x5's state-space id."""
+    """The modules a source row learnt on DoorKey-5x5 (the same seed, ``--source-budget``
+    steps; ``settings["source"]`` names the row, the tuned one if absent; the rest are its
+    own settings), loaded unchanged: greedy at 0 steps (zero-shot), then learning on.  A module's state
+    space is MiniGrid's egocentric view, so DoorKey-5x5's modules load into any id's world."""
     from rltops.learning import QLibrary
 
+    source_row = str(settings.get("source", "RL-TOPs, tuned"))
+    learning = {k: v for k, v in settings.items() if k not in ("from", "source")}
     source = dataclasses.replace(job, env=SOURCE_ENV, budget=job.source_budget)
-    folder = libs_dir(source, "RL-TOPs, tuned", MINIGRID_TUNED)
+    folder = libs_dir(source, source_row, agents()[source_row][0])
     if not (folder / "manifest.json").exists():
         raise NotAvailable(
-            f"no kept modules of {SOURCE_ENV}'s tuned row, seed {job.seed}, at "
+            f"no kept modules of {SOURCE_ENV}'s row {source_row!r}, seed {job.seed}, at "
             f"{job.source_budget:,} steps ({folder}): run --envs {SOURCE_ENV} --rows "
-            f"'RL-TOPs, tuned' --budget {job.source_budget} first"
+            f"'{source_row}' --budget {job.source_budget} first"
         )
-    return rltops_run(job.env, row, MINIGRID_TUNED, job.seed, job.budget, job.every,
-                      job.episodes, library=QLibrary.load(folder), space_of=SOURCE_ENV)  # fmt: skip
+    return rltops_run(job.env, row, learning, job.seed, job.budget, job.every,
+                      job.episodes, library=QLibrary.load(folder))  # fmt: skip
 
 
 def _sb3(algo: str) -> Maker:
@@ -410,8 +413,12 @@ def agents() -> dict[str, tuple[dict[str, Any], Maker]]:
     rows: dict[str, tuple[dict[str, Any], Maker]] = {
         "RL-TOPs, tuned": (MINIGRID_TUNED, _rltops),
         "RL-TOPs, defaults": ({}, _rltops),
+        "RL-TOPs, lifted": (MINIGRID_LIFTED, _rltops),
         "RL-TOPs from DoorKey-5x5's modules": (
             {**MINIGRID_TUNED, "from": SOURCE_ENV}, _transfer,
+        ),
+        "RL-TOPs, lifted, from DoorKey-5x5's modules": (
+            {**MINIGRID_LIFTED, "from": SOURCE_ENV, "source": "RL-TOPs, lifted"}, _transfer,
         ),
         "SB3 PPO, flat": ({"zoo": "ppo.yml minigrid-defaults", **ZOO_PPO}, _sb3("PPO")),
         "SB3 DQN, flat": ({"zoo": "dqn.yml MountainCar-v0", **ZOO_DQN}, _sb3("DQN")),

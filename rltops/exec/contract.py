@@ -158,6 +158,8 @@ class ExecutorConfig:
     dqn_grad_clip: float = _field("dqn_grad_clip")
     dqn_cnn: bool = _field("dqn_cnn")
     dqn_shared_torso: bool = _field("dqn_shared_torso")
+    dqn_lifted: bool = _field("dqn_lifted")
+    """One network per TOP schema and the world's symmetry (``env.lift``), not per ground TOP."""
     device: Device = _field("device")
 
     def __post_init__(self) -> None:

@@ -427,6 +427,10 @@ LEARNING: tuple[Setting, ...] = (
     Setting("dqn_shared_torso", "bool", False,
             "one torso shared by every TOP, a head each (else one whole network per TOP)",
             fingerprint=Fingerprint.CHANGED),
+    Setting("dqn_lifted", "bool", False,
+            "one network per TOP schema over the world's symmetry (MiniGrid: colour): a ground "
+            "TOP's module is its schema's, reading the view relabelled so its own colours come "
+            "first (docs/minigrid.md)", fingerprint=Fingerprint.CHANGED),
     Setting("device", "choice", str(Device.CPU),
             "where neural modules run: cpu (reproducible) or cuda", enum_type=Device,
             fingerprint=Fingerprint.CHANGED),

@@ -35,10 +35,11 @@ from gymnasium import spaces
 
 from rltops.envs.binding import binding_error
 from rltops.errors import RltopsError, UsageError
+from rltops.exec.lifting import Lift, colour_lift
 from rltops.gym.environment import ObservedGymnasiumEnv, make_failed
 from rltops.gym.minigrid_layout import MiniGridLayout, load_minigrid_layout
 from rltops.gym.missions import Mission, WorldObject, parse_mission
-from rltops.model import Atom, Domain, Environment, Goal, condition_holds
+from rltops.model import Atom, Domain, Environment, Goal, Top, condition_holds
 
 __all__ = [
     "ACTIONS",
@@ -293,6 +294,19 @@ class MiniGridWorld(ObservedGymnasiumEnv):
             self._missions[text] = parsed
         snap = self.snapshot()
         return parsed.resolve(snap.objects, snap.agent)
+
+    def lift(self, top: Top) -> Lift | None:
+        """``top``'s place in a module lifted over colour (``dqn_lifted``): MiniGrid's
+        dynamics ignore colours, so "go to the red key" and "go to the blue key" are one
+        behaviour, each reading the view with its own colours first (:mod:`rltops.exec.lifting`);
+        None for a TOP without a colour argument."""
+        from minigrid.core.constants import COLOR_TO_IDX, OBJECT_TO_IDX
+
+        colours = sorted(COLOR_TO_IDX, key=COLOR_TO_IDX.__getitem__)
+        kinds = [OBJECT_TO_IDX[k] for k in sorted(_THINGS)]
+        return colour_lift(
+            top.schema, top.args, colours, channel=1, where_channel=0, where_values=kinds
+        )
 
     def finish(self) -> None:
         """Say ``done`` (MiniGrid's action 6) where the mission is met but MiniGrid's episode

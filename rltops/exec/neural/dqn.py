@@ -51,6 +51,11 @@ class Batch:
     weight: torch.Tensor | None = None
     """K × B: which rows each module learns from (one minibatch shared by every module, a
     shared torso's); None: every row of its own minibatch."""
+    img_rows: torch.Tensor | None = None
+    """With a shared torso and lifted modules: the images are T relabelled versions of the
+    one minibatch, and module ``k`` reads version ``img_rows[k]`` (K); else None."""
+    next_img_rows: torch.Tensor | None = None
+    """The same for the next images (None where they are each module's own, K × B)."""
 
 
 class DoubleDQN:
@@ -73,6 +78,10 @@ class DoubleDQN:
         self.target_updates = 0
         self._decays: dict[bytes, tuple[torch.Tensor, ...]] = {}
         """Adam's per-module decays (K × 1 columns), per set of learning modules."""
+        self.tie: torch.Tensor | None = None
+        """Each module's group where modules are tied (lifted: one network per group), else
+        None; tied modules' gradients are summed and they take one Adam step together."""
+        self._n_groups = 0
 
     def reset_module(self, k: int) -> None:
         """Forget module ``k``'s optimiser state (its slice was replaced)."""
@@ -80,6 +89,37 @@ class DoubleDQN:
             self._m[True][k].zero_()
             self._v[True][k].zero_()
         self.steps[k] = 0
+
+    def tie_modules(self, groups: np.ndarray | None) -> None:
+        """Tie modules by group (``groups[k]``: module k's; None: none tied).  Tied modules
+        must hold equal parameters and optimiser state (:meth:`copy_module`); summed
+        gradients and one step keep them equal, bit for bit."""
+        if groups is None or len(set(groups.tolist())) == len(groups):
+            self.tie, self._n_groups = None, 0
+            return
+        if len(groups) != self.online.n_modules:
+            raise ValueError(f"{len(groups)} groups for {self.online.n_modules} modules")
+        self.tie = torch.as_tensor(np.asarray(groups, dtype=np.int64), device=self.online.device)
+        self._n_groups = int(groups.max()) + 1
+
+    def copy_module(self, src: int, dst: int) -> None:
+        """Module ``dst`` made a copy of module ``src``: its own parameters in the online and
+        target networks, Adam's moments and step count (a tied group's new member)."""
+        with torch.no_grad():
+            for holder in (self.online.data, self.target.data, self._m, self._v):
+                holder[True][dst].copy_(holder[True][src])
+        self.steps[dst] = self.steps[src]
+
+    def _tied(self, active: torch.Tensor) -> torch.Tensor:
+        """Every tied group's gradients summed into each member, and the members of a group
+        any of which learnt all marked active (so all take the one step)."""
+        tie = self.tie
+        assert tie is not None
+        grad = self.online.grad[True]
+        summed = grad.new_zeros((self._n_groups, grad.shape[1])).index_add_(0, tie, grad)
+        grad.copy_(summed.index_select(0, tie))
+        on = active.new_zeros(self._n_groups).index_add_(0, tie, active) > 0
+        return on.index_select(0, tie).to(active.dtype)
 
     def add_modules(self, rows: dict[str, torch.Tensor]) -> None:
         """More modules (their stacked parameters ``rows``, new modules × shape) in the online
@@ -128,13 +168,15 @@ class DoubleDQN:
             img = None if img is None else rows(img)
             nimg = None if nimg is None else rows(nimg)
             weight = None if weight is None else rows(weight)
-        q = net.forward(vec, img, online)  # K' × B × actions (a shared torso's heads broadcast)
+        rows_of = batch.img_rows  # a shared torso's: never gathered (pick is None)
+        q = net.forward(vec, img, online, rows_of)  # K' × B × actions (heads broadcast)
         lead = q.shape[0]
         taken = q.gather(2, action.expand(lead, -1).unsqueeze(2)).squeeze(2)
         with torch.no_grad():
             detached = {n: t.detach() for n, t in online.items()}
-            best = net.forward(nvec, nimg, detached).argmax(dim=2, keepdim=True)
-            value = net.forward(nvec, nimg, target)
+            next_of = batch.next_img_rows
+            best = net.forward(nvec, nimg, detached, next_of).argmax(dim=2, keepdim=True)
+            value = net.forward(nvec, nimg, target, next_of)
             if value.shape[0] != lead:
                 value = value.expand(lead, -1, -1)
             if best.shape[0] != lead:
@@ -159,6 +201,8 @@ class DoubleDQN:
             warnings.filterwarnings("ignore", message=_LAYOUT_WARNING, category=UserWarning)
             losses.sum().backward()  # type: ignore[no-untyped-call]
         active = batch.active.detach()
+        if self.tie is not None:
+            active = self._tied(active)
         self._adam(active, self._clip_scale())
         self.updates += 1
         return losses.detach()

@@ -43,7 +43,9 @@ from rltops.exec.contract import (
     check_ties,
 )
 from rltops.exec.core import Engine, TrialRecord, TRPolicy, UniformStream
+from rltops.exec.lifting import Lift
 from rltops.exec.neural.dqn import Batch, DoubleDQN
+from rltops.exec.neural.lifted import LiftedViews
 from rltops.exec.neural.networks import NetShape, StackedQ
 from rltops.exec.neural.replay import Conditions, Replay
 from rltops.exec.neural.spaces import Encoder, observation_reader
@@ -175,7 +177,11 @@ class NeuralExecutor(Executor):
         space, self._raw = observation_reader(env)
         self.encoder = Encoder(space, cnn=cfg.dqn_cnn)
         self.step_cost = cfg.monolithic_reward is MonolithicReward.STEP_COST
+        self.lifted = LiftedViews(self.device)
+        """Each module's group and relabelled view (``dqn_lifted``; else every module its own)."""
+        self._check_lifting()
         self._set_up_high_level()
+        self.lifted.extend([self._lift(t) for t in self.tops], [t.name for t in self.tops])
         self._set_up_networks()
         self._set_up_replay()
         self.modules: list[NetModule | None] = [None] * self.n_modules  # type: ignore[assignment]
@@ -183,9 +189,10 @@ class NeuralExecutor(Executor):
         where = _Space(str(env.state_space_id), tuple(env.actions))
         self._signatures = [
             dataclasses.replace(
-                ModuleSignature.for_top(t, domain.environment, where), network=network
+                ModuleSignature.for_top(t, domain.environment, where),
+                network=self._lifted_network(network, k),
             )
-            for t in self.tops
+            for k, t in enumerate(self.tops)
         ]
         self._policies: dict[int, ObservationPolicy] = {}
         self.exploration = cfg.exploration()
@@ -196,6 +203,50 @@ class NeuralExecutor(Executor):
         self.adopt(self.library if library is None else library)
 
     # -- set-up -----------------------------------------------------------------------------
+
+    def _check_lifting(self) -> None:
+        """``dqn_lifted`` needs a world that declares its symmetry and a view through the CNN."""
+        if not self.config.dqn_lifted:
+            return
+        if not callable(getattr(self.env, "lift", None)):
+            raise UsageError(
+                f"dqn_lifted ties the modules of TOPs that differ by a symmetry the world "
+                f"declares (env.lift); {type(self.env).__name__} declares none (MiniGrid's "
+                "worlds do: colour)"
+            )
+        if self.encoder.image_shape is None:
+            raise UsageError(
+                "dqn_lifted relabels the view's image on its way into the CNN; with dqn_cnn "
+                "false (or no image) there is none"
+            )
+        if self.config.monolithic:
+            raise UsageError("dqn_lifted ties TOPs' modules; the monolithic baseline has one")
+
+    def _lift(self, top: Top) -> Lift | None:
+        """``top``'s lift with ``dqn_lifted`` (the world's), else None."""
+        if not self.config.dqn_lifted:
+            return None
+        lift = self.env.lift(top)
+        if lift is not None and not isinstance(lift, Lift):
+            raise UsageError(
+                f"{type(self.env).__name__}.lift({top.name}) gave {lift!r}, not a Lift"
+            )
+        return lift
+
+    def _lifted_network(self, network: str, k: int) -> str:
+        """A module's network as its signature records it: a lifted one names its group (a
+        lifted module reads relabelled views: it is not an unlifted one)."""
+        lift = self.lifted.lifts[k]
+        return network if lift is None else f"{network}, lifted as {lift.key}"
+
+    def _tie(self) -> None:
+        """Every lifted group's members made copies of its first (weights, optimiser state),
+        and tied from now on."""
+        for k in range(self.n_modules):
+            first = self.lifted.first_member(k)
+            if first != k:
+                self.learner.copy_module(first, k)
+        self.learner.tie_modules(self.lifted.groups if self.config.dqn_lifted else None)
 
     def _set_up_high_level(self) -> None:
         """The schema's tables, the tree's policy, the atoms' bits and the streams."""
@@ -228,10 +279,11 @@ class NeuralExecutor(Executor):
             self.shape, self.n_modules, shared_torso=cfg.dqn_shared_torso,
             rng=self._init_rng, device=self.device,
         )  # fmt: skip
-        self._initial = [self.net.module_arrays(k) for k in range(self.n_modules)]
         self.learner = DoubleDQN(
             self.net, lr=cfg.dqn_lr, grad_clip=cfg.dqn_grad_clip, tau=cfg.dqn_tau
         )
+        self._tie()
+        self._initial = [self.net.module_arrays(k) for k in range(self.n_modules)]
 
     def _set_up_replay(self) -> None:
         cfg = self.config
@@ -299,18 +351,43 @@ class NeuralExecutor(Executor):
         self.learner.target.copy_from(self.net)
 
     def _take(self, library: QLibrary) -> None:
-        """The library's (checked) networks into the slices; concurrent: every module now."""
+        """The library's (checked) networks into the slices; concurrent: every module now.
+        A lifted group takes one network for all its members: the first member's own, else
+        (a TOP whose colours this library never met) one learnt for another member of the
+        same group (:meth:`kin`)."""
+        chosen: dict[int, NetModule] = {}
+        groups = self.lifted.groups
         for k, sig in enumerate(self._signatures):
             found = library.network(sig.top)
             if found is None:
                 continue
-            self.net.load_module(k, found.params)
             found.epsilon = self.config.epsilon
             self.modules[k] = found
+            chosen.setdefault(int(groups[k]), found)
+        for k, sig in enumerate(self._signatures):
+            g = int(groups[k])
+            if g not in chosen and self.lifted.lifts[k] is not None:
+                kin = self.kin(library, sig)
+                if kin is not None:
+                    chosen[g] = kin
+            if g in chosen:
+                self.net.load_module(k, chosen[g].params)
         self.learner.target.copy_from(self.net)
         if self.config.concurrent:
             for k in range(self.n_modules):
                 self._make(k)
+
+    @staticmethod
+    def kin(library: QLibrary, sig: ModuleSignature) -> NetModule | None:
+        """A network in ``library`` for another TOP of the lifted group ``sig`` names (the
+        same network, lifted as the same group, over the same view and actions), or None."""
+        for module in library.networks():
+            other = module.signature
+            if (other.network, other.state_space, other.actions) == (
+                sig.network, sig.state_space, sig.actions
+            ):  # fmt: skip
+                return module
+        return None
 
     def _make(self, k: int) -> None:
         if self.modules[k] is None and k not in self._policies:
@@ -397,6 +474,7 @@ class NeuralExecutor(Executor):
     def _values(self, k: int, encoded: Encoded) -> np.ndarray:
         """Module ``k``'s Q-values for one encoded observation."""
         vec, img = encoded
+        img = self.lifted.view(k, img)
         with torch.no_grad():
             v = torch.from_numpy(vec).to(self.device).view(1, 1, -1)
             i = None if img is None else torch.from_numpy(img).to(self.device)[None, None]
@@ -558,10 +636,13 @@ class NeuralExecutor(Executor):
         ns = rp.n_step(index, active, cfg.dqn_n_step, cfg.gamma, step_cost=self.step_cost)
         rows = index[:1] if weight is not None else index
         last = ns.last[:1] if weight is not None and (ns.last == ns.last[:1]).all() else ns.last
-        img = nimg = None
+        img = nimg = img_rows = next_rows = None
         if self.encoder.image_shape is not None:
             img = torch.from_numpy(rp.img[rows]).to(dev)
             nimg = torch.from_numpy(rp.next_img[last]).to(dev)
+            if self.lifted.any:
+                img, img_rows = self._views(img)
+                nimg, next_rows = self._views(nimg)
         return Batch(
             vec=torch.from_numpy(rp.vec[rows]).to(dev),
             img=img,
@@ -572,7 +653,17 @@ class NeuralExecutor(Executor):
             next_img=nimg,
             active=torch.from_numpy(active.astype(np.float32)).to(dev),
             weight=None if weight is None else torch.from_numpy(weight.astype(np.float32)).to(dev),
+            img_rows=img_rows,
+            next_img_rows=next_rows,
         )
+
+    def _views(self, img: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """A minibatch's images as each lifted module reads them: each module's own (K × B),
+        or one minibatch for all (1 × B) as one version per relabelling and the version each
+        module reads."""
+        if img.shape[0] == 1 and self.n_modules > 1:
+            return self.lifted.per_table(img)
+        return self.lifted.per_module(img), None
 
     def trial_batch(self, n: int) -> TrialBatch:
         """``n`` learning trials, each from the world's random start, as arrays."""
@@ -700,6 +791,8 @@ class NeuralExecutor(Executor):
         with torch.no_grad():
             v = vec.unsqueeze(0).expand(k_mod, -1, -1)
             i = None if img is None else img.unsqueeze(0).expand(k_mod, *img.shape)
+            if i is not None and self.lifted.any:
+                i = self.lifted.per_module(i)
             best = self.net.forward(v, i).argmax(dim=2).to("cpu").numpy()
         for s, h in enumerate(highs):
             if h.goal:

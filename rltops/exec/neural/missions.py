@@ -202,13 +202,29 @@ class MissionExecutor(NeuralExecutor):
         super()._set_up_networks()
         for k, top in enumerate(self.tops):
             self._load_own(k, self._fresh(top))
-        self._initial = [self.net.module_arrays(k) for k in range(self.n_modules)]
         self.learner.target.copy_from(self.net)
+        self._tie()
+        self._initial = [self.net.module_arrays(k) for k in range(self.n_modules)]
+
+    def _seed_index(self, top: Top) -> int:
+        """What ``top``'s initial weights are drawn from with the run's seed: its index in the
+        domain, or, lifted, its group's first TOP's (so a group's members start equal)."""
+        if not self.config.dqn_lifted:
+            return self._order[top.name]
+        firsts: dict[str, int] | None = getattr(self, "_group_firsts", None)
+        if firsts is None:
+            firsts = {}
+            for i, t in enumerate(self._full.tops):
+                lift = self._lift(t)
+                firsts.setdefault(lift.key if lift is not None else t.name, i)
+            self._group_firsts = firsts
+        lift = self._lift(top)
+        return firsts[lift.key if lift is not None else top.name]
 
     def _fresh(self, top: Top) -> dict[str, np.ndarray]:
         """A TOP's initial weights of its own (the stacked parameters), as torch would draw
         them (uniform in ±1/√fan-in), from ``default_rng([seed, index of the TOP])``."""
-        rng = np.random.default_rng([self._head_seed, self._order[top.name]])
+        rng = np.random.default_rng([self._head_seed, self._seed_index(top)])
         out = {}
         for name, size, fan_in in self.shape.layout():
             if self.net.stacked(name):
@@ -230,6 +246,9 @@ class MissionExecutor(NeuralExecutor):
         """The signature of ``top``'s module in this world (as the neural executor makes it)."""
         where = _Where(str(self.env.state_space_id), tuple(self.env.actions))
         network = self.shape.describe(self.encoder.describe())
+        lift = self._lift(top)
+        if lift is not None:
+            network = f"{network}, lifted as {lift.key}"
         sig = ModuleSignature.for_top(top, self._full.environment, where)
         return dataclasses.replace(sig, network=network)
 
@@ -262,6 +281,7 @@ class MissionExecutor(NeuralExecutor):
         self._signatures = [*self._signatures, *(self._signature(t) for t in new)]
         self.modules = [*self.modules, *([None] * len(new))]
         self._widen_networks([self._fresh(t) for t in new])
+        self.lifted.extend([self._lift(t) for t in new], [t.name for t in new])
         self._initial += [self.net.module_arrays(k) for k in range(old, k_all)]
         xs = self.exploration.state(k_all, self.n_actions)
         xs[: old * XS_SIZE] = self._xs[: old * XS_SIZE]
@@ -282,6 +302,11 @@ class MissionExecutor(NeuralExecutor):
             self._high.clear()
         for k in range(old, k_all):
             self._take_one(k)
+        for k in range(old, k_all):  # a lifted group's new member: a copy of the group
+            first = self.lifted.first_member(k)
+            if first != k:
+                self.learner.copy_module(first, k)
+        self.learner.tie_modules(self.lifted.groups if self.config.dqn_lifted else None)
 
     def _widen_networks(self, fresh: Sequence[dict[str, np.ndarray]]) -> None:
         """Online and target networks, and Adam's moments and steps, grown by the new
@@ -306,10 +331,19 @@ class MissionExecutor(NeuralExecutor):
 
     def _take_one(self, k: int) -> None:
         """A joining module from the library if it has one (its own parameters: a shared torso
-        is the one learning), else, with ``concurrent``, a new module now."""
-        found = self.library.network(self._signatures[k].top)
+        is the one learning), else, with ``concurrent``, a new module now.  A lifted group's
+        later member keeps the group's network (its library module, if any, takes it); its
+        first takes the library's network for another member if it has none of its own."""
+        sig = self._signatures[k]
+        found = self.library.network(sig.top)
+        first = self.lifted.first_member(k) == k
+        if found is None and first and self.lifted.lifts[k] is not None:
+            kin = self.kin(self.library, sig)
+            if kin is not None:
+                self._load_own(k, dict(kin.params), target=True)
         if found is not None:
-            self._load_own(k, dict(found.params), target=True)
+            if first:
+                self._load_own(k, dict(found.params), target=True)
             found.epsilon = self.config.epsilon
             self.modules[k] = found
         elif self.config.concurrent:

@@ -188,16 +188,26 @@ class StackedQ:
         vec: torch.Tensor,
         img: torch.Tensor | None,
         flat: Mapping[str, torch.Tensor] | None = None,
+        img_rows: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Q-values, ``(K, B, actions)``, of ``vec`` (K × B × width) and ``img`` (K × B × C × H
-        × W, uint8); ``flat``: another set of flat tensors (the target's, a slice)."""
+        × W, uint8); ``flat``: another set of flat tensors (the target's, a slice).
+
+        ``img_rows`` (a shared torso's, lifted modules): ``img`` holds T versions of one
+        minibatch (T × B × …), the torso runs on each once, and head ``k`` reads version
+        ``img_rows[k]``."""
         p = self.flat if flat is None else flat
         x = vec
         if self.shape.image is not None:
             assert img is not None
-            x = torch.cat([self._cnn(img, p), vec], dim=2)
+            features = self._cnn(img, p)
+            if vec.shape[0] != features.shape[0]:
+                vec = vec.expand(features.shape[0], -1, -1)
+            x = torch.cat([features, vec], dim=2)
         last = self.shape.layers
         for i in range(last + 1):
+            if i == last and img_rows is not None:
+                x = x.index_select(0, img_rows)
             x = torch.matmul(x, p[f"fc{i}.weight"]) + p[f"fc{i}.bias"]
             if i < last:
                 x = F.relu(x)
