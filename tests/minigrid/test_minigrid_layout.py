@@ -5,6 +5,7 @@ MiniGrid's reward; bad layouts and bad ``environment`` lines are errors at their
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -91,7 +92,7 @@ def test_the_parcel_world_in_minigrid_and_its_labels() -> None:
     assert obs["image"].shape == (7, 7, 3) and env.mission == "pick up the purple ball"
     got = {str(a) for a in env.current_atoms()}
     assert got == {
-        "beyond(ball,purple,red)", "beyond(box,blue,red)", "handempty", "hidden(key,yellow)",
+        "beyond(ball,purple,red)", "beyond(box,blue,red)", "handempty",
         "locked(red)", "reachable(door,red)", "reachable(key,red)",
     }  # fmt: skip
     assert [str(lit) for g in env.mission_goals() for lit in g.condition] == [
@@ -140,3 +141,27 @@ def test_a_bad_layout_file_is_an_error_in_that_file(tmp_path: Path) -> None:
     with pytest.raises(SourceError) as err:
         world(tmp_path, "A>..\nKr\n", 'environment minigrid(layout = "mine.txt", mission = "get to the goal")')  # fmt: skip
     assert str(err.value).startswith(f"{tmp_path / 'mine.txt'}:2:1: error: row 2 is 2")
+
+
+def test_a_box_within_reach_hides_its_item_and_opening_it_brings_the_item_in_reach(
+    tmp_path: Path,
+) -> None:
+    from rltops.planning import build_tree
+
+    line = 'environment minigrid(layout = "mine.txt", mission = "pick up the yellow key")'
+    env: Any = world(
+        tmp_path, "##########\n##A>Xb..##\n##......##\n##########\n\nXb holds Ky\n", line
+    )
+    env.reset(0)
+    start = env.current_atoms()
+    assert {"hidden(key,yellow)", "facing(box,blue)"} <= {str(a) for a in start}
+    assert "reachable(key,yellow)" not in {str(a) for a in start}
+    tree = build_tree(env.domain, env.mission_goals()[0], mode="lazy", initial=start,
+                      search="astar")  # fmt: skip
+    tops = [tree.top(n).name for n in tree.nodes() if tree.top(n) is not None]
+    assert {"unbox(key,yellow)", "go_to(key,yellow)", "pickup(key,yellow)"} <= set(tops)
+    assert tree.active(start).top.name == "unbox(key,yellow)"
+    env.step(5)  # toggle: MiniGrid puts the box's key where the box was
+    after = {str(a) for a in env.current_atoms()}
+    assert {"reachable(key,yellow)", "facing(key,yellow)"} <= after
+    assert "hidden(key,yellow)" not in after
