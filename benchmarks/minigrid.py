@@ -384,6 +384,8 @@ def _transfer(job: Job, row: str, settings: dict[str, Any]) -> Run:
     space is MiniGrid's egocentric view, so DoorKey-5x5's modules load into any id's world."""
     from rltops.learning import QLibrary
 
+    if job.env == SOURCE_ENV:
+        raise NotAvailable(f"a transfer row carries {SOURCE_ENV}'s modules elsewhere, not there")
     source_row = str(settings.get("source", "RL-TOPs, tuned"))
     learning = {k: v for k, v in settings.items() if k not in ("from", "source")}
     source = dataclasses.replace(job, env=SOURCE_ENV, budget=job.source_budget)
@@ -426,6 +428,12 @@ def agents() -> dict[str, tuple[dict[str, Any], Maker]]:
     for row, settings in TUNING.items():
         rows[row] = (settings, _rltops)
     return rows
+
+
+def row_matches(row: str, wanted: str) -> bool:
+    """Whether ``--rows``' text ``wanted`` chooses ``row``: contained in its name, or, ending
+    in ``$``, its whole name."""
+    return row == wanted[:-1] if wanted.endswith("$") else wanted in row
 
 
 def libs_dir(job: Job, row: str, settings: dict[str, Any]) -> Path:
@@ -559,7 +567,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--eval-every", type=int, default=10_000, help="env steps between checks")
     p.add_argument("--eval-episodes", type=int, default=100)
     p.add_argument("--rows", default="RL-TOPs, tuned;SB3",
-                   help="rows whose name contains one of these ';'-separated texts")  # fmt: skip
+                   help="rows whose name contains one of these ';'-separated texts (a text "
+                        "ending in '$': the row of exactly that name)")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("out/minigrid"), help="kept runs")
     p.add_argument("--csv", type=Path, default=None)
     p.add_argument("--plot", type=Path, default=None)
@@ -574,7 +583,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               file=sys.stderr)  # fmt: skip
         return 1
     wanted = [w.strip() for w in args.rows.split(";") if w.strip()]
-    rows = {k: v for k, v in agents().items() if any(w in k for w in wanted)}
+    rows = {k: v for k, v in agents().items() if any(row_matches(k, w) for w in wanted)}
     if not rows:
         print(f"minigrid.py: no row matches --rows {args.rows!r}", file=sys.stderr)
         return 1

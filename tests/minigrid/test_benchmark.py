@@ -83,3 +83,14 @@ def test_flat_agents_are_evaluated_on_rltops_layouts() -> None:
         assert theirs.shape == (7 * 7 * 3 + 4,)
         assert np.array_equal(theirs[:147], ours["image"].astype(np.float32).ravel())
         assert theirs[147:].tolist() == [float(k == ours["direction"]) for k in range(4)]
+
+
+def test_rows_are_chosen_by_a_text_or_an_exact_name() -> None:
+    bench = _bench()
+    assert bench.row_matches("RL-TOPs, lifted, from DoorKey-5x5's modules", "RL-TOPs, lifted")
+    assert not bench.row_matches("RL-TOPs, lifted, from DoorKey-5x5's modules", "RL-TOPs, lifted$")
+    assert bench.row_matches("RL-TOPs, lifted", "RL-TOPs, lifted$")
+    assert bench.MINIGRID_LIFTED == {**bench.MINIGRID_TUNED, "dqn_lifted": True}
+    job = bench.Job("DoorKey-5x5", 0, 100, 50, 1, Path("unused"), 100)
+    with pytest.raises(bench.NotAvailable, match="not there"):
+        bench._transfer(job, "RL-TOPs, lifted, from DoorKey-5x5's modules", {"source": "x"})
