@@ -202,3 +202,23 @@ def test_lifted_from_the_command_line(tmp_path: Path) -> None:
             "--out", str(out), "--step-cap", "30", "--runs", "1", "--dqn-lifted"]  # fmt: skip
     assert main(args) == 0
     assert (out / "eval.json").exists()
+
+
+def test_a_group_explores_as_one() -> None:
+    from rltops.learning.exploration import XS_EPSILON, XS_SIZE
+
+    text = DOMAIN.read_text().replace("MiniGrid-DoorKey-5x5-v0", "MiniGrid-Unlock-v0")
+    domain = rltops.loads(text, name=str(DOMAIN))
+    config = ExecutorConfig(
+        learner="dqn", dqn_shared_torso=True, dqn_lifted=True, step_cap=40,
+        dqn_learning_starts=10, dqn_batch=8, dqn_buffer=2000, epsilon=1.0,
+        epsilon_schedule="linear", epsilon_per="step", epsilon_span=500, epsilon_floor=0.05,
+    )  # fmt: skip
+    ex = MissionExecutor(domain, make_environment(domain), config, rng=np.random.default_rng(0))
+    for _ in range(6):
+        ex.trial()
+    eps = [float(ex._xs[k * XS_SIZE + XS_EPSILON]) for k in range(ex.n_modules)]
+    tied = [ks for ks in members(ex).values() if len(ks) > 1]
+    assert tied and any(eps[ks[0]] < 1.0 for ks in tied)
+    for ks in tied:
+        assert len({eps[k] for k in ks}) == 1  # every colour's TOP at the group's ε

@@ -563,10 +563,11 @@ class NeuralExecutor(Executor):
             outcome = int(after.rew[k])
             successes += outcome > 0
             failures += outcome < 0
-            if learn:
-                self.exploration.after_step(self._xs, self.n_modules, k)
-                if outcome != 0:
-                    self.exploration.after_termination(self._xs, self.n_modules, k)
+            if learn:  # a lifted group explores as one: its schedule counts the group's steps
+                for m in self.lifted.members(k):
+                    self.exploration.after_step(self._xs, self.n_modules, m)
+                    if outcome != 0:
+                        self.exploration.after_termination(self._xs, self.n_modules, m)
             if stats and outcome != 0:
                 code = K.SEG_SUCCESS if outcome > 0 else K.SEG_FAILURE
                 self.executions.add(k, seg_start, after.atoms, code, steps - seg_t)

@@ -37,6 +37,7 @@ class LiftedViews:
         self._lookup = torch.zeros((0, 256), dtype=torch.long, device=device)
         self._mask = torch.zeros(256, dtype=torch.bool, device=device)
         self._channels = (0, 0)
+        self._members: dict[int, tuple[int, ...]] = {}
 
     def extend(self, lifts: Sequence[Lift | None], names: Sequence[str]) -> None:
         """More modules, with their lifts (``names``: their TOPs', the keys of those without)."""
@@ -55,6 +56,7 @@ class LiftedViews:
                 self._mask = torch.as_tensor(lift.mask(), device=self.device)
             self.lifts.append(lift)
             self.keys.append(lift.key if lift is not None else name)
+        self._members = {}
         number: dict[str, int] = {}
         self.groups = np.array([number.setdefault(k, len(number)) for k in self.keys], np.int64)
         table_of = []
@@ -73,6 +75,14 @@ class LiftedViews:
     def any(self) -> bool:
         """Whether some module reads a relabelled view (else views pass unchanged)."""
         return any(t for t in self._tables)
+
+    def members(self, k: int) -> tuple[int, ...]:
+        """Every module of ``k``'s group (``(k,)`` for a module of its own), in order."""
+        found = self._members.get(k)
+        if found is None:
+            found = tuple(int(i) for i in np.flatnonzero(self.groups == self.groups[k]))
+            self._members[k] = found
+        return found
 
     def first_member(self, k: int) -> int:
         """The first module of ``k``'s group (``k`` itself when it is the first)."""

@@ -306,6 +306,9 @@ class MissionExecutor(NeuralExecutor):
             first = self.lifted.first_member(k)
             if first != k:
                 self.learner.copy_module(first, k)
+                self._xs[k * XS_SIZE : (k + 1) * XS_SIZE] = self._xs[
+                    first * XS_SIZE : (first + 1) * XS_SIZE
+                ]  # and of its exploration schedule
         self.learner.tie_modules(self.lifted.groups if self.config.dqn_lifted else None)
 
     def _widen_networks(self, fresh: Sequence[dict[str, np.ndarray]]) -> None:
