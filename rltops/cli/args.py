@@ -233,7 +233,7 @@ def add_setting_flag(g: argparse._ActionsContainer, s: Any) -> None:
 
     shown = f" (default {s.default})" if s.kind not in ("bool", "params") else ""
     if s.kind == "bool":
-        g.add_argument(s.flag, action="store_true", default=None, help=s.help)
+        g.add_argument(s.flag, action=argparse.BooleanOptionalAction, default=None, help=s.help)
     elif s.kind == "params":
         g.add_argument(
             s.flag, action="append", type=learner_param, default=None, metavar="KEY=VALUE",

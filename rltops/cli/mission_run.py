@@ -56,6 +56,23 @@ def mission_config(args: argparse.Namespace) -> Any:
     return config
 
 
+def lifted_by_default(args: argparse.Namespace, config: Any, env: Any) -> Any:
+    """Missions lift their modules over the world's symmetry (``dqn_lifted``) where the world
+    declares one (MiniGrid: colour) and the view has an image for the CNN, unless the
+    command line says ``--no-dqn-lifted``: measured on Unlock, modules per colour split the
+    episodes six ways (docs/minigrid.md)."""
+    import dataclasses
+
+    from rltops.cli.args import given_settings
+    from rltops.exec.settings import LEARNING
+
+    if "dqn_lifted" in given_settings(args, LEARNING) or not config.dqn_cnn:
+        return config
+    if not callable(getattr(env, "lift", None)):
+        return config
+    return dataclasses.replace(config, dqn_lifted=True)
+
+
 def evaluate(executor: Any, episodes: int, seed: int, run: int) -> dict[str, Any]:
     """Greedy episodes on new seeds: MiniGrid's success (its reward above 0), its reward and
     the episode's length; where the mission is met and the world's episode goes on, the world
@@ -103,6 +120,7 @@ def run_missions(args: argparse.Namespace, domain: Any, study: dict[str, Any]) -
             f"--goal mission: {domain.environment} gives no mission per episode (a MiniGrid "
             "world does: environment minigrid(id = …)), and the domain has no goal 'mission'"
         )
+    config = lifted_by_default(args, config, env)
     episodes = EVAL_EPISODES if args.eval_episodes is None else args.eval_episodes
     seed, runs, trials = int(study["seed"]), int(study["runs"]), int(study["trials"])
     rows = ["run,trial,mission,steps,capped"]
@@ -151,6 +169,7 @@ def run_missions(args: argparse.Namespace, domain: Any, study: dict[str, Any]) -
         "learner": str(config.learner),
         "concurrent": bool(config.concurrent),
         "shared_torso": bool(config.dqn_shared_torso),
+        "lifted": bool(config.dqn_lifted),
         "train_every": int(config.dqn_train_every),
         "observation": "egocentric view and heading (partially observed)",
         "trials": trials,

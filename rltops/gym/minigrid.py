@@ -207,9 +207,8 @@ def state_atoms(snap: Snapshot) -> frozenset[Atom]:
                 blocker = cells.get(n)
                 if blocker is not None and blocker.kind in _ITEMS and n in region:
                     atoms.add(Atom("blocked", (c.colour,)))
-        elif c.kind == "box" and c.contains is not None and c.contains[0] in _ITEMS:
-            if p in near:  # a box the agent can get to: opening it brings its contents in reach
-                atoms.add(Atom("hidden", c.contains))
+        elif c.kind == "box" and c.contains is not None and c.contains[0] in _ITEMS and p in near:
+            atoms.add(Atom("hidden", c.contains))  # a box within reach: opening it shows them
     for p, colour in locked_doors:  # what opening one locked door would bring within reach
         beyond = _border(_region(snap, through=p))
         if not goal_now and any(g in beyond for g in goal_cells):

@@ -196,12 +196,17 @@ def test_a_flattened_view_is_refused() -> None:
         MissionExecutor(domain, make_environment(domain), config, rng=0)
 
 
-def test_lifted_from_the_command_line(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("flag", "lifted"), [(None, True), ("--no-dqn-lifted", False)])
+def test_missions_lift_by_default_from_the_command_line(
+    tmp_path: Path, flag: str | None, lifted: bool
+) -> None:
+    import json
+
     out = tmp_path / "out"
     args = ["learn", str(DOMAIN), "--goal", "mission", "--trials", "2", "--eval-episodes", "2",
-            "--out", str(out), "--step-cap", "30", "--runs", "1", "--dqn-lifted"]  # fmt: skip
-    assert main(args) == 0
-    assert (out / "eval.json").exists()
+            "--out", str(out), "--step-cap", "30", "--runs", "1"]  # fmt: skip
+    assert main([*args, *([flag] if flag else [])]) == 0
+    assert json.loads((out / "eval.json").read_text())["lifted"] is lifted
 
 
 def test_a_group_explores_as_one() -> None:
