@@ -99,7 +99,12 @@ def test_the_tree_for_open_the_red_door_passes_through_holding_the_red_key() -> 
     conditions = [{str(lit) for lit in tree.condition(n)} for n in tree.nodes()]
     tops = [tree.top(n).name for n in tree.nodes() if tree.top(n) is not None]
     assert any("holding(key,red)" in c for c in conditions)
-    assert {"go_to(key,red)", "pickup(key,red)", "carry_to(door,red,key,red)", "unlock(red)"} <= set(tops)
+    assert {
+        "go_to(key,red)",
+        "pickup(key,red)",
+        "carry_to(door,red,key,red)",
+        "unlock(red)",
+    } <= set(tops)
 
 
 minigrid = pytest.importorskip("minigrid", reason="the MiniGrid world needs rltops[minigrid]")
