@@ -293,7 +293,7 @@ class MiniGridWorld(ObservedGymnasiumEnv):
             parsed = parse_mission(text)
             self._missions[text] = parsed
         snap = self.snapshot()
-        return parsed.resolve(snap.objects, snap.agent)
+        return parsed.resolve(snap.objects, snap.agent, snap.direction)
 
     def lift(self, top: Top) -> Lift | None:
         """``top``'s place in a module lifted over colour (``dqn_lifted``): MiniGrid's
@@ -395,7 +395,7 @@ def layout_env(
         def reset(self, **kwargs: Any) -> Any:
             out = super().reset(**kwargs)
             snap = snapshot(self)
-            self._stages, self._done = parsed.resolve(snap.objects, snap.agent), 0
+            self._stages, self._done = parsed.resolve(snap.objects, snap.agent, snap.direction), 0
             return out
 
         def step(self, action: Any) -> Any:

@@ -55,9 +55,13 @@ class Ref:
 
     kind: str
     colour: str | None = None
+    where: str | None = None
+    """BabyAI's location relative to the agent at the start: ``front``, ``behind``, ``left``
+    or ``right`` (None: anywhere)."""
 
     def __str__(self) -> str:
-        return f"the {self.colour + ' ' if self.colour else ''}{self.kind}"
+        shown = f"the {self.colour + ' ' if self.colour else ''}{self.kind}"
+        return shown + (f" {_WHERE_SHOWN[self.where]}" if self.where else "")
 
 
 @dataclass(frozen=True)
@@ -86,30 +90,59 @@ class Mission:
     stages: tuple[tuple[Requirement, ...], ...]
 
     def resolve(
-        self, objects: Sequence[WorldObject], agent: tuple[int, int] = (0, 0)
+        self, objects: Sequence[WorldObject], agent: tuple[int, int] = (0, 0), heading: int = 0
     ) -> tuple[Goal, ...]:
         """One ground goal per stage: each reference's colour taken from the world where the
-        mission leaves it out (the one such object, or the nearest to ``agent``)."""
+        mission leaves it out (the one such object, or the nearest to ``agent``), among the
+        objects at the reference's location (BabyAI's: in front of, behind, left or right of
+        the agent facing ``heading``, 0 east … 3 north, as MiniGrid counts)."""
         goals = []
         for i, stage in enumerate(self.stages):
             lits: list[Literal] = []
             for req in stage:
-                colours = [self._colour(ref, objects, agent) for ref in req.refs]
+                colours = [self._colour(ref, objects, agent, heading) for ref in req.refs]
                 lits.append(Literal(_atom(req, colours)))
             name = f"mission{i}" if len(self.stages) > 1 else "mission"
             goals.append(Goal(name, tuple(dict.fromkeys(lits))))
         return tuple(goals)
 
-    def _colour(self, ref: Ref, objects: Sequence[WorldObject], agent: tuple[int, int]) -> str:
+    def _colour(
+        self, ref: Ref, objects: Sequence[WorldObject], agent: tuple[int, int], heading: int
+    ) -> str:
         if ref.colour is not None:
-            return ref.colour
+            return ref.colour  # objects are named by kind and colour: the location adds nothing
         if ref.kind == "goal":
             return "green"
-        found = [o for o in objects if o.kind == ref.kind]
+        found = [
+            o for o in objects if o.kind == ref.kind and _located(o.cell, agent, heading, ref.where)
+        ]
         if not found:
             raise MissionError(f"mission {self.text!r}: the world has no {ref.kind} for {ref}")
         best = min(found, key=lambda o: abs(o.cell[0] - agent[0]) + abs(o.cell[1] - agent[1]))
         return best.colour
+
+
+_HEADINGS = ((1, 0), (0, 1), (-1, 0), (0, -1))  # MiniGrid's: east, south, west, north
+_WHERE = {
+    ("in", "front", "of", "you"): "front",
+    ("behind", "you"): "behind",
+    ("on", "your", "left"): "left",
+    ("on", "your", "right"): "right",
+}
+_WHERE_SHOWN = {v: " ".join(k) for k, v in _WHERE.items()}
+
+
+def _located(
+    cell: tuple[int, int], agent: tuple[int, int], heading: int, where: str | None
+) -> bool:
+    """Whether ``cell`` is at ``where`` from the agent at ``agent`` facing ``heading`` (BabyAI's
+    test: the sign of the offset along the heading, or across it)."""
+    if where is None:
+        return True
+    dx, dy = cell[0] - agent[0], cell[1] - agent[1]
+    fx, fy = _HEADINGS[heading % 4]
+    ahead, right = dx * fx + dy * fy, dx * -fy + dy * fx
+    return {"front": ahead > 0, "behind": ahead < 0, "right": right > 0, "left": right < 0}[where]
 
 
 def _atom(req: Requirement, colours: list[str]) -> Atom:
@@ -188,7 +221,8 @@ def _ref(r: _Reader, *, kinds: Sequence[str]) -> Ref:
         r.take("square")
     if r.at("from", "the") and r.words[r.i + 3 : r.i + 4] == ["room"]:
         r.i += 4  # "get the red key from the blue room": the key's colour names it already
-    return Ref(kind, colour)
+    where = next((w for phrase, w in _WHERE.items() if r.take(*phrase)), None)
+    return Ref(kind, colour, where)
 
 
 def _clause(r: _Reader) -> list[Requirement]:

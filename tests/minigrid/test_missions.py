@@ -103,3 +103,30 @@ def test_an_empty_mission_is_an_error() -> None:
 def test_goal_atoms_are_the_domains() -> None:
     (goal,) = parse_mission("pick up the blue box").resolve(())
     assert goal.condition[0].atom == Atom("holding", ("box", "blue"))
+
+
+@pytest.mark.parametrize(
+    ("text", "heading", "expect"),
+    [
+        ("pick up a key in front of you", 0, "holding(key,yellow)"),  # facing east
+        ("pick up a key behind you", 0, "holding(key,blue)"),
+        ("go to the key on your right", 0, "facing(key,red)"),  # south of the agent
+        ("go to the key on your left", 0, "facing(key,purple)"),  # north
+        ("pick up a key in front of you", 1, "holding(key,red)"),  # facing south
+        ("go to the key on your left", 1, "facing(key,yellow)"),  # facing south: east is left
+        ("pick up the grey key behind you", 0, "holding(key,grey)"),  # a colour names it
+    ],
+)
+def test_a_location_chooses_among_objects_of_a_kind(text: str, heading: int, expect: str) -> None:
+    keys = (
+        WorldObject("key", "yellow", (5, 3)), WorldObject("key", "blue", (1, 3)),
+        WorldObject("key", "red", (3, 6)), WorldObject("key", "purple", (3, 1)),
+    )  # fmt: skip
+    (goal,) = parse_mission(text).resolve(keys, (3, 3), heading)
+    assert [str(lit) for lit in goal.condition] == [expect]
+
+
+def test_a_location_nothing_is_at_is_an_error() -> None:
+    keys = (WorldObject("key", "yellow", (5, 3)),)
+    with pytest.raises(MissionError, match="no key for the key behind you"):
+        parse_mission("pick up the key behind you").resolve(keys, (3, 3), 0)
