@@ -29,9 +29,12 @@ __all__ = ["ONE_ROW_MEMO", "TABLE_PATTERNS", "Conditions", "NStep", "Replay"]
 
 ONE_ROW_MEMO = 4096
 """Pairs of patterns whose one-row relabelling :meth:`Conditions.relabel` remembers."""
-TABLE_PATTERNS = 64
-"""Distinct high-level bit patterns up to which the replay relabels every (before, after)
-pair once into a table; beyond, each sampled row is relabelled from its bits."""
+TABLE_PATTERNS = 4096
+"""Distinct high-level bit patterns up to which the replay relabels each (before, after) pair
+of them once, when a minibatch first meets it, and keeps it; beyond, each sampled row is
+relabelled from its bits.  (Until 2026-12-25 every pair of up to 64 patterns was relabelled
+into a table, made again whenever a new pattern was stored: measured on KeyCorridorS3R1, whose
+patterns keep coming, that took half of the learning time; the values are the same.)"""
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,6 +167,28 @@ class NStep:
     """K: whether TOP k had any transition to learn from (else its rows are padding)."""
 
 
+_PAIR_BASE = 1 << 32
+"""A (before, after) pair of pattern codes as one integer: before × this + after."""
+
+
+class _PairCache:
+    """Relabelled (before, after) pattern pairs: each pair's row of rewards and terminals."""
+
+    def __init__(self, n_modules: int) -> None:
+        self.rows: dict[int, int] = {}
+        self.reward = np.zeros((0, n_modules), dtype=np.int8)
+        self.terminal = np.zeros((0, n_modules), dtype=bool)
+
+    def add(self, keys: list[int], reward: np.ndarray, terminal: np.ndarray) -> np.ndarray:
+        """Keep new pairs' rows; their row numbers."""
+        start = len(self.reward)
+        self.reward = np.concatenate([self.reward, reward.astype(np.int8)])
+        self.terminal = np.concatenate([self.terminal, terminal.astype(bool)])
+        for i, key in enumerate(keys):
+            self.rows[key] = start + i
+        return np.arange(start, start + len(keys))
+
+
 class Replay:
     """A ring of transitions: encoded observations (vector, optional image), action, actor,
     the atoms before and after (packed bits), the trial and step, and the world's end."""
@@ -201,7 +226,7 @@ class Replay:
         self.after_code = np.zeros(capacity, dtype=np.int64)
         """Each stored bit pattern's index among the distinct ones met (a cache: a world has
         few high-level states, so each is relabelled once, not once per sampled row)."""
-        self._relabelled: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+        self._pairs: dict[bool, _PairCache] = {}
 
     def widen(self, conditions: Conditions, columns: np.ndarray) -> None:
         """More TOPs: ``conditions`` over them all (the same bit layout) and their
@@ -209,7 +234,7 @@ class Replay:
         self.learns = np.concatenate([self.learns, columns], axis=1)
         self.n_modules = self.learns.shape[1]
         self.conditions = conditions
-        self._relabelled.clear()  # the tables were over the old TOPs
+        self._pairs.clear()  # the kept pairs were over the old TOPs
 
     def _code(self, bits: np.ndarray) -> int:
         """The index of a packed bit pattern among the distinct ones stored so far."""
@@ -219,25 +244,31 @@ class Replay:
             found = self._codes[key] = len(self._codes)
             if found < TABLE_PATTERNS:
                 self._code_bits = np.concatenate([self._code_bits, bits[None]])
-            self._relabelled.clear()
         return found
 
-    def _relabel_table(self, step_cost: bool) -> tuple[np.ndarray, np.ndarray] | None:
-        """Every (before, after) pair of distinct patterns relabelled once: reward and
-        terminal, each patterns × patterns × K (what :meth:`Conditions.relabel` gives);
-        None where there are too many patterns for a table (:data:`TABLE_PATTERNS`)."""
-        n = len(self._codes)
-        if n > TABLE_PATTERNS:
+    def _relabel_pairs(
+        self, before: np.ndarray, after: np.ndarray, step_cost: bool
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Reward and terminal (``before.shape`` × K) of the stored pattern pairs ``before`` →
+        ``after`` (their codes), each distinct pair relabelled once and kept (what
+        :meth:`Conditions.relabel` gives); None once there are too many patterns to keep
+        (:data:`TABLE_PATTERNS`)."""
+        if len(self._codes) > TABLE_PATTERNS:
             return None
-        n = len(self._code_bits)
-        found = self._relabelled.get(step_cost)
-        if found is None:
-            b = np.repeat(self._code_bits, n, axis=0)
-            a = np.tile(self._code_bits, (n, 1))
-            reward, terminal, _ = self.conditions.relabel(b, a, step_cost=step_cost)
-            found = (reward.reshape(n, n, -1), terminal.reshape(n, n, -1))
-            self._relabelled[step_cost] = found
-        return found
+        cache = self._pairs.setdefault(step_cost, _PairCache(self.n_modules))
+        keys = before.reshape(-1) * _PAIR_BASE + after.reshape(-1)
+        unique, inverse = np.unique(keys, return_inverse=True)
+        rows = np.fromiter((cache.rows.get(k, -1) for k in unique.tolist()), np.int64, len(unique))
+        new = np.flatnonzero(rows < 0)
+        if new.size:
+            b, a = unique[new] // _PAIR_BASE, unique[new] % _PAIR_BASE
+            reward, terminal, _ = self.conditions.relabel(
+                self._code_bits[b], self._code_bits[a], step_cost=step_cost
+            )
+            rows[new] = cache.add(unique[new].tolist(), reward, terminal)
+        at = rows[inverse.reshape(-1)]
+        shape = (*before.shape, self.n_modules)
+        return cache.reward[at].reshape(shape), cache.terminal[at].reshape(shape)
 
     def add(
         self,
@@ -311,11 +342,11 @@ class Replay:
         tops = np.arange(k_mod)[:, None, None]
         same &= self.learns[chain, tops]  # a step the TOP does not learn from is not its own
         same &= np.cumprod(same, axis=2).astype(bool)  # a break ends the chain
-        table = self._relabel_table(step_cost)  # the same as relabelling the bits
-        if table is not None:
-            where = (self.before_code[chain], self.after_code[chain], tops)
-            r = table[0][where].astype(np.float64)
-            t = table[1][where]
+        kept = self._relabel_pairs(self.before_code[chain], self.after_code[chain], step_cost)
+        if kept is not None:  # the same as relabelling the bits
+            own = np.broadcast_to(tops, chain.shape)[..., None]
+            r = np.take_along_axis(kept[0], own, axis=-1)[..., 0].astype(np.float64)
+            t = np.take_along_axis(kept[1], own, axis=-1)[..., 0]
         else:
             flat = chain.reshape(-1)
             reward, terminal, _ = self.conditions.relabel(
