@@ -227,3 +227,23 @@ def test_a_group_explores_as_one() -> None:
     assert tied and any(eps[ks[0]] < 1.0 for ks in tied)
     for ks in tied:
         assert len({eps[k] for k in ks}) == 1  # every colour's TOP at the group's ε
+
+
+def test_one_minibatch_relabelled_per_table_reads_as_per_module() -> None:
+    import torch
+
+    ex = executor()
+    for _ in range(3):
+        ex.trial()
+    assert ex.lifted.any and ex.net.shared
+    rp = ex.replay
+    rows = np.arange(min(rp.size, 16))
+    img = torch.from_numpy(rp.img[rows][None])  # one minibatch for every module: 1 × B × …
+    vec = torch.from_numpy(rp.vec[rows][None])
+    versions, which = ex.lifted.per_table(img)
+    assert versions.shape[0] < ex.n_modules  # fewer relabellings than modules
+    with torch.no_grad():
+        shared = ex.net.forward(vec, versions, img_rows=which)
+        own = ex.lifted.per_module(img.expand(ex.n_modules, *img.shape[1:]))
+        each = ex.net.forward(vec.expand(ex.n_modules, -1, -1), own)
+    np.testing.assert_allclose(shared.numpy(), each.numpy(), rtol=1e-5, atol=1e-6)
