@@ -70,12 +70,15 @@ SCHEDULE: dict[str, Any] = {
     "epsilon_span": 80.0,
     "initial_q": 0.7,
     "known_after": 1,
+    "explore_beta": 0.03,
     "beta_schedule": "polynomial",
-    "beta": 0.02,
+    "beta": 0.002,
 }
 """The exploration schedule the best configuration and flat Q-learning share (tuned by
 measurement on seed 99: docs/exploration.md): the behaviour acts on exploration values that
-start at 0.7 (``known_after``), greedy evaluation on Q from 0."""
+start at 0.7 (``known_after``) and move at max(0.03, n^−¾), greedy evaluation on Q from 0 at
+max(0.002, n^−¾) — fast, noisy exploration values keep retrying close choices, which the slow
+Q averages."""
 
 BEST = "RL-TOPs, Q-learning, goto sees the taxi's cell, concurrent"
 FLAT = "flat Q-learning (monolithic)"

@@ -208,7 +208,7 @@ def test_five_rooms_greedy_reaches_the_goal_from_every_start(
 TAXI_SCHEDULE = [
     "--learner", "q", "--concurrent", "--epsilon-schedule", "exponential",
     "--epsilon-span", "80", "--initial-q", "0.7", "--known-after", "1",
-    "--beta-schedule", "polynomial", "--beta", "0.02",
+    "--explore-beta", "0.03", "--beta-schedule", "polynomial", "--beta", "0.002",
 ]  # fmt: skip
 """benchmarks/taxi_maxq.py's SCHEDULE as flags (docs/exploration.md: the same configuration
 on the five rooms)."""
