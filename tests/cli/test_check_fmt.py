@@ -49,8 +49,8 @@ SUMMARIES = {
     "hexapod_walk.tops": "domain hexapod_walk: 0 types, 2 predicates, 2 ground TOPs, 1 goal",
     "lantern.tops": "domain lantern: 1 type, 2 predicates, 10 ground TOPs, 1 goal",
     "lantern_fixed.tops": "domain lantern_fixed: 1 type, 2 predicates, 10 ground TOPs, 1 goal",
-    "minigrid.tops": "domain minigrid: 3 types, 13 predicates, 944 ground TOPs, 2 goals",
-    "parcel.tops": "domain parcel: 3 types, 13 predicates, 944 ground TOPs, 0 goals",
+    "minigrid.tops": "domain minigrid: 3 types, 13 predicates, 961 ground TOPs, 2 goals",
+    "parcel.tops": "domain parcel: 3 types, 13 predicates, 961 ground TOPs, 0 goals",
 }
 
 UNFORMATTED = """\
