@@ -259,6 +259,13 @@ class ExecutorConfig:
             raise UsageError("TRQ runs on tables; the neural engine (--learner dqn) has no TRQ")
         if self.concurrent and self.monolithic:
             raise UsageError("concurrent learning needs TOPs; a monolithic learner has one module")
+        if self.dqn_lifted and self.monolithic:
+            raise UsageError("dqn_lifted ties TOPs' modules; the monolithic baseline has one")
+        if self.dqn_lifted and not self.dqn_cnn:
+            raise UsageError(
+                "dqn_lifted relabels the view's image on its way into the CNN; with dqn_cnn "
+                "false the image is flattened into the vector"
+            )
         if self.known_after > 0:
             raise UsageError(
                 "known_after counts a table's (state, action) updates; a network has none"

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Lift", "colour_lift", "relabel"]
+__all__ = ["Lift", "colour_lift", "group_key", "lookup_table", "relabel"]
 
 
 @dataclass(frozen=True)
@@ -58,15 +58,27 @@ class Lift:
 
     def lookup(self, size: int = 256) -> np.ndarray:
         """The relabelling as a table over every uint8 value (values past :attr:`table` kept)."""
-        out = np.arange(size, dtype=np.uint8)
-        out[: len(self.table)] = self.table
-        return out
+        return lookup_table(self.table, size)
 
     def mask(self, size: int = 256) -> np.ndarray:
         """Which values of :attr:`where_channel` mark a relabelled cell (bool over ``size``)."""
         out = np.zeros(size, dtype=bool)
         out[list(self.where_values)] = True
         return out
+
+
+def group_key(lift: Lift | None, top_name: str) -> str:
+    """The group a ground TOP's module is in: its lift's key, or its own name (a module of its
+    own)."""
+    return lift.key if lift is not None else top_name
+
+
+def lookup_table(table: Sequence[int], size: int = 256) -> np.ndarray:
+    """A relabelling ``table`` (value ``v`` → ``table[v]``) over every value below ``size``,
+    the values past it kept; ``()``: no relabelling."""
+    out = np.arange(size, dtype=np.uint8)
+    out[: len(table)] = table
+    return out
 
 
 def colour_lift(

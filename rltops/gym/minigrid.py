@@ -38,7 +38,7 @@ from rltops.errors import RltopsError, UsageError
 from rltops.exec.lifting import Lift, colour_lift
 from rltops.gym.environment import ObservedGymnasiumEnv, make_failed
 from rltops.gym.minigrid_layout import MiniGridLayout, load_minigrid_layout
-from rltops.gym.missions import Mission, WorldObject, parse_mission
+from rltops.gym.missions import HEADINGS, Mission, WorldObject, parse_mission
 from rltops.model import Atom, Domain, Environment, Goal, Top, condition_holds
 
 __all__ = [
@@ -69,7 +69,6 @@ PREDICATES = frozenset(
 
 _ITEMS = frozenset({"key", "ball", "box"})
 _THINGS = _ITEMS | {"door"}
-_STEPS = ((1, 0), (0, 1), (-1, 0), (0, -1))  # MiniGrid's headings: east, south, west, north
 _IMAGE_HIGH = 10
 """The largest code in MiniGrid's view (OBJECT_TO_IDX's agent), the image space's ``high``:
 the CNN divides by it."""
@@ -102,7 +101,7 @@ class Snapshot:
     @property
     def front(self) -> tuple[int, int]:
         """The cell the agent faces."""
-        dx, dy = _STEPS[self.direction % 4]
+        dx, dy = HEADINGS[self.direction % 4]
         return self.agent[0] + dx, self.agent[1] + dy
 
 
@@ -153,7 +152,7 @@ def _region(snap: Snapshot, through: tuple[int, int] | None = None) -> set[tuple
     todo = deque([snap.agent])
     while todo:
         x, y = todo.popleft()
-        for dx, dy in _STEPS:
+        for dx, dy in HEADINGS:
             n = (x + dx, y + dy)
             if n in seen or not (0 <= n[0] < snap.width and 0 <= n[1] < snap.height):
                 continue
@@ -167,7 +166,7 @@ def _border(region: set[tuple[int, int]]) -> set[tuple[int, int]]:
     """Cells next to the region (and the region itself)."""
     out = set(region)
     for x, y in region:
-        out.update((x + dx, y + dy) for dx, dy in _STEPS)
+        out.update((x + dx, y + dy) for dx, dy in HEADINGS)
     return out
 
 
@@ -202,7 +201,7 @@ def state_atoms(snap: Snapshot) -> frozenset[Atom]:
                 atoms.add(Atom("locked", (c.colour,)))
                 if p in near:
                     locked_doors.append((p, c.colour))
-            for dx, dy in _STEPS:
+            for dx, dy in HEADINGS:
                 n = (p[0] + dx, p[1] + dy)
                 blocker = cells.get(n)
                 if blocker is not None and blocker.kind in _ITEMS and n in region:

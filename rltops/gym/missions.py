@@ -28,6 +28,7 @@ from rltops.model import Atom, Goal, Literal
 
 __all__ = [
     "COLOURS",
+    "HEADINGS",
     "KINDS",
     "Mission",
     "MissionError",
@@ -122,7 +123,8 @@ class Mission:
         return best.colour
 
 
-_HEADINGS = ((1, 0), (0, 1), (-1, 0), (0, -1))  # MiniGrid's: east, south, west, north
+HEADINGS = ((1, 0), (0, 1), (-1, 0), (0, -1))
+"""MiniGrid's headings as steps on its grid: 0 east, 1 south, 2 west, 3 north."""
 _WHERE = {
     ("in", "front", "of", "you"): "front",
     ("behind", "you"): "behind",
@@ -140,7 +142,7 @@ def _located(
     if where is None:
         return True
     dx, dy = cell[0] - agent[0], cell[1] - agent[1]
-    fx, fy = _HEADINGS[heading % 4]
+    fx, fy = HEADINGS[heading % 4]
     ahead, right = dx * fx + dy * fy, dx * -fy + dy * fx
     return {"front": ahead > 0, "behind": ahead < 0, "right": right > 0, "left": right < 0}[where]
 

@@ -247,3 +247,8 @@ def test_one_minibatch_relabelled_per_table_reads_as_per_module() -> None:
         own = ex.lifted.per_module(img.expand(ex.n_modules, *img.shape[1:]))
         each = ex.net.forward(vec.expand(ex.n_modules, -1, -1), own)
     np.testing.assert_allclose(shared.numpy(), each.numpy(), rtol=1e-5, atol=1e-6)
+
+
+def test_lifting_the_monolithic_baseline_is_refused_by_the_settings() -> None:
+    with pytest.raises(UsageError, match="monolithic baseline has one"):
+        ExecutorConfig(learner="dqn", dqn_lifted=True, monolithic=True)

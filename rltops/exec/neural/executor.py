@@ -190,7 +190,7 @@ class NeuralExecutor(Executor):
         self._signatures = [
             dataclasses.replace(
                 ModuleSignature.for_top(t, domain.environment, where),
-                network=self._lifted_network(network, k),
+                network=lifted_network(network, self.lifted.lifts[k]),
             )
             for k, t in enumerate(self.tops)
         ]
@@ -216,28 +216,23 @@ class NeuralExecutor(Executor):
             )
         if self.encoder.image_shape is None:
             raise UsageError(
-                "dqn_lifted relabels the view's image on its way into the CNN; with dqn_cnn "
-                "false (or no image) there is none"
+                "dqn_lifted relabels the view's image on its way into the CNN; this world's "
+                "observation has no image"
             )
-        if self.config.monolithic:
-            raise UsageError("dqn_lifted ties TOPs' modules; the monolithic baseline has one")
 
     def _lift(self, top: Top) -> Lift | None:
-        """``top``'s lift with ``dqn_lifted`` (the world's), else None."""
+        """``top``'s lift with ``dqn_lifted`` (the world's, asked once per TOP), else None."""
         if not self.config.dqn_lifted:
             return None
-        lift = self.env.lift(top)
-        if lift is not None and not isinstance(lift, Lift):
-            raise UsageError(
-                f"{type(self.env).__name__}.lift({top.name}) gave {lift!r}, not a Lift"
-            )
-        return lift
-
-    def _lifted_network(self, network: str, k: int) -> str:
-        """A module's network as its signature records it: a lifted one names its group (a
-        lifted module reads relabelled views: it is not an unlifted one)."""
-        lift = self.lifted.lifts[k]
-        return network if lift is None else f"{network}, lifted as {lift.key}"
+        cache: dict[str, Lift | None] = self.__dict__.setdefault("_lifts_of", {})
+        if top.name not in cache:
+            lift = self.env.lift(top)
+            if lift is not None and not isinstance(lift, Lift):
+                raise UsageError(
+                    f"{type(self.env).__name__}.lift({top.name}) gave {lift!r}, not a Lift"
+                )
+            cache[top.name] = lift
+        return cache[top.name]
 
     def _tie(self) -> None:
         """Every lifted group's members made copies of its first (weights, optimiser state),
@@ -804,6 +799,12 @@ class NeuralExecutor(Executor):
             else:
                 actions[s] = best[h.active, s]
         return actions, goal
+
+
+def lifted_network(network: str, lift: Lift | None) -> str:
+    """A module's network as its signature records it: a lifted one names its group (it reads
+    relabelled views, so it is not an unlifted module of the same shape)."""
+    return network if lift is None else f"{network}, lifted as {lift.key}"
 
 
 def _refuse(cfg: ExecutorConfig, domain: Domain) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from rltops.errors import UsageError
-from rltops.exec.lifting import Lift, relabel
+from rltops.exec.lifting import Lift, group_key, lookup_table, relabel
 
 __all__ = ["LiftedViews"]
 
@@ -33,29 +33,21 @@ class LiftedViews:
         self.groups = np.zeros(0, dtype=np.int64)
         """Each module's group (numbered by first appearance)."""
         self._tables: list[tuple[int, ...]] = []
-        self._table_of = np.zeros(0, dtype=np.int64)
+        self._table_of = torch.zeros(0, dtype=torch.long, device=device)
+        """Which of :attr:`_tables` each module reads through."""
         self._lookup = torch.zeros((0, 256), dtype=torch.long, device=device)
         self._mask = torch.zeros(256, dtype=torch.bool, device=device)
-        self._channels = (0, 0)
+        self._rule: Lift | None = None
+        """The first lift met: every lift must relabel the same channels of the same cells."""
         self._members: dict[int, tuple[int, ...]] = {}
 
     def extend(self, lifts: Sequence[Lift | None], names: Sequence[str]) -> None:
         """More modules, with their lifts (``names``: their TOPs', the keys of those without)."""
         for lift, name in zip(lifts, names, strict=True):
             if lift is not None:
-                first = next((x for x in self.lifts if x is not None), lift)
-                channels = (lift.channel, lift.where_channel)
-                if channels != (first.channel, first.where_channel) or (
-                    lift.where_values != first.where_values
-                ):
-                    raise UsageError(
-                        f"the world's lifts relabel different channels ({lift.key} against "
-                        f"{first.key}); the neural engine takes one relabelling rule"
-                    )
-                self._channels = channels
-                self._mask = torch.as_tensor(lift.mask(), device=self.device)
+                self._check_rule(lift)
             self.lifts.append(lift)
-            self.keys.append(lift.key if lift is not None else name)
+            self.keys.append(group_key(lift, name))
         self._members = {}
         number: dict[str, int] = {}
         self.groups = np.array([number.setdefault(k, len(number)) for k in self.keys], np.int64)
@@ -65,11 +57,23 @@ class LiftedViews:
             if table not in self._tables:
                 self._tables.append(table)
             table_of.append(self._tables.index(table))
-        self._table_of = np.array(table_of, dtype=np.int64)
-        rows = [np.arange(256) for _ in self._tables]
-        for row, table in zip(rows, self._tables, strict=True):
-            row[: len(table)] = table
-        self._lookup = torch.as_tensor(np.stack(rows), dtype=torch.long, device=self.device)
+        self._table_of = torch.as_tensor(table_of, dtype=torch.long, device=self.device)
+        rows = np.stack([lookup_table(t) for t in self._tables])
+        self._lookup = torch.as_tensor(rows, dtype=torch.long, device=self.device)
+
+    def _check_rule(self, lift: Lift) -> None:
+        """The first lift sets the channels and cells relabelled; a lift that differs is refused."""
+        rule = self._rule
+        if rule is None:
+            self._rule = lift
+            self._mask = torch.as_tensor(lift.mask(), device=self.device)
+        elif (lift.channel, lift.where_channel, lift.where_values) != (
+            rule.channel, rule.where_channel, rule.where_values
+        ):  # fmt: skip
+            raise UsageError(
+                f"the world's lifts relabel different channels ({lift.key} against "
+                f"{rule.key}); the neural engine takes one relabelling rule"
+            )
 
     @property
     def any(self) -> bool:
@@ -86,18 +90,19 @@ class LiftedViews:
 
     def first_member(self, k: int) -> int:
         """The first module of ``k``'s group (``k`` itself when it is the first)."""
-        return int(np.flatnonzero(self.groups == self.groups[k])[0])
+        return self.members(k)[0]
 
     def view(self, k: int, image: np.ndarray | None) -> np.ndarray | None:
         """Module ``k``'s view of one encoded image (C × H × W)."""
-        lift = self.lifts[k] if k < len(self.lifts) else None
+        lift = self.lifts[k]
         if image is None or lift is None or lift.identity:
             return image
         return relabel(image, lift)
 
     def _relabel(self, img: torch.Tensor, tables: torch.Tensor) -> torch.Tensor:
         """Row ``r`` of ``img`` (R × B × C × H × W, uint8) through table ``tables[r]``."""
-        channel, where = self._channels
+        assert self._rule is not None  # tables other than () come from lifts
+        channel, where = self._rule.channel, self._rule.where_channel
         colour = img[:, :, channel]
         marked = self._mask[img[:, :, where].long()]
         lookup = self._lookup.index_select(0, tables)
@@ -107,17 +112,13 @@ class LiftedViews:
         out[:, :, channel] = torch.where(marked, new, colour)
         return out
 
-    def per_module(self, img: torch.Tensor, modules: torch.Tensor | None = None) -> torch.Tensor:
-        """Each module's minibatch of images (K × B × …) as the module reads it (``modules``:
-        which module each row is, if not all K in order)."""
-        which = torch.as_tensor(self._table_of, device=self.device)
-        if modules is not None:
-            which = which.index_select(0, modules)
-        return self._relabel(img, which)
+    def per_module(self, img: torch.Tensor) -> torch.Tensor:
+        """Each module's minibatch of images (K × B × …) as the module reads it."""
+        return self._relabel(img, self._table_of)
 
     def per_table(self, img: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """One minibatch shared by every module (1 × B × …) relabelled once per distinct
         table (T × B × …), and which of those rows each module reads (K)."""
         tables = torch.arange(len(self._tables), device=self.device)
         out = self._relabel(img.expand(len(self._tables), *img.shape[1:]), tables)
-        return out, torch.as_tensor(self._table_of, device=self.device)
+        return out, self._table_of

@@ -35,7 +35,8 @@ import torch
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.contract import ExecutorConfig, GreedySuccess
 from rltops.exec.core import TrialRecord, TRPolicy
-from rltops.exec.neural.executor import NeuralExecutor
+from rltops.exec.lifting import group_key
+from rltops.exec.neural.executor import NeuralExecutor, lifted_network
 from rltops.exec.neural.replay import Conditions
 from rltops.exec.settings import TreeMode
 from rltops.learning import ModuleSignature, QLibrary
@@ -211,15 +212,11 @@ class MissionExecutor(NeuralExecutor):
         domain, or, lifted, its group's first TOP's (so a group's members start equal)."""
         if not self.config.dqn_lifted:
             return self._order[top.name]
-        firsts: dict[str, int] | None = getattr(self, "_group_firsts", None)
-        if firsts is None:
-            firsts = {}
+        firsts: dict[str, int] = self.__dict__.setdefault("_group_firsts", {})
+        if not firsts:
             for i, t in enumerate(self._full.tops):
-                lift = self._lift(t)
-                firsts.setdefault(lift.key if lift is not None else t.name, i)
-            self._group_firsts = firsts
-        lift = self._lift(top)
-        return firsts[lift.key if lift is not None else top.name]
+                firsts.setdefault(group_key(self._lift(t), t.name), i)
+        return firsts[group_key(self._lift(top), top.name)]
 
     def _fresh(self, top: Top) -> dict[str, np.ndarray]:
         """A TOP's initial weights of its own (the stacked parameters), as torch would draw
@@ -245,10 +242,7 @@ class MissionExecutor(NeuralExecutor):
     def _signature(self, top: Top) -> ModuleSignature:
         """The signature of ``top``'s module in this world (as the neural executor makes it)."""
         where = _Where(str(self.env.state_space_id), tuple(self.env.actions))
-        network = self.shape.describe(self.encoder.describe())
-        lift = self._lift(top)
-        if lift is not None:
-            network = f"{network}, lifted as {lift.key}"
+        network = lifted_network(self.shape.describe(self.encoder.describe()), self._lift(top))
         sig = ModuleSignature.for_top(top, self._full.environment, where)
         return dataclasses.replace(sig, network=network)
 
