@@ -207,22 +207,15 @@ def rltops_config(settings: dict[str, Any]) -> Any:
 
 def rltops_run(
     env: str, row: str, settings: dict[str, Any], seed: int, budget: int, every: int,
-    episodes: int, *, library: Any = None, save: Path | None = None, space_of: str | None = None,
+    episodes: int, *, library: Any = None, save: Path | None = None,
 ) -> Run:  # fmt: skip
-    """RL-TOPs on ``env`` for ``budget`` steps (whole episodes), greedy checkpoints
-    (``space_of``: build the world under that environment's state-space id, see
-    :func:`_transfer`)."""
+    """RL-TOPs on ``env`` for ``budget`` steps (whole episodes), greedy checkpoints."""
     from rltops.cli.mission_run import evaluate
     from rltops.envs import make_environment
     from rltops.exec.neural.missions import MissionExecutor
-    from rltops.gym.minigrid import MiniGridWorld
 
     domain = domain_for(ENVS[env][0])
-    if space_of is None:
-        world = make_environment(domain)
-    else:
-        space = make_environment(domain_for(ENVS[space_of][0])).state_space_id
-        world = MiniGridWorld(gymnasium.make(ENVS[env][0]), domain=domain, space_id=space)
+    world = make_environment(domain)
     executor = MissionExecutor(
         domain, world, rltops_config(settings), library=library,
         rng=np.random.default_rng([seed, 0]),
