@@ -221,10 +221,10 @@ class ExecutorConfig:
             raise UsageError(
                 "known_after runs without --trq (TRQ acts on its goal-specific values)"
             )
-        if self.temperature > 0 or self.count_bonus > 0:
+        if self.temperature > 0:
             raise UsageError(
                 "known_after explores ε-greedily on its exploration values; Boltzmann "
-                "exploration and the count bonus run without it"
+                "exploration runs without it"
             )
 
     def exploration(self) -> ExplorationSchedule:

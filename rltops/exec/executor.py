@@ -245,7 +245,8 @@ def _exploration_state(
     schedule = cfg.exploration()
     if schedule == ExplorationSchedule(epsilon=cfg.epsilon):
         return None
-    xs = schedule.state(n_mod, n_actions, counts=pairs)
+    # with exploration values the bonus reads the learner's update counts, not the schedule's
+    xs = schedule.state(n_mod, n_actions, counts=0 if cfg.known_after > 0 else pairs)
     buf = Buffer("d", len(xs))
     buf.np[:] = xs
     return buf

@@ -523,7 +523,7 @@ def _choose_action(
     scale = fs[k * FS_SIZE + FS_SCALE]
     inv = fs[k * FS_SIZE + FS_INV]
     u = uniforms[upos]
-    if scheduled:
+    if scheduled and not explores:  # with exploration values the bonus is on X̃, below
         n_mod = cf[CF_N_MODULES]
         if fs[k * FS_SIZE + XS_TEMPERATURE] > 0 or fs[n_mod * FS_SIZE + XP_BONUS] > 0:
             a, coin = _scheduled_choice(fs, fb, base, n_a, u, (k, n_mod))
@@ -535,7 +535,8 @@ def _choose_action(
         # exploration values (known_after): learning acts on X̃, written to the scratch
         n_mod = cf[CF_N_MODULES]
         w = scratch_offset(n_mod)
-        explore_row(fb, ib, base, n_a, fs, w, explore_weight(fs, n_mod, k))
+        bonus = fs[n_mod * FS_SIZE + XP_BONUS]
+        explore_row(fb, ib, base, n_a, fs, w, explore_weight(fs, n_mod, k), bonus)
         a = act(fs, w, n_a, u, eps, scale, inv, ties_first)
     else:
         a = act(fb, base, n_a, u, eps, scale, inv, ties_first)

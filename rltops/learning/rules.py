@@ -178,12 +178,18 @@ def _explored(fb: Array, ib: Array, j: int) -> float:
     return fb[ib[IO_EXPLORE] + j]  # type: ignore[no-any-return]
 
 
-def explore_row(fb: Array, ib: Array, base: int, n: int, out: Array, w: int, weight: float) -> None:
-    """The row ``Q + weight·(X̃ − Q)`` at Q's ``base`` (``n`` entries) into ``out[w : w + n]``:
-    what the behaviour acts on while learning with exploration values (``weight`` 1: X̃)."""
+def explore_row(
+    fb: Array, ib: Array, base: int, n: int, out: Array, w: int, weight: float, bonus: float = 0.0
+) -> None:
+    """The row ``Q + weight·(X̃ − Q) + bonus / √(1 + n(s, a))`` at Q's ``base`` (``n`` entries)
+    into ``out[w : w + n]``, ``n(s, a)`` the pair's updates so far: what the behaviour acts on
+    while learning with exploration values (``weight`` 1, ``bonus`` 0: X̃)."""
     for i in range(n):
         x = _explored(fb, ib, base + i)
-        out[w + i] = x if weight == 1.0 else fb[base + i] + weight * (x - fb[base + i])
+        v = x if weight == 1.0 else fb[base + i] + weight * (x - fb[base + i])
+        if bonus > 0.0:
+            v += bonus / math.sqrt(1.0 + ib[ib[IO_VISITS] + base + i])
+        out[w + i] = v
 
 
 def _explored_max(fb: Array, ib: Array, base: int, n: int) -> float:

@@ -52,6 +52,18 @@ SCHEDULES: list[dict[str, Any]] = [
         "epsilon_span": 30.0,
     },
     {"learner": "q", "known_after": 1, "initial_q": 0.5, "epsilon": 0.0},
+    {
+        "learner": "q",
+        "known_after": 1,
+        "initial_q": 0.7,
+        "count_bonus": 0.2,
+        "explore_beta": 0.05,
+        "beta_schedule": "polynomial",
+        "beta": 0.01,
+        "concurrent": True,
+        "epsilon_schedule": "exponential",
+        "epsilon_span": 20.0,
+    },
 ]
 
 

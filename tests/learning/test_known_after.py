@@ -116,7 +116,6 @@ def test_the_executor_starts_q_at_zero_and_the_exploration_values_at_the_optimis
         ({"known_after": 2}, "known_after is one-step Q-learning's"),
         ({"known_after": 2, "learner": "q", "trq": True}, "known_after runs without --trq"),
         ({"known_after": 2, "learner": "q", "temperature": 0.3}, "explores ε-greedily"),
-        ({"known_after": 2, "learner": "q", "count_bonus": 0.3}, "explores ε-greedily"),
         ({"known_after": 2, "learner": "dqn"}, "a network has none"),
         ({"known_after": -1, "learner": "q"}, "known_after must be"),
     ],
@@ -189,6 +188,41 @@ def test_the_weight_blends_q_and_the_exploration_values() -> None:
     xs = plain.state(1, 2)
     plain.after_episode(xs, 1)
     assert explore_weight(xs, 1, 0) == 1.0
+
+
+def test_the_bonus_on_exploration_values_reads_the_update_counts() -> None:
+    """With a bonus c, the row is X̃ + c / √(1 + n), n the pair's updates: c = 0.3, pair (1, 0)
+    updated twice (X 0.7, known), (1, 1) never (the optimism 0.5)."""
+    ar = _arrays()
+    _observe(ar, 1, 0, 1.0, 0, True)
+    _observe(ar, 1, 0, 0.4, 0, True)
+    out = [0.0, 0.0]
+    R.explore_row(ar.floats.py, ar.ints.py, ar.offsets[0] + 2, 2, out, 0, 1.0, 0.3)
+    assert out == pytest.approx([0.7 + 0.3 / 3**0.5, 0.5 + 0.3])
+    q = ar.table(0)
+    assert q[1].tolist() == pytest.approx([0.7, 0.0])  # Q itself carries no bonus
+
+
+def test_a_large_bonus_on_exploration_values_tries_the_least_updated_action(
+    rooms: rltops.Domain,
+) -> None:
+    """The learning behaviour acts on X̃ + bonus: at ε = 0 with a bonus far above every value,
+    the monolithic module (one update a step, of the pair it took) takes in each state an
+    action updated least so far, so a row's counts never differ by more than one; without the
+    bonus they do."""
+    spread = {}
+    for bonus in (0.0, 100.0):
+        cfg = ExecutorConfig(learner="q", monolithic=True, initial_q=0.5, known_after=1,
+                             epsilon=0.0, count_bonus=bonus, engine=Engine.PYTHON)  # type: ignore[arg-type]  # fmt: skip
+        ex = PlanExecutor(rooms, "room4", make_environment(rooms), cfg, rng=3)
+        ex.trial_batch(3)
+        ib = ex._arrays.ints.np
+        q = ex._arrays.table(0)
+        counts = ib[ib[R.IO_VISITS] : ib[R.IO_VISITS] + q.size].reshape(q.shape)
+        seen = counts.sum(axis=1) > 0
+        spread[bonus] = int((counts.max(axis=1) - counts.min(axis=1))[seen].max())
+        assert (ex.greedy_module(0).q == q).all()  # greedy still reads Q alone
+    assert spread[100.0] <= 1 < spread[0.0]
 
 
 def test_explore_settings_without_known_after_are_refused() -> None:
