@@ -44,7 +44,7 @@ from rltops.exec.contract import (
     check_ties,
 )
 from rltops.exec.core import Engine, TrialRecord, TRPolicy, compiled_unavailable
-from rltops.exec.settings import LearnerName, MonolithicReward, Reselect
+from rltops.exec.settings import BetaSchedule, LearnerName, MonolithicReward, Reselect
 from rltops.learning import ModuleSignature, QLibrary, QModule
 from rltops.learning import linear as LR
 from rltops.learning.exploration import (
@@ -304,7 +304,16 @@ def learner_arrays(
     li[LR.I_MAX_SEGMENT] = int(description.get("max_segment", 0))
     li[LR.I_CAP] = TRACE_CAP
     li[LR.I_N_ACTIONS] = n_actions
+    # counted weights (docs/exploration.md, "Tile-coded modules"): the offsets are set with
+    # the weights (ContinuousExecutor._set_up_weights)
+    lp[LR.P_EXPLORE_BETA] = config.explore_beta or config.beta
+    lp[LR.P_OPTIMISM] = config.initial_q
+    li[LR.I_RATE] = _RATES[config.beta_schedule]
+    li[LR.I_KNOWN] = config.known_after
     return lp, li
+
+
+_RATES = {BetaSchedule.CONSTANT: 0, BetaSchedule.VISITS: 1, BetaSchedule.POLYNOMIAL: 2}
 
 
 def coding_arrays(
@@ -431,16 +440,6 @@ class ContinuousExecutor(Executor):
             raise UsageError("TRQ runs on tabular worlds only; this world is continuous")
         if cfg.reselect is not Reselect.EVERY_STEP:
             raise UsageError("on a continuous world the plan executor re-reads the tree every step")
-        if cfg.count_bonus > 0:
-            raise UsageError(
-                "the count bonus counts visits of table entries; a continuous world's states "
-                "never repeat (use a decaying ε or Boltzmann exploration)"
-            )
-        if cfg.known_after > 0:
-            raise UsageError(
-                "known_after counts a table's (state, action) updates; the linear modules of a "
-                "continuous world share their weights across states"
-            )
         super().__init__(domain, goal, env, cfg, rng, tree)
         self.n_modules = len(self.tops)
         self.n_actions = len(env.actions)
@@ -468,11 +467,6 @@ class ContinuousExecutor(Executor):
         """The learner's settings as the linear rules read them (the tables' own refused)."""
         cfg = self.config
         _spec, self._description = learner_settings(cfg.learner, **cfg.learner_kwargs())
-        if self._description.get("visits"):
-            raise UsageError(
-                "beta_schedule visits counts a table's (state, action) updates; the linear "
-                "modules of a continuous world share their weights across states"
-            )
         for key in ("cut_ties", "correct_taken"):
             if self._description.get(key):
                 raise UsageError(
@@ -494,7 +488,12 @@ class ContinuousExecutor(Executor):
         tmax = int(self._tilings.max())
         check_table_size([c for c, _ in pairs], n_actions, self.domain.environment)
         total = int(self._woff[-1] + self._memory[-1] * n_actions)
-        self.w = np.zeros(total, dtype=np.float64)
+        cfg = self.config
+        counted = self.li[LR.I_RATE] != 0 or cfg.known_after > 0 or cfg.count_bonus > 0
+        if counted:  # Q | update counts | exploration weights X (rltops.learning.linear)
+            self.li[LR.I_COFF] = total
+            self.li[LR.I_XOFF] = 2 * total if cfg.known_after > 0 else 0
+        self.w = np.zeros(total * (1 + int(counted) + int(cfg.known_after > 0)), dtype=np.float64)
         for k in range(n_mod):
             self._initial_weights(k)
         self._x = np.zeros(len(self.features), dtype=np.float64)
@@ -509,12 +508,34 @@ class ContinuousExecutor(Executor):
         self._ret = np.zeros(TRACE_CAP + 1, dtype=np.float64)
 
     def _initial_weights(self, k: int) -> None:
-        """Module ``k``'s weights at their start: Q = the sum of a state's tiles = initial_q."""
+        """Module ``k``'s weights at their start: Q = the sum of a state's tiles = initial_q
+        (with exploration values Q = 0 and X = initial_q); no update counted."""
         initial_q = self.config.initial_q
-        if initial_q:
-            self._view(k)[:] = initial_q / self._tilings[k]
-        else:
-            self._view(k)[:] = 0.0
+        start = initial_q / self._tilings[k]
+        if self.config.known_after > 0:
+            self._region(k, LR.I_XOFF)[:] = start
+            start = 0.0
+        self._view(k)[:] = start
+        if self.li[LR.I_COFF] > 0:
+            self._region(k, LR.I_COFF)[:] = 0.0
+
+    def _region(self, k: int, which: int) -> np.ndarray:
+        """Module ``k``'s slice of the counts (``LR.I_COFF``) or exploration weights
+        (``LR.I_XOFF``), entry for entry beside its Q weights."""
+        start = int(self.li[which] + self._woff[k])
+        return self.w[start : start + int(self._memory[k]) * self.n_actions]
+
+    def _learnt_counts(self, k: int) -> None:
+        """A module taken with learnt weights: every weight counted as updated 1/β times (a
+        β schedule: its weights move at β from the first update) and at least known_after
+        times (every pair known, X a copy of Q), as the tables' ``set_visits`` does."""
+        if self.li[LR.I_COFF] == 0:
+            return
+        cfg = self.config
+        n = max(math.ceil(1.0 / cfg.beta) if self.li[LR.I_RATE] else 0, cfg.known_after)
+        self._region(k, LR.I_COFF)[:] = float(n)
+        if self.li[LR.I_XOFF] > 0:
+            self._region(k, LR.I_XOFF)[:] = self._view(k).reshape(-1)
 
     def _set_up_streams(self) -> None:
         """Randomness, four seeds from the run's generator: trials' choices, resets,
@@ -573,6 +594,7 @@ class ContinuousExecutor(Executor):
             if found is None or found.signature is None:
                 continue
             found.adopt(self._view(k))
+            self._learnt_counts(k)
             found.epsilon = self.config.epsilon  # as the tabular executor: this run's exploration
             self.modules[k] = found
         if self.config.concurrent:

@@ -34,12 +34,16 @@ from rltops.exec.kernel import (
     SEG_FAILURE,
     SEG_INTERRUPTED,
     SEG_SUCCESS,
+    act,
     explore_action,
     record_segment,
     tie_rank,
 )
 from rltops.learning.exploration import (
+    XP_BONUS,
     XS_EPSILON,
+    XS_INV,
+    XS_SCALE,
     XS_SIZE,
     XS_TEMPERATURE,
     boltzmann_index,
@@ -47,12 +51,15 @@ from rltops.learning.exploration import (
     decay_after_episode,
     decay_after_step,
     decays_per_step,
+    explore_weight,
     scratch_offset,
 )
 from rltops.learning.linear import (
     COIN_FIRED,
     COIN_HELD,
+    I_XOFF,
     NOT_ACTING,
+    behaviour_values,
     best_actions,
     linear_end,
     linear_observe,
@@ -218,13 +225,25 @@ def _code(coding: Coding, work: Work, m: int, n_actions: int, p: int) -> None:
 
 def _choose(ctl: Control, learners: Linear, work: Work, p: int, k: int, n: int) -> tuple[int, int]:
     """The TOP executor: ε-greedy (or Boltzmann, where the module has a temperature) over
-    module ``k``'s linear values, one uniform for it all."""
+    module ``k``'s linear values — while learning with exploration values or a bonus, over
+    :func:`~rltops.learning.linear.behaviour_values` — one uniform for it all."""
     n_actions = ctl.cf[CF_N_ACTIONS]
     eps = ctl.eps[k * XS_SIZE + XS_EPSILON]
     u = uniform(ctl.rng)
     temperature = ctl.eps[k * XS_SIZE + XS_TEMPERATURE]
     if temperature > 0:
         return _softmax(ctl, learners, work, p, k, n, u, temperature)
+    n_mod = ctl.cf[CF_N_MODULES]
+    bonus = ctl.eps[n_mod * XS_SIZE + XP_BONUS]
+    if ctl.cf[CF_LEARN] != 0 and (learners.li[I_XOFF] > 0 or bonus > 0):
+        o = scratch_offset(n_mod)
+        weight = explore_weight(ctl.eps, n_mod, k)
+        behaviour_values(learners.w, learners.lp, learners.li, work.tiles, (p, k, n), weight,
+                         bonus, ctl.eps, o)  # fmt: skip
+        scale = ctl.eps[k * XS_SIZE + XS_SCALE]
+        inv = ctl.eps[k * XS_SIZE + XS_INV]
+        a = act(ctl.eps, o, n_actions, u, eps, scale, inv, ctl.cf[CF_TIES_FIRST] != 0)
+        return a, COIN_FIRED if u < eps else COIN_HELD
     if u < eps:
         return explore_action(u, n_actions / eps, n_actions), COIN_FIRED
     acts = work.acts
@@ -243,9 +262,14 @@ def _softmax(
     n_actions = ctl.cf[CF_N_ACTIONS]
     w = scratch_offset(ctl.cf[CF_N_MODULES])
     xs = ctl.eps
+    bonus = xs[ctl.cf[CF_N_MODULES] * XS_SIZE + XP_BONUS]
+    if bonus > 0 and ctl.cf[CF_LEARN] != 0:  # Q + the bonus (no exploration values here)
+        behaviour_values(lr.w, lr.lp, lr.li, work.tiles, (p, k, n), 1.0, bonus, xs, w)
+    else:
+        for a in range(n_actions):
+            xs[w + a] = q_value(lr.w, work.tiles, p, k, n, a)
     best = 0
-    for a in range(n_actions):
-        xs[w + a] = q_value(lr.w, work.tiles, p, k, n, a)
+    for a in range(1, n_actions):
         if xs[w + a] > xs[w + best]:
             best = a
     a = boltzmann_index(xs, w, n_actions, u, temperature)

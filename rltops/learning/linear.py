@@ -30,7 +30,10 @@ Every function is plain Python over numpy arrays and scalars; numba compiles
 the same source for the compiled engine, which is why both give the same weights.
 Arrays, for ``K`` modules with at most ``T`` tilings and trace/segment capacity ``C``:
 
-``w`` float64 — every module's weights, module ``k``'s at ``woff[k]``.
+``w`` float64 — every module's weights, module ``k``'s at ``woff[k]``; with counts
+    (``li[I_COFF]`` > 0: a β schedule, exploration values or a bonus), one update count
+    per weight at ``w[li[I_COFF] + j]`` (exact in a float below 2^53), and with exploration
+    values (``li[I_XOFF]`` > 0) a second set of weights X at ``w[li[I_XOFF] + j]``.
 ``tiles`` int64 ``[2, K, T]`` — the active weight rows (``woff + i·A``) of the
     two states the loop holds, ``tiles[p]`` for the current one.
 ``tkey`` int64 ``[K, C]``, ``tval`` float64 ``[K, C]``, ``tlen`` int64 ``[K]`` —
@@ -41,6 +44,7 @@ Arrays, for ``K`` modules with at most ``T`` tilings and trace/segment capacity 
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 __all__ = [
@@ -48,7 +52,10 @@ __all__ = [
     "LQ",
     "LQ_LAMBDA",
     "LSARSA_LAMBDA",
+    "behaviour_values",
     "best_actions",
+    "explored_value",
+    "least_count",
     "linear_end",
     "linear_observe",
     "q_value",
@@ -64,14 +71,20 @@ P_BETA = 0
 P_GAMMA = 1
 P_LAM = 2
 P_FLOOR = 3
-P_SIZE = 4
+P_EXPLORE_BETA = 4  # the exploration weights' β (known_after)
+P_OPTIMISM = 5  # X̃ of a pair not yet known (known_after)
+P_SIZE = 6
 I_KIND = 0
 I_REPLACING = 1
 I_COIN = 2  # C-Trace: cut where the acting module's ε coin fired (else: at non-greedy actions)
 I_MAX_SEGMENT = 3  # 0: no bound
 I_CAP = 4
 I_N_ACTIONS = 5
-I_SIZE = 6
+I_RATE = 6  # Q's rate: 0 constant β; 1 max(β, 1/n); 2 max(β, n^−¾), n a weight's updates
+I_KNOWN = 7  # m > 0: exploration values, a pair known once each of its weights had m updates
+I_XOFF = 8  # where the exploration weights X start in ``w`` (0: none)
+I_COFF = 9  # where the weights' update counts start in ``w`` (0: none kept)
+I_SIZE = 10
 
 COIN_HELD = 0
 COIN_FIRED = 1
@@ -112,6 +125,101 @@ def best_actions(w: Array, tiles: Array, p: int, k: int, n: int, n_actions: int,
             out[count] = a
             count += 1
     return count
+
+
+def _rate(kind: int, count: float, beta: float) -> float:
+    """A weight's step after ``count`` updates: β (``kind`` 0), max(β, 1/n) (1) or
+    max(β, n^−¾) (2, as 1/(√n·√√n), as the tables' :func:`rltops.learning.rules` rate)."""
+    if kind == 0:
+        return beta
+    if kind == 1:
+        rate = 1.0 / count
+    else:
+        root = math.sqrt(count)
+        rate = 1.0 / (root * math.sqrt(root))
+    return rate if rate > beta else beta
+
+
+def least_count(w: Array, li: Array, tiles: Array, p: int, k: int, n: int, a: int) -> float:
+    """The fewest updates among the active weights of (s, a), ``s`` the state ``tiles[p]``:
+    how often the pair has been learnt from, as ``known_after`` and the bonus count it (a
+    state never seen has a tile never updated)."""
+    c = li[I_COFF]
+    m = w[c + tiles[p, k, 0] + a]
+    for i in range(1, n):
+        v = w[c + tiles[p, k, i] + a]
+        if v < m:
+            m = v
+    return m  # type: ignore[no-any-return]
+
+
+def explored_value(w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int, n: int, a: int) -> float:
+    """X̃(s, a): the exploration weights' sum once every active weight of the pair had
+    ``known_after`` updates, else the optimism."""
+    if least_count(w, li, tiles, p, k, n, a) < li[I_KNOWN]:
+        return lp[P_OPTIMISM]  # type: ignore[no-any-return]
+    xo = li[I_XOFF]
+    total = 0.0
+    for i in range(n):
+        total += w[xo + tiles[p, k, i] + a]
+    return total
+
+
+def _explored_max(w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int, n: int, n_actions: int) -> float:
+    m = explored_value(w, lp, li, tiles, p, k, n, 0)
+    for a in range(1, n_actions):
+        v = explored_value(w, lp, li, tiles, p, k, n, a)
+        if v > m:
+            m = v
+    return m
+
+
+def behaviour_values(
+    w: Array, lp: Array, li: Array, tiles: Array, pk: tuple[int, int, int], weight: float,
+    bonus: float, out: Array, o: int,
+) -> None:  # fmt: skip
+    """What module ``k`` acts on while learning, ``pk = (p, k, n)``, into ``out[o : o + A]``:
+    ``Q + weight·(X̃ − Q)`` with exploration values (else Q), plus ``bonus / √(1 + n(s, a))``,
+    ``n(s, a)`` the pair's :func:`least_count` — the tables' rule over tiles."""
+    p, k, n = pk
+    for a in range(li[I_N_ACTIONS]):
+        v = q_value(w, tiles, p, k, n, a)
+        if li[I_XOFF] > 0:
+            x = explored_value(w, lp, li, tiles, p, k, n, a)
+            v = x if weight == 1.0 else v + weight * (x - v)
+        if bonus > 0.0:
+            v += bonus / math.sqrt(1.0 + least_count(w, li, tiles, p, k, n, a))
+        out[o + a] = v
+
+
+def _counted_q_step(
+    w: Array, lp: Array, li: Array, tiles: Array, pk: tuple[int, int, int], a: int,
+    r: float, terminal: bool, delta: float,
+) -> None:  # fmt: skip
+    """One-step Q with counts (``pk = (p, k, n)``): each active weight of (s, a) counts the
+    update and moves by its own rate over the tilings; with exploration values X learns from
+    the same transition at its β, bootstrapping max X̃(s′) (the tables' ``known_after``)."""
+    p, k, n = pk
+    c = li[I_COFF]
+    kind = li[I_RATE]
+    for i in range(n):
+        w[c + tiles[p, k, i] + a] += 1.0
+    xo = li[I_XOFF]
+    dx = 0.0
+    if xo > 0:  # X's target, read with the counts just made (as the tables' rule reads them)
+        xa = 0.0
+        for i in range(n):
+            xa += w[xo + tiles[p, k, i] + a]
+        target = r
+        if not terminal:
+            target += lp[P_GAMMA] * _explored_max(w, lp, li, tiles, 1 - p, k, n, li[I_N_ACTIONS])
+        dx = target - xa
+    for i in range(n):
+        j = tiles[p, k, i] + a
+        count = w[c + j]
+        w[j] += _rate(kind, count, lp[P_BETA]) / n * delta
+        if xo > 0:
+            w[xo + j] += _rate(kind, count, lp[P_EXPLORE_BETA]) / n * dx
 
 
 def _greedy(w: Array, tiles: Array, p: int, k: int, n: int, n_actions: int, a: int) -> bool:
@@ -305,6 +413,9 @@ def linear_observe(
     else:
         target = r + lp[P_GAMMA] * _q_max(w, tiles, q, k, n, n_actions)
     delta = target - qa
+    if kind == LQ and li[I_COFF] > 0:
+        _counted_q_step(w, lp, li, tiles, (p, k, n), a, r, terminal, delta)
+        return
     if kind == LQ:
         step = lp[P_BETA] / n * delta
         for i in range(n):
@@ -354,6 +465,12 @@ JITTABLE = (
     q_value,
     _q_max,
     best_actions,
+    _rate,
+    least_count,
+    explored_value,
+    _explored_max,
+    behaviour_values,
+    _counted_q_step,
     _greedy,
     _clear,
     _add_trace,

@@ -174,24 +174,6 @@ def test_the_cli_refuses_a_bad_schedule(capsys: pytest.CaptureFixture[str]) -> N
     assert len(err) == 1 and "epsilon_floor (0.3) is above epsilon (0.1)" in err[0]
 
 
-def test_the_count_bonus_is_refused_on_a_continuous_world() -> None:
-    from rltops.exec.factory import make_executor
-
-    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
-    with pytest.raises(UsageError, match="count bonus counts visits of table entries"):
-        make_executor(domain, "over_the_hill", make_environment(domain),
-                      ExecutorConfig(count_bonus=0.1, engine=Engine.PYTHON), rng=0)  # fmt: skip
-
-
-def test_beta_by_visits_is_refused_on_a_continuous_world() -> None:
-    from rltops.exec.factory import make_executor
-
-    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
-    cfg = ExecutorConfig(learner="q", beta_schedule="visits", engine=Engine.PYTHON)  # type: ignore[arg-type]
-    with pytest.raises(UsageError, match="beta_schedule visits counts a table's"):
-        make_executor(domain, "over_the_hill", make_environment(domain), cfg, rng=0)
-
-
 ROOMS_SCHEDULE = [
     "--learner", "q", "--concurrent", "--epsilon-schedule", "linear",
     "--epsilon-span", "400", "--epsilon-floor", "0.01",
@@ -260,8 +242,12 @@ def test_the_taxi_schedule_reaches_the_goal_from_every_start_on_five_rooms(
         {"epsilon_schedule": "linear", "epsilon_span": 4.0},
         {"epsilon_schedule": "exponential", "epsilon_per": "step", "epsilon_span": 500.0},
         {"temperature": 0.5, "temperature_cooling": 0.9, "temperature_floor": 0.01},
+        {"learner": "q", "concurrent": True, "initial_q": 0.7, "known_after": 1,
+         "explore_beta": 0.03, "beta_schedule": "polynomial", "beta": 0.002,
+         "count_bonus": 0.1, "epsilon_schedule": "exponential", "epsilon_span": 80.0},
+        {"learner": "q", "beta_schedule": "visits", "count_bonus": 0.05, "temperature": 0.3},
     ],
-    ids=["linear", "exponential-per-step", "boltzmann"],
+    ids=["linear", "exponential-per-step", "boltzmann", "taxi-schedule", "visits-bonus-softmax"],
 )
 def test_the_linear_loop_agrees_on_both_engines_with_a_schedule(kw: dict[str, Any]) -> None:
     from rltops.exec.factory import make_executor
