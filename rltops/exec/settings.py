@@ -335,7 +335,8 @@ LEARNING: tuple[Setting, ...] = (
     Setting("beta", "float", PAPER_BETA, "learning rate β", low=0.0, high=1.0, low_open=True),
     Setting("beta_schedule", "choice", str(BetaSchedule.CONSTANT),
             "constant β (the paper's), or visits: Q-learning's update at max(β, 1/n), n the "
-            "pair's updates so far, or polynomial: at max(β, n^-3/4)", enum_type=BetaSchedule,
+            "pair's updates so far (a tile-coded weight's own), or polynomial: at "
+            "max(β, n^-3/4)", enum_type=BetaSchedule,
             fingerprint=Fingerprint.CHANGED),
     Setting("gamma", "float", PAPER_GAMMA, "discount γ", low=0.0, high=1.0),
     Setting("step_cap", "int", DEFAULT_STEP_CAP,
@@ -378,9 +379,11 @@ LEARNING: tuple[Setting, ...] = (
             "the least temperature cooling reaches", low=0.0, fingerprint=_C),
     Setting("count_bonus", "float", 0.0,
             "c of a count-based bonus: a module acts on Q(s, a) + c / sqrt(1 + n(s, a)), "
-            "n its visits of the pair", low=0.0, fingerprint=_C),
+            "n its visits of the pair (with known_after: on the exploration values, n the "
+            "pair's updates; tile-coded: the fewest updates of its active weights)",
+            low=0.0, fingerprint=_C),
     Setting("known_after", "int", 0,
-            "above 0: exploration values apart from Q (Q-learning's tables): the behaviour "
+            "above 0: exploration values apart from Q (Q-learning's, tables or tiles): the behaviour "
             "acts on values that start at initial_q and stay there for a pair tried fewer "
             "than this many times; Q starts at 0 and is what greedy reads",
             low=0, high=1_000_000, fingerprint=_C),

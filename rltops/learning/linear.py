@@ -153,7 +153,9 @@ def least_count(w: Array, li: Array, tiles: Array, p: int, k: int, n: int, a: in
     return m  # type: ignore[no-any-return]
 
 
-def explored_value(w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int, n: int, a: int) -> float:
+def explored_value(
+    w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int, n: int, a: int
+) -> float:
     """X̃(s, a): the exploration weights' sum once every active weight of the pair had
     ``known_after`` updates, else the optimism."""
     if least_count(w, li, tiles, p, k, n, a) < li[I_KNOWN]:
@@ -165,7 +167,9 @@ def explored_value(w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int,
     return total
 
 
-def _explored_max(w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int, n: int, n_actions: int) -> float:
+def _explored_max(
+    w: Array, lp: Array, li: Array, tiles: Array, p: int, k: int, n: int, n_actions: int
+) -> float:
     m = explored_value(w, lp, li, tiles, p, k, n, 0)
     for a in range(1, n_actions):
         v = explored_value(w, lp, li, tiles, p, k, n, a)
