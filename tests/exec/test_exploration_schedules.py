@@ -209,6 +209,16 @@ TAXI_SCHEDULE = [
 on the five rooms)."""
 
 
+def _settings(flags: list[str]) -> dict[str, Any]:
+    """``--learner q --concurrent --key value …`` as ExecutorConfig fields."""
+    pairs = zip(flags[3::2], flags[4::2], strict=True)
+    typed: dict[str, Any] = {k.removeprefix("--").replace("-", "_"): v for k, v in pairs}
+    for key, value in typed.items():
+        if value[0].isdigit():
+            typed[key] = float(value) if "." in value else int(value)
+    return {"learner": flags[1], "concurrent": True, **typed}
+
+
 @pytest.mark.skipif(compiled_unavailable() is not None, reason="numba is missing")
 def test_the_taxi_schedule_reaches_the_goal_from_every_start_on_five_rooms(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
@@ -243,18 +253,7 @@ def test_the_taxi_schedule_reaches_the_goal_from_every_start_on_five_rooms(
         {"epsilon_schedule": "linear", "epsilon_span": 4.0},
         {"epsilon_schedule": "exponential", "epsilon_per": "step", "epsilon_span": 500.0},
         {"temperature": 0.5, "temperature_cooling": 0.9, "temperature_floor": 0.01},
-        {
-            "learner": "q",
-            "concurrent": True,
-            "initial_q": 0.7,
-            "known_after": 1,
-            "explore_beta": 0.03,
-            "beta_schedule": "polynomial",
-            "beta": 0.002,
-            "count_bonus": 0.1,
-            "epsilon_schedule": "exponential",
-            "epsilon_span": 80.0,
-        },
+        _settings(TAXI_SCHEDULE),
         {"learner": "q", "beta_schedule": "visits", "count_bonus": 0.05, "temperature": 0.3},
     ],
     ids=["linear", "exponential-per-step", "boltzmann", "taxi-schedule", "visits-bonus-softmax"],
