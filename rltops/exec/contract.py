@@ -141,6 +141,8 @@ class ExecutorConfig:
     pair is tried this many times; Q (from 0) is what greedy reads (docs/exploration.md)."""
     explore_beta: float = _field("explore_beta")
     """The exploration values' β with ``known_after`` (0: ``beta``'s)."""
+    certain_beta: float = _field("certain_beta")
+    """With ``known_after``: X's β for a pair whose transitions have all been one (0: none)."""
     explore_fades: bool = _field("explore_fades")
     """With ``known_after``: the exploration values weigh ε / ``epsilon`` against Q."""
     engine: Engine = _field("engine")
@@ -177,10 +179,12 @@ class ExecutorConfig:
         """The rules between settings (each setting's own range is the table's)."""
         if self.monolithic_reward is MonolithicReward.STEP_COST and not self.monolithic:
             raise UsageError("the step-cost reward is the monolithic baseline's: add --monolithic")
-        if self.known_after == 0 and (self.explore_beta > 0 or self.explore_fades):
+        if self.known_after == 0 and (
+            self.explore_beta > 0 or self.explore_fades or self.certain_beta > 0
+        ):
             raise UsageError(
-                "explore_beta and explore_fades shape known_after's exploration values: set "
-                "known_after above 0"
+                "explore_beta, certain_beta and explore_fades shape known_after's exploration "
+                "values: set known_after above 0"
             )
         if self.learner in NEURAL_LEARNERS:
             self._check_neural()

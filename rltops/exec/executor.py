@@ -287,7 +287,11 @@ class PlanExecutor(Executor):
             spec = replace(spec, polynomial=True)
         if cfg.known_after > 0:  # exploration values beside Q (rltops.learning.rules)
             spec = replace(
-                spec, known=cfg.known_after, optimism=cfg.initial_q, explore_beta=cfg.explore_beta
+                spec,
+                known=cfg.known_after,
+                optimism=cfg.initial_q,
+                explore_beta=cfg.explore_beta,
+                certain_beta=cfg.certain_beta,
             )
         sizes, projection = abstraction(self.tops, env, domain)
         self._set_up_loop(spec, sizes, projection)

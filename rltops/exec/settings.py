@@ -390,6 +390,11 @@ LEARNING: tuple[Setting, ...] = (
     Setting("explore_beta", "float", 0.0,
             "with known_after: the exploration values' learning rate (with beta_schedule "
             "visits, the β of their max(β, 1/n)); 0: beta's", low=0.0, high=1.0, fingerprint=_C),
+    Setting("certain_beta", "float", 0.0,
+            "with known_after: the exploration values' learning rate for a pair whose "
+            "transitions have all been the same so far (next state, end, reward); 0: "
+            "explore_beta's for every pair; tile-coded modules never see a pair twice",
+            low=0.0, high=1.0, fingerprint=_C),
     Setting("explore_fades", "bool", False,
             "with known_after: the behaviour acts on Q + (ε now / epsilon)·(exploration "
             "values − Q), so the optimism is spent on ε's schedule", fingerprint=_C),

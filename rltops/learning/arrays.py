@@ -71,6 +71,9 @@ class LearnerSpec:
     """An unknown pair's exploration value (with ``known``)."""
     explore_beta: float = 0.0
     """The exploration values' β (0: ``beta``'s)."""
+    certain_beta: float = 0.0
+    """With ``known``: X's β for a pair whose transitions have all been one so far (0: none
+    kept, ``explore_beta`` for every pair)."""
 
     def horizon(self) -> int:
         """Ages at which a replacing trace's weight (γλ)^age falls below the cut-off."""
@@ -140,8 +143,11 @@ class LearnerArrays:
         counted = spec.visits or spec.known > 0
         n_visits = o_fp if counted else 0
         o_explore = o_pw + n_pw  # the exploration values X, a copy of every table's layout
-        self.ints = Buffer("q", o_visits + n_visits)
-        self.floats = Buffer("d", o_explore + (o_fp if spec.known > 0 else 0))
+        certain = spec.known > 0 and spec.certain_beta > 0
+        o_outcome = o_visits + n_visits  # each entry's outcome so far (certain_beta)
+        o_outcome_r = o_explore + (o_fp if spec.known > 0 else 0)  # and its first reward
+        self.ints = Buffer("q", o_outcome + (o_fp if certain else 0))
+        self.floats = Buffer("d", o_outcome_r + (o_fp if certain else 0))
         ib = self.ints.py
         ib[R.IP_KIND] = spec.kind
         ib[R.IP_EVERY_VISIT] = int(spec.every_visit)
@@ -163,6 +169,8 @@ class LearnerArrays:
         ib[R.IP_BETA_VISITS] = (2 if spec.polynomial else 1) if spec.visits else 0
         ib[R.IP_KNOWN] = spec.known
         ib[R.IO_EXPLORE] = o_explore if spec.known > 0 else 0
+        ib[R.IO_OUTCOME] = o_outcome if certain else 0
+        ib[R.IO_OUTCOME_R] = o_outcome_r if certain else 0
         ib[R.IO_FP] = o_fp
         ib[R.IO_MF] = o_mf
         ib[R.IO_VALUES] = o_values
@@ -175,6 +183,7 @@ class LearnerArrays:
         fb[o_fp + R.FP_LAM] = spec.lam
         fb[o_fp + R.FP_OPTIMISM] = spec.optimism
         fb[o_fp + R.FP_EXPLORE_BETA] = spec.explore_beta or spec.beta
+        fb[o_fp + R.FP_CERTAIN_BETA] = spec.certain_beta
         for d in range(n_pw):
             fb[o_pw + d] = 1.0 if decay >= 1.0 else decay**d
 

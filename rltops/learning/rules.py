@@ -112,7 +112,12 @@ IO_VISITS = 20  # entry j's update count at ib[ib[IO_VISITS] + j] (0: no counts 
 IP_BETA_VISITS = 21  # β by visits (Q-learning): 1, each update at max(β, 1/n); 2, max(β, n^-3/4)
 IP_KNOWN = 22  # m of exploration values: a pair is known after m updates (0: none)
 IO_EXPLORE = 23  # offset into fb of the exploration values X (entry j's at fb[ib[IO_EXPLORE] + j])
-I_HEADER = 24
+IO_OUTCOME = 24  # certain_beta: entry j's outcome so far at ib[ib[IO_OUTCOME] + j] (0: none kept)
+IO_OUTCOME_R = 25  # certain_beta: entry j's first reward at fb[ib[IO_OUTCOME_R] + j]
+I_HEADER = 26
+
+OUTCOME_UNSEEN = 0  # no transition from the pair yet
+OUTCOME_MIXED = -1  # two transitions from the pair differed (next state, terminal or reward)
 
 # what the module's own ε coin did on the step a rule learns from (``coin`` of :func:`observe`)
 COIN_HELD = 0  # the module acted and chose greedily
@@ -125,7 +130,8 @@ FP_GAMMA = 1
 FP_LAM = 2
 FP_OPTIMISM = 3  # an unknown pair's exploration value (known_after)
 FP_EXPLORE_BETA = 4  # the exploration values' β (with β by visits: their max(β, 1/n)'s β)
-FP_SIZE = 5
+FP_CERTAIN_BETA = 5  # X's β for a pair whose transitions have all been one (0: explore β's)
+FP_SIZE = 6
 
 # per-module ints, at ib[ib[IO_MI] + k·MI + ...]
 MI_LEN = 0  # entries in the open segment or trace
@@ -176,6 +182,21 @@ def _explored(fb: Array, ib: Array, j: int) -> float:
     if ib[ib[IO_VISITS] + j] < ib[IP_KNOWN]:
         return fb[ib[IO_FP] + FP_OPTIMISM]  # type: ignore[no-any-return]
     return fb[ib[IO_EXPLORE] + j]  # type: ignore[no-any-return]
+
+
+def _certain(fb: Array, ib: Array, j: int, code: int, r: float) -> bool:
+    """Entry ``j``'s transitions so far, this one (``code``: next state and terminal; ``r``)
+    included, have all been the same: its first is kept, a different one marks it mixed."""
+    o = ib[IO_OUTCOME] + j
+    seen = ib[o]
+    if seen == OUTCOME_UNSEEN:
+        ib[o] = code
+        fb[ib[IO_OUTCOME_R] + j] = r
+        return True
+    if seen == code and fb[ib[IO_OUTCOME_R] + j] == r:
+        return True
+    ib[o] = OUTCOME_MIXED
+    return False
 
 
 def explore_row(
@@ -490,6 +511,8 @@ def observe(
         if ib[IP_KNOWN] > 0:  # the exploration values, at their own rate, bootstrapping X̃
             x = ib[IO_EXPLORE] + j
             beta = fb[fo + FP_EXPLORE_BETA]
+            if ib[IO_OUTCOME] > 0 and _certain(fb, ib, j, s_next * 2 + int(terminal) + 1, r):
+                beta = fb[fo + FP_CERTAIN_BETA]
             if ib[IP_BETA_VISITS] != 0:
                 rate = _visit_rate(ib[IP_BETA_VISITS], ib[ib[IO_VISITS] + j])
                 if rate > beta:
@@ -526,6 +549,7 @@ JITTABLE = (
     _count,
     _visit_rate,
     _explored,
+    _certain,
     explore_row,
     _explored_max,
     _ctrace_close,
