@@ -57,6 +57,7 @@ SCHEDULES: list[dict[str, Any]] = [
         "known_after": 1,
         "initial_q": 0.7,
         "count_bonus": 0.2,
+        "certain_beta": 0.6,
         "explore_beta": 0.05,
         "beta_schedule": "polynomial",
         "beta": 0.01,

@@ -127,13 +127,16 @@ def test_where_it_cannot_apply_it_is_refused_in_one_line(
         ExecutorConfig(**kw)  # type: ignore[arg-type]
 
 
-def test_it_is_refused_on_a_continuous_world() -> None:
-    from rltops.exec.factory import make_executor
-
-    domain = rltops.load(ROOT / "domains" / "mountain_car.tops")
-    cfg = ExecutorConfig(learner="q", known_after=2, engine=Engine.PYTHON)  # type: ignore[arg-type]
-    with pytest.raises(UsageError, match="known_after counts a table's"):
-        make_executor(domain, "over_the_hill", make_environment(domain), cfg, rng=0)
+def test_it_runs_on_a_continuous_world_from_the_cli(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Tile-coded modules count their weights (tests/learning/test_linear_counts.py)."""
+    code = cli_main(["learn", str(ROOT / "domains" / "mountain_car.tops"), "--learner", "q",
+                     "--known-after", "1", "--initial-q", "0.7", "--count-bonus", "0.1",
+                     "--engine", "python", "--runs", "1", "--trials", "2",
+                     "--out", str(tmp_path / "car")])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    assert "2 trials with q" in capsys.readouterr().out
 
 
 def test_the_cli_flag(capsys: pytest.CaptureFixture[str]) -> None:
@@ -225,10 +228,33 @@ def test_a_large_bonus_on_exploration_values_tries_the_least_updated_action(
     assert spread[100.0] <= 1 < spread[0.0]
 
 
+def test_a_certain_pair_learns_its_exploration_value_at_certain_beta() -> None:
+    """certain_beta 1 (explore β 0.25, constant): while a pair's transitions agree, X moves at
+    1; once two differ (here the reward) it is mixed for good and moves at 0.25."""
+    spec = LearnerSpec(R.Q_LEARNING, 0.25, 0.5, known=1, optimism=0.5, certain_beta=1.0)
+    ar = LearnerArrays(spec, 1, 2, 2)
+    ar.set_visits(0, learnt=False)
+    x = ar.explore_table(0)
+    assert x is not None
+    _observe(ar, 1, 0, 1.0, 0, True)
+    assert x[1, 0] == 1.0  # certain: X = its target
+    _observe(ar, 1, 0, 1.0, 0, True)
+    assert x[1, 0] == 1.0
+    _observe(ar, 1, 0, 0.0, 0, True)  # a different reward: mixed, β 0.25
+    assert x[1, 0] == pytest.approx(0.75)
+    _observe(ar, 1, 0, 1.0, 0, True)  # the first outcome again: still mixed
+    assert x[1, 0] == pytest.approx(0.75 + 0.25 * 0.25)
+    assert ar.table(0)[1, 0] == pytest.approx(0.49609375)  # Q at 0.25: .25, .4375, .328125, …
+    outcomes = ar.ints.np[ar.ints.np[R.IO_OUTCOME] :][:4]
+    assert outcomes[2] == R.OUTCOME_MIXED and outcomes[0] == R.OUTCOME_UNSEEN
+
+
 def test_explore_settings_without_known_after_are_refused() -> None:
     with pytest.raises(UsageError, match="set known_after above 0"):
         ExecutorConfig(learner="q", explore_fades=True)  # type: ignore[arg-type]
     with pytest.raises(UsageError, match="set known_after above 0"):
         ExecutorConfig(learner="q", explore_beta=0.1)  # type: ignore[arg-type]
+    with pytest.raises(UsageError, match="set known_after above 0"):
+        ExecutorConfig(learner="q", certain_beta=0.5)  # type: ignore[arg-type]
     with pytest.raises(UsageError, match="beta_schedule polynomial is one-step"):
         ExecutorConfig(beta_schedule="polynomial")  # type: ignore[arg-type]
