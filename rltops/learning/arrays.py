@@ -201,6 +201,9 @@ class LearnerArrays:
         if learnt:
             n = max(math.ceil(1.0 / self.spec.beta) if self.spec.visits else 0, self.spec.known)
         self.ints.np[base + off : base + off + size] = n
+        outcome = self.ints.py[R.IO_OUTCOME]
+        if outcome > 0:  # certain_beta: no transition seen yet, whatever the values
+            self.ints.np[outcome + off : outcome + off + size] = R.OUTCOME_UNSEEN
         x = self.ints.py[R.IO_EXPLORE]
         if x > 0:
             fresh = self.floats.np[off : off + size] if learnt else self.spec.optimism

@@ -37,7 +37,10 @@ polynomial when Q's is), and its bootstrap reads X̃ — X where the pair has be
 least m times, the optimism ``fb[ib[IO_FP] + FP_OPTIMISM]`` where not (R-max's "known after
 m visits") — and the behaviour acts on X̃ while learning (:func:`explore_row`), so optimism
 propagates to the pairs that lead to untried ones and ends pair by pair after m tries,
-while Q (read by greedy evaluation) never held any.
+while Q (read by greedy evaluation) never held any.  With ``certain_beta`` (``FP_CERTAIN_BETA``
+above 0) each entry also keeps its first transition (next state and end at
+``ib[ib[IO_OUTCOME] + j]``, reward at ``fb[ib[IO_OUTCOME_R] + j]``; −1 once one differed), and
+X of an entry whose transitions have all agreed moves at that β instead.
 
 The rules are the ones ``docs/learning.md`` derives; :mod:`rltops.learning.learners`
 wraps them as objects for one module at a time.
@@ -57,6 +60,8 @@ __all__ = [
     "FP_LAM",
     "IO_EXPLORE",
     "IO_FP",
+    "IO_OUTCOME",
+    "IO_OUTCOME_R",
     "IO_QOFF",
     "IO_VISITS",
     "IP_BETA_VISITS",
@@ -72,6 +77,8 @@ __all__ = [
     "MI",
     "MI_LEN",
     "NOT_ACTING",
+    "OUTCOME_MIXED",
+    "OUTCOME_UNSEEN",
     "Q_LAMBDA",
     "Q_LEARNING",
     "SARSA_LAMBDA",
