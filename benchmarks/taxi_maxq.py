@@ -74,11 +74,13 @@ SCHEDULE: dict[str, Any] = {
     "beta_schedule": "polynomial",
     "beta": 0.002,
     "count_bonus": 0.1,
+    "certain_beta": 0.5,
 }
 """The exploration schedule the best configuration and flat Q-learning share (tuned by
 measurement on seeds 99 and 7: docs/exploration.md): the behaviour acts on exploration values
-that start at 0.7 (``known_after``) and move at max(0.03, n^−¾), plus a bonus 0.1/√(1 + n)
-that retries a pair learnt from a few times early; greedy evaluation on Q from 0 at
+that start at 0.7 (``known_after``) and move at max(0.03, n^−¾) — at max(0.5, n^−¾) while a
+pair's transitions have all been one (``certain_beta``) — plus a bonus 0.1/√(1 + n) that
+retries a pair learnt from a few times early; greedy evaluation on Q from 0 at
 max(0.002, n^−¾) — fast, noisy exploration values keep retrying close choices, which the slow
 Q averages."""
 

@@ -204,7 +204,7 @@ TAXI_SCHEDULE = [
     "--learner", "q", "--concurrent", "--epsilon-schedule", "exponential",
     "--epsilon-span", "80", "--initial-q", "0.7", "--known-after", "1",
     "--explore-beta", "0.03", "--beta-schedule", "polynomial", "--beta", "0.002",
-    "--count-bonus", "0.1",
+    "--count-bonus", "0.1", "--certain-beta", "0.5",
 ]  # fmt: skip
 """benchmarks/taxi_maxq.py's SCHEDULE as flags (docs/exploration.md: the same configuration
 on the five rooms)."""
