@@ -25,8 +25,10 @@ class Module:
     w: np.ndarray = field(default_factory=lambda: np.zeros(8 * A))
 
     def __post_init__(self) -> None:
-        self.lp = np.array([self.beta, self.gamma, self.lam, 1e-6])
-        self.li = np.array([self.kind, int(self.replacing), 1, 0, CAP, A], dtype=np.int64)
+        self.lp = np.zeros(LR.P_SIZE)
+        self.lp[:4] = [self.beta, self.gamma, self.lam, 1e-6]
+        self.li = np.zeros(LR.I_SIZE, dtype=np.int64)  # no counts: the paper's rules
+        self.li[:6] = [self.kind, int(self.replacing), 1, 0, CAP, A]
         self.tiles = np.zeros((2, 1, 4), dtype=np.int64)
         self.tkey = np.zeros((1, CAP + 1), dtype=np.int64)
         self.tval = np.zeros((1, CAP + 1))
