@@ -23,6 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = {  # checkout folder → where the wheel carries it, and the files that count
     "domains": ("rltops/shipped/domains", "*.tops"),
+    "domains/layouts": ("rltops/shipped/domains/layouts", "*.txt"),  # the drawn MiniGrid worlds
     "experiments": ("rltops/shipped/experiments", "*.toml"),
     "rltops/envs/layouts": ("rltops/envs/layouts", "*.txt"),
 }

@@ -197,6 +197,9 @@ def _environment(domain: Domain) -> str:
             )
         n_states = getattr(env, "n_states", None)
         size = f", {n_states:,} states" if isinstance(n_states, int) else ""
+        reachable = getattr(env, "reachable", None)  # a world that searched its starts' states
+        if size and isinstance(reachable, tuple):
+            size += f" ({len(reachable):,} reachable from the start)"
         features = env.features if describes_features(env) else ()
         named = f", features {', '.join(map(str, features))}" if features else ""
         abstraction(domain.tops, env, domain)  # every `sees` names a feature of the world

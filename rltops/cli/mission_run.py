@@ -115,10 +115,20 @@ def run_missions(args: argparse.Namespace, domain: Any, study: dict[str, Any]) -
     env = make_environment(domain)
     if not has_missions(env):
         from rltops.errors import UsageError
+        from rltops.gym.minigrid import MiniGridStateWorld
 
+        goals = ", ".join(g.name for g in domain.goals) or "none declared"
+        name = domain.environment.name if domain.environment is not None else "no environment"
+        if isinstance(env, MiniGridStateWorld):
+            raise UsageError(
+                '--goal mission: a fully observed MiniGrid world (observe = "state") is '
+                "learnt by tables on a goal the domain declares (goals: "
+                f'{goals}); observe = "view" learns each episode\'s mission with networks'
+            )
         raise UsageError(
-            f"--goal mission: {domain.environment} gives no mission per episode (a MiniGrid "
-            "world does: environment minigrid(id = …)), and the domain has no goal 'mission'"
+            f"--goal mission: the {name} world gives no mission per episode (a MiniGrid world "
+            f"does: environment minigrid(id = …)), and the domain has no goal 'mission' "
+            f"(goals: {goals})"
         )
     config = lifted_by_default(args, config, env)
     episodes = EVAL_EPISODES if args.eval_episodes is None else args.eval_episodes

@@ -13,6 +13,11 @@ The one module that imports ``minigrid`` (the ``minigrid`` extra: ``pip install
 * the **mission** of each episode is ``env.unwrapped.mission``; :meth:`MiniGridWorld.mission_goals`
   turns it into the goals of its stages (:mod:`rltops.gym.missions`).
 
+With ``observe = "state"`` a world whose layout is the same at every reset (a drawn one, or an
+id that draws one layout) is a :class:`MiniGridStateWorld` instead: fully observed, its
+observation the index of its whole state (:mod:`rltops.gym.minigrid_state`), a
+:class:`~rltops.envs.TabularEnv` for the tabular learners.
+
 The agent's *region* is the set of cells it can get to from its own: empty cells, floor, the
 goal square, keys, balls and boxes (which it can carry out of its way) and doors that are open
 or closed but not locked (a "go to" opens those on its way); walls, lava and locked doors bound
@@ -25,6 +30,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections import deque
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,26 +39,41 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from rltops.envs.base import KnowsDistances, Seed, SettableState
 from rltops.envs.binding import binding_error
 from rltops.errors import RltopsError, UsageError
 from rltops.exec.lifting import Lift, colour_lift
-from rltops.gym.environment import ObservedGymnasiumEnv, make_failed
-from rltops.gym.minigrid_layout import MiniGridLayout, load_minigrid_layout
+from rltops.gym.environment import GymnasiumEnv, ObservedGymnasiumEnv, make_failed
+from rltops.gym.minigrid_layout import LayoutCell, MiniGridLayout, load_minigrid_layout
+from rltops.gym.minigrid_state import (
+    MOVABLE,
+    Exploration,
+    GridState,
+    StateIndex,
+    distances,
+    explore,
+)
 from rltops.gym.missions import HEADINGS, Mission, WorldObject, parse_mission
-from rltops.model import Atom, Domain, Environment, Goal, Top, condition_holds
+from rltops.model import Atom, Domain, Environment, Goal, Literal, Top, condition_holds
 
 __all__ = [
     "ACTIONS",
     "LAYOUT_PARAMETERS",
+    "MAX_TABLE_ROWS",
+    "OBSERVE",
     "PREDICATES",
     "Cell",
+    "MiniGridStateWorld",
     "MiniGridWorld",
     "Snapshot",
     "from_binding",
+    "grid_state",
     "labels",
     "layout_env",
     "snapshot",
     "state_atoms",
+    "state_snapshot",
+    "state_world",
     "view_space_id",
 ]
 
@@ -331,8 +352,16 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> gymnasium.Env[Any, Any]:
         raise make_failed(env_id, kwargs, exc) from None
 
 
-LAYOUT_PARAMETERS = ("layout", "mission", "max_steps", "agent_view_size", "see_through_walls")
+LAYOUT_PARAMETERS = (
+    "layout", "mission", "observe", "max_steps", "agent_view_size", "see_through_walls",
+)  # fmt: skip
 """What ``environment minigrid(layout = …)`` takes (``max_steps`` by default 10 × cells)."""
+
+OBSERVE = ("view", "state")
+"""``observe = …``: what the modules read — MiniGrid's egocentric view and heading (networks,
+the default) or the whole state as one index (tables: :class:`MiniGridStateWorld`)."""
+
+_VIEW_ONLY = ("agent_view_size", "see_through_walls")
 
 
 def layout_env(
@@ -412,7 +441,19 @@ def layout_env(
     return LayoutEnv()
 
 
-def _layout_world(binding: Environment, domain: Domain, render_mode: str | None) -> MiniGridWorld:
+def _observe(value: object) -> str:
+    """``observe = "view" | "state"``, checked."""
+    if value not in OBSERVE:
+        raise UsageError(
+            'minigrid observe must be "view" (the egocentric view and heading, for networks) '
+            f'or "state" (the whole state as one index, for tables), not {value!r}'
+        )
+    return str(value)
+
+
+def _layout_world(
+    binding: Environment, domain: Domain, render_mode: str | None
+) -> MiniGridWorld | MiniGridStateWorld:
     """``environment minigrid(layout = "path.txt", mission = "…", …)`` (the path from the
     domain's folder first)."""
     params = dict(binding.params)
@@ -422,6 +463,14 @@ def _layout_world(binding: Environment, domain: Domain, render_mode: str | None)
             f"minigrid with a layout has no parameter {unknown[0]!r} (parameters: "
             f"{', '.join(LAYOUT_PARAMETERS)}; id is for MiniGrid's own environments)"
         )
+    observe = _observe(params.get("observe", "view"))
+    if observe == "state":
+        view = [k for k in _VIEW_ONLY if k in params]
+        if view:
+            raise UsageError(
+                f'minigrid {view[0]} sets the egocentric view: observe = "state" reads the '
+                "whole grid (leave it out, or observe the view)"
+            )
     spec, mission = params.get("layout"), params.get("mission")
     if not isinstance(spec, str) or not spec:
         raise UsageError(
@@ -448,7 +497,366 @@ def _layout_world(binding: Environment, domain: Domain, render_mode: str | None)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     env = layout_env(layout, mission, render_mode=render_mode, **options)
+    if observe == "state":
+        return _state_world(env, layout, domain, layout.path, fixed_start=True)
     return MiniGridWorld(env, domain=domain, space_id=view_space_id(env))
+
+
+# -- the fully observed world for tables: observe = "state" ----------------------------------------
+
+_STATE_RESETS = (0, 1, 2)
+"""The seeds a MiniGrid id is reset with to see whether it draws one layout (a table needs one)."""
+
+MAX_TABLE_ROWS = 20_000_000
+"""The most (state, ground TOP) pairs a fully observed world is built for: a table executor
+keeps a row per state for every ground TOP of the domain — its Q-values and the schema's
+tables (measured on domains/doorkey_tabular.tops, 1,800 states × 961 TOPs: 0.35 GB at the
+peak, against 0.19 GB for the monolithic baseline's one module)."""
+
+
+def grid_state(index: StateIndex, env: Any) -> GridState:
+    """The state of a MiniGrid environment (``env`` may be wrapped) as ``index`` decodes it: its
+    snapshot's agent, grid and carried thing, a drawn world's mission stages met."""
+    snap = snapshot(env)
+    stage = int(getattr(env.unwrapped, "_done", 0))
+    return index.read(snap.agent, snap.direction, snap.cells, snap.carrying, stage)
+
+
+def state_snapshot(index: StateIndex, state: GridState) -> Snapshot:
+    """The full state a decoded index stands for (the layout's fixed grid and its changing
+    parts), as :func:`snapshot` reads it from MiniGrid: what :func:`state_atoms` labels."""
+    cells = {
+        pos: Cell(c.kind, c.colour, c.is_open, c.is_locked, c.contains)
+        for pos, c in index.cells(state).items()
+    }
+    held = index.carrying(state)
+    carrying = None if held is None else (index.things[held].kind, index.things[held].colour)
+    objects = tuple(
+        WorldObject(c.kind, c.colour, pos)
+        for pos, c in sorted(cells.items(), key=lambda pc: (pc[0][1], pc[0][0]))
+        if c.kind in _THINGS
+    )
+    return Snapshot(
+        index.width, index.height, cells, state.agent, state.direction, carrying, objects
+    )
+
+
+class _StateObservation(gymnasium.ObservationWrapper[Any, Any, Any]):
+    """MiniGrid's observation replaced by the index of its whole state (``Discrete``)."""
+
+    def __init__(self, env: gymnasium.Env[Any, Any], index: StateIndex) -> None:
+        super().__init__(env)
+        self.index = index
+        self.observation_space = spaces.Discrete(index.n_states)
+
+    def observation(self, observation: Any) -> int:
+        return self.index.encode(grid_state(self.index, self.env))
+
+
+class _StateLabeller:
+    """A state index → the atoms of the state it decodes to (none for an index no episode
+    reaches)."""
+
+    predicates = PREDICATES
+    __name__ = "rltops.gym.minigrid:MiniGridStateWorld.decoded_atoms"
+
+    def __init__(self, world: MiniGridStateWorld) -> None:
+        self.world = world
+
+    def __call__(self, observation: int) -> frozenset[Atom]:
+        return self.world.decoded_atoms(int(observation))
+
+
+class MiniGridStateWorld(GymnasiumEnv, SettableState, KnowsDistances):
+    """A MiniGrid world whose layout is the same at every reset, fully observed: the
+    observation is the index of its whole state (:mod:`rltops.gym.minigrid_state`), a
+    :class:`~rltops.envs.TabularEnv` for tables (``observe = "state"``; docs/minigrid.md).
+
+    The transition table is MiniGrid's dynamics on the decoded state, searched from the start
+    (every index no episode reaches keeps every action in place and has no atoms); arriving
+    on the goal square, in lava or with a drawn world's mission met ends the episode (every
+    action then stays).  Executors on the table step no MiniGrid (nor its ``max_steps``:
+    the step cap is theirs); ``step`` steps MiniGrid itself and reads the index back.  The
+    labeller decodes an index and calls :func:`state_atoms`, once per state.
+    """
+
+    def __init__(
+        self,
+        env: gymnasium.Env[Any, Any],
+        index: StateIndex,
+        *,
+        domain: Domain | None = None,
+        stages: tuple[Goal, ...] = (),
+        starts: tuple[GridState, ...] | None = None,
+        space_id: str | None = None,
+    ) -> None:
+        """``env``: MiniGrid's environment of the layout ``index`` describes; ``stages``: a drawn
+        world's mission (its episode ends when they have held in order); ``starts``: where
+        MiniGrid's resets may put the agent (default: the layout's one start)."""
+        self.index = index
+        self.stages = stages
+        self._grid_atoms: dict[int, frozenset[Atom]] = {}
+        super().__init__(
+            _StateObservation(env, index), _StateLabeller(self), domain=domain,
+            predicates=PREDICATES, actions=ACTIONS,
+            space_id=space_id or f"minigrid/state/{index.fingerprint()}",
+        )  # fmt: skip
+        self._features = index.features
+        self._start_grid = starts if starts is not None else (index.start,)
+        if len(stages) == 1 and any(
+            condition_holds(stages[0].condition, self.grid_atoms(st)) for st in self._start_grid
+        ):  # MiniGrid would end the episode at the first step: a start the table cannot tell
+            raise UsageError(
+                f"{index.name}: the mission ({' and '.join(map(str, stages[0].condition))}) "
+                "already holds at the start: there is nothing to learn"
+            )
+        self._explored: Exploration = explore(
+            index, self._start_grid, len(ACTIONS), self._progress if stages else None
+        )
+        self.terminal = self._explored.terminal
+        """Whether arriving in each state ends MiniGrid's episode (every action then stays)."""
+        self._start_ids = tuple(index.encode(st) for st in self._start_grid)
+        self._starts: dict[tuple[Literal, ...] | None, tuple[int, ...]] = {}
+        self._feature_table: np.ndarray | None = None
+        self._off_table: int | None = None
+        """The index set by :meth:`set_state` when no episode reaches it (no step from there)."""
+
+    # -- labels -------------------------------------------------------------------------------
+
+    def grid_atoms(self, state: GridState) -> frozenset[Atom]:
+        """The atoms of a decoded state (they do not depend on the mission's stage), cached."""
+        key = self.index.encode(GridState(state.agent, state.direction, state.doors, state.places))
+        got = self._grid_atoms.get(key)
+        if got is None:
+            got = self._grid_atoms[key] = state_atoms(state_snapshot(self.index, state))
+        return got
+
+    def decoded_atoms(self, state: int) -> frozenset[Atom]:
+        """The atoms of state index ``state``: decoded and labelled if an episode reaches it,
+        none otherwise (an agent inside a wall, two things on one cell, …)."""
+        if not self._explored.reached[state]:
+            return frozenset()
+        return self.grid_atoms(self.index.decode(state))
+
+    def _progress(self, state: GridState) -> tuple[GridState, bool]:
+        """A drawn world's mission after a step, as its episode counts it: the stages that now
+        hold in order, and whether the last one does (the episode ends)."""
+        stage, atoms = state.stage, self.grid_atoms(state)
+        while stage < len(self.stages) and condition_holds(self.stages[stage].condition, atoms):
+            stage += 1
+        if stage == len(self.stages):
+            return GridState(state.agent, state.direction, state.doors, state.places,
+                             stage - 1), True  # fmt: skip
+        return GridState(state.agent, state.direction, state.doors, state.places, stage), False
+
+    # -- features -----------------------------------------------------------------------------
+
+    def feature_table(self) -> np.ndarray:
+        """Every state's value of every feature (``carrying`` read off the things' places)."""
+        if self._feature_table is None:
+            self._feature_table = self.index.feature_table()
+        return self._feature_table
+
+    # -- the TabularEnv members -----------------------------------------------------------------
+
+    @property
+    def next_state(self) -> np.ndarray:
+        """``next_state[s * 7 + a]``: MiniGrid's dynamics on the decoded state."""
+        return self._explored.next_state
+
+    @property
+    def reachable(self) -> tuple[int, ...]:
+        """The states an episode can reach, the starts first, in breadth-first order."""
+        return self._explored.order
+
+    def start_states(self, avoid: Sequence[Literal] | None = None) -> tuple[int, ...]:
+        """The states MiniGrid's reset can start in, where ``avoid`` does not hold."""
+        key = None if avoid is None else tuple(avoid)
+        got = self._starts.get(key)
+        if got is None:
+            got = tuple(
+                s for s in self._start_ids
+                if key is None or not condition_holds(key, self.state_atoms(s), self._facts)
+            )  # fmt: skip
+            if not got:
+                text = " and ".join(map(str, key or ())) or "true"
+                raise UsageError(
+                    f"{self.index.name}: {text} holds at every start: no start outside it"
+                )
+            self._starts[key] = got
+        return got
+
+    def reset(self, seed: Seed = None, *, avoid: Sequence[Literal] | None = None) -> Any:
+        """Reset MiniGrid (seeded from our generator); a start where ``avoid`` holds is refused at
+        once when every start is one (a fixed layout's start is the same at every reset)."""
+        if avoid is not None:
+            self.start_states(tuple(avoid))  # refused here if no start is outside it
+        obs = super().reset(seed, avoid=avoid)
+        self._off_table = None
+        if not self._explored.reached[int(obs)]:
+            raise UsageError(
+                f"{self.index.name}: MiniGrid's reset started in state {int(obs)}, which the "
+                "table does not have (its starts differ from the layout's)"
+            )
+        return obs
+
+    def set_state(self, state: int) -> int:
+        """Put MiniGrid in ``state``: its grid, the agent, what it carries and the mission's
+        stage, as the index decodes them.  An index no episode reaches is written as far as
+        MiniGrid can hold it (for its picture, or an evaluation over every index), and the
+        world refuses to step from it."""
+        if not 0 <= state < self.n_states:
+            raise UsageError(f"state {state} is not in range(0, {self.n_states})")
+        if not self._started:
+            self.reset()
+        _put(self.env.unwrapped, self.index, self.index.decode(state))
+        self.terminated = self.truncated = False
+        self.steps = 0
+        self._off_table = None if self._explored.reached[state] else state
+        return state
+
+    def step(self, action: int) -> Any:
+        """Step MiniGrid and read the index back; refused from an index no episode reaches."""
+        if self._off_table is not None:
+            raise UsageError(
+                f"state {self._off_table} is not one an episode of {self.index.name} reaches: "
+                "reset, or set a state it reaches, before stepping"
+            )
+        return super().step(action)
+
+    def distances_to(self, targets: Iterable[int]) -> list[int]:
+        """Fewest actions from every state to any target, never through one that ends the
+        episode: the optimum greedy paths are measured against."""
+        return distances(self._explored, len(ACTIONS), targets)
+
+    def __repr__(self) -> str:
+        return (
+            f"MiniGridStateWorld({self.index.name}: {self.n_states:,} states, "
+            f"{len(self.reachable):,} reachable)"
+        )
+
+
+def _put(raw: Any, index: StateIndex, state: GridState) -> None:
+    """Write a decoded state into MiniGrid's environment: the things re-made on their cells
+    (a box with what it still holds), each door's state, the agent, the carried thing."""
+    from minigrid.core.world_object import Ball, Box, Key
+
+    makers: dict[str, Any] = {"key": Key, "ball": Ball, "box": Box}
+
+    def made(kind: str, colour: str, contains: tuple[str, str] | None) -> Any:
+        obj = makers[kind](colour)
+        if contains is not None:
+            obj.contains = makers[contains[0]](contains[1])
+        return obj
+
+    grid = raw.grid
+    cells = index.cells(state)
+    for pos in index.places:
+        grid.set(*pos, None)
+    for pos, _colour, _locked in index.doors:
+        door, cell = grid.get(*pos), cells[pos]
+        door.is_open, door.is_locked = cell.is_open, cell.is_locked
+    for pos, cell in cells.items():
+        if cell.kind in MOVABLE:
+            obj = made(cell.kind, cell.colour, cell.contains)
+            obj.cur_pos = np.array(pos)
+            grid.set(*pos, obj)
+    held = index.carrying(state)
+    raw.carrying = None
+    if held is not None:
+        thing = index.things[held]
+        raw.carrying = made(thing.kind, thing.colour, index.held(state, held))
+        raw.carrying.cur_pos = np.array([-1, -1])
+    raw.agent_pos = state.agent
+    raw.agent_dir = state.direction
+    raw.step_count = 0
+    if hasattr(raw, "_done"):
+        raw._done = state.stage
+
+
+def state_world(
+    layout: MiniGridLayout, mission: str, *, domain: Domain | None = None,
+    max_steps: int | None = None, render_mode: str | None = None,
+) -> MiniGridStateWorld:  # fmt: skip
+    """The fully observed world of a drawn layout and its mission (``environment minigrid(layout
+    = …, mission = …, observe = "state")`` without a ``.tops`` file): :func:`layout_env`'s
+    MiniGrid seen as one state index.  With a ``domain``, an index too large for its ground
+    TOPs' tables is refused."""
+    env = layout_env(layout, mission, max_steps=max_steps, render_mode=render_mode)
+    return _state_world(env, layout, domain, layout.path, fixed_start=True)
+
+
+def _state_world(
+    env: gymnasium.Env[Any, Any],
+    layout: MiniGridLayout,
+    domain: Domain | None,
+    name: str,
+    *,
+    fixed_start: bool,
+) -> MiniGridStateWorld:
+    """The fully observed world of a layout MiniGrid draws at every reset (its mission's
+    stages read from a reset of ``env``); ``fixed_start`` false: MiniGrid's reset puts the
+    agent on any free cell, facing any way."""
+    env.reset(seed=0)
+    stages = tuple(getattr(env.unwrapped, "_stages", ()))
+    index = StateIndex(layout, stages=len(stages), name=name)
+    rows = index.n_states * len(domain.tops) if domain is not None else 0
+    if domain is not None and rows > MAX_TABLE_ROWS:
+        raise UsageError(
+            f"{name}: {index.n_states:,} states × the {len(domain.tops):,} ground TOPs of "
+            f"{domain.name} = {rows:,} table rows, more than the {MAX_TABLE_ROWS:,} a fully "
+            "observed world is built for (a table executor keeps a row per state for every "
+            "ground TOP): draw a smaller world, or learn it with --learner dqn "
+            '(observe = "view")'
+        )
+    starts = None
+    if not fixed_start:
+        free = set(index.places) - {p for p, c in layout.cells.items() if c.kind in MOVABLE}
+        starts = tuple(
+            GridState(pos, d, index.start.doors, index.start.places)
+            for pos in index.places
+            if pos in free
+            for d in range(4)
+        )
+    return MiniGridStateWorld(env, index, domain=domain, stages=stages, starts=starts)
+
+
+def _id_state_world(
+    env: gymnasium.Env[Any, Any], env_id: str, domain: Domain
+) -> MiniGridStateWorld:
+    """``environment minigrid(id = …, observe = "state")``: only an id that draws the same grid
+    at every reset (its agent may start anywhere free) and keeps MiniGrid's own step."""
+    from minigrid.minigrid_env import MiniGridEnv
+
+    seen = []
+    for seed in _STATE_RESETS:
+        try:
+            env.reset(seed=seed)
+        except RltopsError:
+            raise
+        except Exception as exc:
+            raise UsageError(f"{env_id}: reset failed: {type(exc).__name__}: {exc}") from None
+        snap = snapshot(env)
+        seen.append((snap, snap.agent, snap.direction))
+    first = seen[0][0]
+    if any(snap.cells != first.cells for snap, _a, _d in seen[1:]):
+        raise UsageError(
+            f"{env_id} draws a new layout at every reset: a table needs one layout; learn it "
+            'with --learner dqn (observe = "view")'
+        )
+    own = type(env.unwrapped).step
+    if own is not MiniGridEnv.step:
+        raise UsageError(
+            f"{env_id} steps by rules of its own ({own.__qualname__}): a table knows MiniGrid's "
+            'own dynamics only; learn it with --learner dqn (observe = "view")'
+        )
+    cells = {
+        pos: LayoutCell(c.kind, c.colour, c.is_open, c.is_locked, c.contains)
+        for pos, c in first.cells.items()
+    }
+    layout = MiniGridLayout(first.width, first.height, cells, first.agent, first.direction, env_id)
+    fixed = all((a, d) == (first.agent, first.direction) for _s, a, d in seen)
+    return _state_world(env, layout, domain, env_id, fixed_start=fixed)
 
 
 def view_space_id(env: gymnasium.Env[Any, Any]) -> str:
@@ -466,11 +874,12 @@ def view_space_id(env: gymnasium.Env[Any, Any]) -> str:
 
 def from_binding(
     binding: Environment, domain: Domain, *, render_mode: str | None = None
-) -> MiniGridWorld:
-    """Build ``environment minigrid(id = "MiniGrid-…-v0", …)``: every key but ``id`` goes to
-    ``gymnasium.make`` (``max_steps = 100``, ``agent_view_size = 5``, …); or a drawn world,
-    ``environment minigrid(layout = "layouts/parcel.txt", mission = "…")``
-    (:mod:`rltops.gym.minigrid_layout`)."""
+) -> MiniGridWorld | MiniGridStateWorld:
+    """Build ``environment minigrid(id = "MiniGrid-…-v0", …)``: every key but ``id`` and
+    ``observe`` goes to ``gymnasium.make`` (``max_steps = 100``, ``agent_view_size = 5``, …);
+    or a drawn world, ``environment minigrid(layout = "layouts/parcel.txt", mission = "…")``
+    (:mod:`rltops.gym.minigrid_layout`).  ``observe = "state"``: the fully observed world
+    for tables (:class:`MiniGridStateWorld`)."""
     params = dict(binding.params)
     env_id = params.pop("id", None)
     try:
@@ -478,12 +887,15 @@ def from_binding(
             if env_id is not None:
                 raise UsageError("minigrid takes an id or a layout, not both")
             return _layout_world(binding, domain, render_mode)
+        observe = _observe(params.pop("observe", "view"))
         if not isinstance(env_id, str) or not env_id:
             raise UsageError('minigrid needs id = "MiniGrid-…-v0" (or a BabyAI-… id)')
         made = params if render_mode is None else {**params, "render_mode": render_mode}
         env = _make(env_id, made)
         if not hasattr(env.unwrapped, "grid") or not hasattr(env.unwrapped, "mission"):
             raise UsageError(f"{env_id} is not a MiniGrid environment (no grid, no mission)")
+        if observe == "state":
+            return _id_state_world(env, env_id, domain)
         return MiniGridWorld(env, domain=domain, space_id=view_space_id(env))
     except UsageError as exc:
         raise binding_error(binding, str(exc)) from None

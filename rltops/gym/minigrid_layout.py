@@ -262,8 +262,31 @@ def parse_minigrid_layout(text: str, *, path: str = "<string>") -> MiniGridLayou
     if errors:
         raise MiniGridLayoutError(errors[:10])
     x, y, heading, _l, _c = agents[0]
+    return _walled(
+        MiniGridLayout(
+            width // 2, len(rows), cells, (x, y), heading, path, "\n".join(lines[first:]).strip()
+        )
+    )
+
+
+def _walled(layout: MiniGridLayout) -> MiniGridLayout:
+    """The layout inside a border of walls when its own edge is not all wall: MiniGrid's
+    agent may not step off its grid (its ``step`` asserts), so an open edge gets one more
+    cell of wall on every side, everything drawn moved one cell right and down."""
+    w, h, cells = layout.width, layout.height, layout.cells
+    edge = [(x, y) for x in range(w) for y in (0, h - 1)]
+    edge += [(x, y) for y in range(h) for x in (0, w - 1)]
+    if all(cells.get(c, LayoutCell("")).kind == "wall" for c in edge):
+        return layout
+    moved = {(x + 1, y + 1): cell for (x, y), cell in cells.items()}
+    wall = LayoutCell("wall", _FIXED_COLOUR["wall"])
+    for x in range(w + 2):
+        moved[(x, 0)] = moved[(x, h + 1)] = wall
+    for y in range(h + 2):
+        moved[(0, y)] = moved[(w + 1, y)] = wall
+    ax, ay = layout.agent
     return MiniGridLayout(
-        width // 2, len(rows), cells, (x, y), heading, path, "\n".join(lines[first:]).strip()
+        w + 2, h + 2, moved, (ax + 1, ay + 1), layout.heading, layout.path, layout.text
     )
 
 

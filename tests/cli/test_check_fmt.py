@@ -51,6 +51,9 @@ SUMMARIES = {
     "lantern_fixed.tops": "domain lantern_fixed: 1 type, 2 predicates, 10 ground TOPs, 1 goal",
     "minigrid.tops": "domain minigrid: 3 types, 13 predicates, 961 ground TOPs, 2 goals",
     "parcel.tops": "domain parcel: 3 types, 13 predicates, 961 ground TOPs, 0 goals",
+    "doorkey_tabular.tops": (
+        "domain doorkey_tabular: 3 types, 13 predicates, 961 ground TOPs, 1 goal"
+    ),
 }
 
 UNFORMATTED = """\

@@ -30,11 +30,12 @@ def test_the_parcel_layout_parses_to_its_objects() -> None:
 
 def test_every_cell_of_the_legend() -> None:
     layout = parse_minigrid_layout("##Dg..Oe##\n##GG~~Av..\n##########\n")
-    assert layout.cells[(1, 0)] == LayoutCell("door", "green")
-    assert layout.cells[(3, 0)] == LayoutCell("door", "grey", is_open=True)
-    assert layout.cells[(1, 1)] == LayoutCell("goal", "green")
-    assert layout.cells[(2, 1)] == LayoutCell("lava", "red")
-    assert (layout.agent, layout.heading) == ((3, 1), 1)
+    # its edge is not all wall, so it is put inside a border: every cell moves by (1, 1)
+    assert layout.cells[(2, 1)] == LayoutCell("door", "green")
+    assert layout.cells[(4, 1)] == LayoutCell("door", "grey", is_open=True)
+    assert layout.cells[(2, 2)] == LayoutCell("goal", "green")
+    assert layout.cells[(3, 2)] == LayoutCell("lava", "red")
+    assert (layout.agent, layout.heading) == ((4, 2), 1)
 
 
 @pytest.mark.parametrize(
@@ -165,3 +166,20 @@ def test_a_box_within_reach_hides_its_item_and_opening_it_brings_the_item_in_rea
     after = {str(a) for a in env.current_atoms()}
     assert {"reachable(key,yellow)", "facing(key,yellow)"} <= after
     assert "hidden(key,yellow)" not in after
+
+
+def test_a_layout_without_a_border_of_walls_is_put_inside_one(tmp_path: Path) -> None:
+    layout = parse_minigrid_layout("A>..Ky\n......\n....GG\n")
+    assert (layout.width, layout.height, layout.agent) == (5, 5, (1, 1))
+    assert layout.cells[(3, 1)] == LayoutCell("key", "yellow")
+    assert layout.cells[(3, 3)] == LayoutCell("goal", "green")
+    edge = [(x, y) for x in range(5) for y in (0, 4)] + [(x, y) for y in range(5) for x in (0, 4)]
+    assert all(layout.cells[c].kind == "wall" for c in edge)
+    walled = parse_minigrid_layout("######\n##A>##\n######\n")
+    assert (walled.width, walled.height, walled.agent) == (3, 3, (1, 1))  # already walled
+    line = 'environment minigrid(layout = "mine.txt", mission = "get to the green goal square")'
+    env: Any = world(tmp_path, "A>....\n......\n....GG\n", line)
+    env.reset(0)
+    for _ in range(3):  # forward into the border: MiniGrid's agent stays in its grid
+        env.step(2)
+    assert tuple(env.env.unwrapped.agent_pos) == (3, 1)

@@ -76,3 +76,12 @@ def test_modules_saved_in_one_minigrid_load_into_another_id(
     capsys.readouterr()
     assert main(["learn", str(other), *args, "--load", str(lib / "run-000")]) == 0
     assert "another state space" not in capsys.readouterr().err
+
+
+def test_goal_mission_on_a_fully_observed_world_names_its_goals(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code = main(["learn", "domains/doorkey_tabular.tops", "--goal", "mission", "--trials", "1"])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert 'observe = "state"' in err and "goals: square" in err and "Traceback" not in err
