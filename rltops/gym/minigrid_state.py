@@ -20,8 +20,9 @@ can is a **mixed-radix number** of these digits, most significant first:
 places: it costs the index nothing.  Things are told apart by kind and colour, as the domain
 names them, so a layout with two red balls is refused.
 
-:meth:`StateIndex.step` is MiniGrid's own ``MiniGridEnv.step`` on the decoded state (left,
-right, forward, pickup, drop, toggle, done; the goal square and lava end the episode), so a
+:meth:`StateIndex.step` restates the rules of MiniGrid's ``MiniGridEnv.step`` on the decoded
+state (left, right, forward, pickup, drop, toggle, done; the goal square and lava end the
+episode), so a
 world's transition table is computed without stepping MiniGrid (:func:`explore`; a test checks
 it step by step against MiniGrid).  This module reads no ``minigrid`` package: it works on the
 layout alone.
@@ -402,7 +403,7 @@ class StateIndex:
         return "", -1
 
     def step(self, state: GridState, action: int) -> tuple[GridState, bool]:
-        """MiniGrid's ``MiniGridEnv.step`` on a state: the next state and whether the episode
+        """The rules of MiniGrid's ``MiniGridEnv.step`` on a state: the next state and whether the episode
         ended (the agent walked onto the goal square or lava); ``stage`` is left as it is."""
         x, y = state.agent
         d = state.direction
