@@ -95,16 +95,9 @@ _IMAGE_HIGH = 10
 the CNN divides by it."""
 
 
-@dataclass(frozen=True)
-class Cell:
-    """One grid object as the labeller sees it."""
-
-    kind: str
-    colour: str
-    is_open: bool = False
-    is_locked: bool = False
-    contains: tuple[str, str] | None = None
-    """A box's contents, (kind, colour)."""
+Cell = LayoutCell
+"""One grid object as the labeller sees it: a drawn layout's cell type, so a layout's cells
+and a snapshot's are one kind of value."""
 
 
 @dataclass(frozen=True)
@@ -525,10 +518,7 @@ def grid_state(index: StateIndex, env: Any) -> GridState:
 def state_snapshot(index: StateIndex, state: GridState) -> Snapshot:
     """The full state a decoded index stands for (the layout's fixed grid and its changing
     parts), as :func:`snapshot` reads it from MiniGrid: what :func:`state_atoms` labels."""
-    cells = {
-        pos: Cell(c.kind, c.colour, c.is_open, c.is_locked, c.contains)
-        for pos, c in index.cells(state).items()
-    }
+    cells = dict(index.cells(state))
     held = index.carrying(state)
     carrying = None if held is None else (index.things[held].kind, index.things[held].colour)
     objects = tuple(
@@ -850,11 +840,9 @@ def _id_state_world(
             f"{env_id} steps by rules of its own ({own.__qualname__}): a table knows MiniGrid's "
             'own dynamics only; learn it with --learner dqn (observe = "view")'
         )
-    cells = {
-        pos: LayoutCell(c.kind, c.colour, c.is_open, c.is_locked, c.contains)
-        for pos, c in first.cells.items()
-    }
-    layout = MiniGridLayout(first.width, first.height, cells, first.agent, first.direction, env_id)
+    layout = MiniGridLayout(
+        first.width, first.height, dict(first.cells), first.agent, first.direction, env_id
+    )
     fixed = all((a, d) == (first.agent, first.direction) for _s, a, d in seen)
     return _state_world(env, layout, domain, env_id, fixed_start=fixed)
 

@@ -35,7 +35,6 @@ import json
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, replace
-from typing import Protocol
 
 import numpy as np
 
@@ -51,7 +50,6 @@ __all__ = [
     "MOVABLE",
     "OPEN",
     "STATIC",
-    "CellLike",
     "Exploration",
     "GridState",
     "StateIndex",
@@ -76,30 +74,6 @@ STATIC = ("wall", "floor", "goal", "lava")
 _WALKABLE = frozenset({"floor", "goal", "lava"})
 _ENDS = frozenset({"goal", "lava"})
 _LEFT, _RIGHT, _FORWARD, _PICKUP, _DROP, _TOGGLE = range(6)
-
-
-class CellLike(Protocol):
-    """One grid object as a snapshot gives it (a layout's cell or the labeller's)."""
-
-    @property
-    def kind(self) -> str:
-        """Its kind: wall, key, door, …"""
-        ...
-
-    @property
-    def colour(self) -> str:
-        """Its colour."""
-        ...
-
-    @property
-    def is_open(self) -> bool:
-        """A door's: open."""
-        ...
-
-    @property
-    def is_locked(self) -> bool:
-        """A door's: locked."""
-        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -340,7 +314,7 @@ class StateIndex:
         self,
         agent: tuple[int, int],
         direction: int,
-        cells: Mapping[tuple[int, int], CellLike],
+        cells: Mapping[tuple[int, int], LayoutCell],
         carrying: tuple[str, str] | None,
         stage: int = 0,
     ) -> GridState:
