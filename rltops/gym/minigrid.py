@@ -23,6 +23,13 @@ goal square, keys, balls and boxes (which it can carry out of its way) and doors
 or closed but not locked (a "go to" opens those on its way); walls, lava and locked doors bound
 it.  A thing is *reachable* when it is in the region or borders it; a door is *blocked* when an
 item lies next to it on the region's side.
+
+Doors are named by colour, as the missions name them.  When a colour has a locked door and
+another door as well (KeyCorridor draws colours at random, so the ball's locked door can share
+its colour with an open one), "the door of colour c" is the locked one: ``open(c)``,
+``facing(door, c)``, ``reachable(door, c)`` and ``blocked(c)`` speak of a colour's locked doors
+while it has any (:func:`_named_doors`), so an open door of that colour does not make the tree
+believe the locked one open.
 """
 
 from __future__ import annotations
@@ -184,6 +191,15 @@ def _border(region: set[tuple[int, int]]) -> set[tuple[int, int]]:
     return out
 
 
+def _named_doors(cells: dict[tuple[int, int], Cell]) -> set[tuple[int, int]]:
+    """The doors that "the door of colour c" names: a colour's locked doors while it has any,
+    else all its doors (so another door of a locked door's colour, open or not, is not it)."""
+    locked = {c.colour for c in cells.values() if c.kind == "door" and c.is_locked}
+    return {
+        p for p, c in cells.items() if c.kind == "door" and (c.is_locked or c.colour not in locked)
+    }
+
+
 def state_atoms(snap: Snapshot) -> frozenset[Atom]:
     """The atoms of ``domains/minigrid.tops`` that hold in a MiniGrid state."""
     atoms: set[Atom] = set()
@@ -192,8 +208,13 @@ def state_atoms(snap: Snapshot) -> frozenset[Atom]:
         atoms.add(Atom("handempty"))
     elif snap.carrying[0] in _ITEMS:
         atoms.add(Atom("holding", snap.carrying))
+    named = _named_doors(cells)
     front = cells.get(snap.front)
-    if front is not None and front.kind in _THINGS:
+    if (
+        front is not None
+        and front.kind in _THINGS
+        and (front.kind != "door" or snap.front in named)
+    ):
         atoms.add(Atom("facing", (front.kind, front.colour)))
     here = cells.get(snap.agent)
     if here is not None and here.kind == "goal":
@@ -204,17 +225,23 @@ def state_atoms(snap: Snapshot) -> frozenset[Atom]:
     goal_now = any(p in region for p in goal_cells)
     if goal_now:
         atoms.add(Atom("goal_reachable"))
-    reach = {(c.kind, c.colour) for p, c in cells.items() if c.kind in _THINGS and p in near}
+    reach = {
+        (c.kind, c.colour)
+        for p, c in cells.items()
+        if c.kind in _THINGS and p in near and (c.kind != "door" or p in named)
+    }
     atoms.update(Atom("reachable", kc) for kc in reach)
     locked_doors = []
     for p, c in cells.items():
         if c.kind == "door":
-            if c.is_open:
-                atoms.add(Atom("open", (c.colour,)))
             if c.is_locked:
                 atoms.add(Atom("locked", (c.colour,)))
                 if p in near:
                     locked_doors.append((p, c.colour))
+            if p not in named:
+                continue
+            if c.is_open:
+                atoms.add(Atom("open", (c.colour,)))
             for dx, dy in HEADINGS:
                 n = (p[0] + dx, p[1] + dy)
                 blocker = cells.get(n)

@@ -91,6 +91,28 @@ def test_items_next_to_each_other_are_beside() -> None:
     assert {"beside(key,red,ball,red)", "beside(ball,red,key,red)", "facing(key,red)"} <= got
 
 
+def test_of_two_doors_of_one_colour_the_locked_one_is_the_door() -> None:
+    # KeyCorridor: the ball's room behind a locked red door, and another red door open. The open
+    # one must not make open(red) hold (the tree would go "through" it to the ball).
+    rows = ["#######", "#A..#b#", "#k..D.#", "#.O.#.#", "#.#.###", "#######"]
+    snap = drawn(rows)
+    cells = dict(snap.cells)
+    cells[(2, 3)] = Cell("door", "red", True, False)  # the open red door
+    base = Snapshot(snap.width, snap.height, cells, snap.agent, 0)
+    got = names(state_atoms(base))
+    assert {"locked(red)", "reachable(door,red)", "beyond(ball,red,red)"} <= got
+    assert "open(red)" not in got
+    # facing the open red door is not facing "the red door"; facing the locked one is
+    facing_open = Snapshot(snap.width, snap.height, cells, (2, 2), 1, ("key", "red"))
+    assert not any(a.startswith("facing") for a in names(state_atoms(facing_open)))
+    facing_locked = Snapshot(snap.width, snap.height, cells, (3, 2), 0, ("key", "red"))
+    assert "facing(door,red)" in names(state_atoms(facing_locked))
+    # once the locked door is open, both are the red door again: open(red), the ball reachable
+    cells[(4, 2)] = Cell("door", "red", True, False)
+    opened = names(state_atoms(Snapshot(snap.width, snap.height, cells, snap.agent, 0)))
+    assert {"open(red)", "reachable(ball,red)"} <= opened and "locked(red)" not in opened
+
+
 def test_the_tree_for_open_the_red_door_passes_through_holding_the_red_key() -> None:
     (goal,) = parse_mission("open the red door").resolve(())
     start = state_atoms(drawn(["#####", "#A#G#", "#.D.#", "#k.##", "#####"]))
