@@ -96,6 +96,8 @@ ENVS: dict[str, tuple[str, float, int]] = {
     "RedBlueDoors-6x6": ("MiniGrid-RedBlueDoors-6x6-v0", 0.860, 1_000_000),
     "FourRooms": ("MiniGrid-FourRooms-v0", 0.573, 5_000_000),
     "LockedRoom": ("MiniGrid-LockedRoom-v0", 0.000, 10_000_000),
+    "MultiRoom-N4-S5": ("MiniGrid-MultiRoom-N4-S5-v0", 0.000, 10_000_000),
+    "ObstructedMaze-2Dlh": ("MiniGrid-ObstructedMaze-2Dlh-v0", 0.000, 10_000_000),
 }
 """Short name → (Gymnasium id, rl-baselines3-zoo's PPO mean reward, its n_timesteps), from the
 zoo's ``benchmark.md`` (one training run, deterministic policy, ~150k evaluation steps)."""
@@ -354,6 +356,7 @@ class Job:
     episodes: int
     out: Path
     source_budget: int
+    source_every: int = 0  # the source run's evaluation interval (0: ``every``'s)
 
 
 Maker = Callable[[Job, str, dict[str, Any]], Run]
@@ -367,27 +370,31 @@ def _rltops(job: Job, row: str, settings: dict[str, Any]) -> Run:
 
 
 SOURCE_ENV = "DoorKey-5x5"
-"""The transfer rows' source: the tuned row's modules learnt there."""
+"""The transfer rows' default source: the tuned row's modules learnt there."""
 
 
 def _transfer(job: Job, row: str, settings: dict[str, Any]) -> Run:
-    """The modules a source row learnt on DoorKey-5x5 (the same seed, ``--source-budget``
-    steps; ``settings["source"]`` names the row, the tuned one if absent; the rest are its
-    own settings), loaded unchanged: greedy at 0 steps (zero-shot), then learning on.  A module's state
-    space is MiniGrid's egocentric view, so DoorKey-5x5's modules load into any id's world."""
+    """The modules a source row learnt on ``settings["from"]`` (DoorKey-5x5 if absent; the
+    same seed, ``--source-budget`` steps, evaluated every ``--source-eval-every``;
+    ``settings["source"]`` names the row, the tuned one if absent; the rest are its own
+    settings), loaded unchanged: greedy at 0 steps (zero-shot), then learning on.  A module's
+    state space is MiniGrid's egocentric view, so one id's modules load into any id's world."""
     from rltops.learning import QLibrary
 
-    if job.env == SOURCE_ENV:
-        raise NotAvailable(f"a transfer row carries {SOURCE_ENV}'s modules elsewhere, not there")
+    source_env = str(settings.get("from", SOURCE_ENV))
+    if job.env == source_env:
+        raise NotAvailable(f"a transfer row carries {source_env}'s modules elsewhere, not there")
     source_row = str(settings.get("source", "RL-TOPs, tuned"))
     learning = {k: v for k, v in settings.items() if k not in ("from", "source")}
-    source = dataclasses.replace(job, env=SOURCE_ENV, budget=job.source_budget)
+    every = job.source_every or job.every
+    source = dataclasses.replace(job, env=source_env, budget=job.source_budget, every=every)
     folder = libs_dir(source, source_row, agents()[source_row][0])
     if not (folder / "manifest.json").exists():
         raise NotAvailable(
-            f"no kept modules of {SOURCE_ENV}'s row {source_row!r}, seed {job.seed}, at "
-            f"{job.source_budget:,} steps ({folder}): run --envs {SOURCE_ENV} --rows "
-            f"'{source_row}' --budget {job.source_budget} first"
+            f"no kept modules of {source_env}'s row {source_row!r}, seed {job.seed}, at "
+            f"{job.source_budget:,} steps, evaluated every {every:,} ({folder}): run --envs "
+            f"{source_env} --rows '{source_row}$' --budget {job.source_budget} --eval-every "
+            f"{every} first"
         )
     return rltops_run(job.env, row, learning, job.seed, job.budget, job.every,
                       job.episodes, library=QLibrary.load(folder))  # fmt: skip
@@ -414,6 +421,10 @@ def agents() -> dict[str, tuple[dict[str, Any], Maker]]:
         ),
         "RL-TOPs, lifted, from DoorKey-5x5's modules": (
             {**MINIGRID_LIFTED, "from": SOURCE_ENV, "source": "RL-TOPs, lifted"}, _transfer,
+        ),
+        "RL-TOPs, lifted, from KeyCorridorS3R1's modules": (
+            {**MINIGRID_LIFTED, "from": "KeyCorridorS3R1", "source": "RL-TOPs, lifted"},
+            _transfer,
         ),
         "SB3 PPO, flat": ({"zoo": "ppo.yml minigrid-defaults", **ZOO_PPO}, _sb3("PPO")),
         "SB3 DQN, flat": ({"zoo": "dqn.yml MountainCar-v0", **ZOO_DQN}, _sb3("DQN")),
@@ -567,11 +578,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--plot", type=Path, default=None)
     p.add_argument("--source-budget", type=int, default=50_000,
                    help="the transfer rows' DoorKey-5x5 run: its budget")  # fmt: skip
+    p.add_argument("--source-eval-every", type=int, default=0,
+                   help="the transfer rows' source run: its --eval-every (0: this run's)")  # fmt: skip
     p.add_argument("--table-only", action="store_true", help="run nothing; report kept runs")
     args = p.parse_args(argv)
     envs = [e.strip() for e in args.envs.split(",") if e.strip()]
     bad = [e for e in envs if e not in ENVS]
-    if bad or args.seeds < 1 or args.first_seed < 0 or args.budget < 0 or args.eval_every < 1:
+    if (
+        bad
+        or args.seeds < 1
+        or args.first_seed < 0
+        or args.budget < 0
+        or args.eval_every < 1
+        or args.source_eval_every < 0
+    ):
         print(f"minigrid.py: unknown --envs {bad} (known: {', '.join(ENVS)}) or a count below 1",
               file=sys.stderr)  # fmt: skip
         return 1
@@ -606,7 +626,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     continue
                 print(f"  {env}, {row}, seed {seed} …", file=sys.stderr, flush=True)
                 job = Job(env, seed, args.budget, args.eval_every, args.eval_episodes,
-                          args.out, args.source_budget)  # fmt: skip
+                          args.out, args.source_budget, args.source_eval_every)  # fmt: skip
                 try:
                     run = make(job, row, settings)
                 except NotAvailable as why:

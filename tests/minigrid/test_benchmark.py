@@ -94,3 +94,20 @@ def test_rows_are_chosen_by_a_text_or_an_exact_name() -> None:
     job = bench.Job("DoorKey-5x5", 0, 100, 50, 1, Path("unused"), 100)
     with pytest.raises(bench.NotAvailable, match="not there"):
         bench._transfer(job, "RL-TOPs, lifted, from DoorKey-5x5's modules", {"source": "x"})
+
+
+def test_a_transfer_row_names_its_source_and_the_run_it_needs(tmp_path: Path) -> None:
+    bench = _bench()
+    row = "RL-TOPs, lifted, from KeyCorridorS3R1's modules"
+    settings = bench.agents()[row][0]
+    assert settings["from"] == "KeyCorridorS3R1" and settings["source"] == "RL-TOPs, lifted"
+    job = bench.Job("KeyCorridorS3R1", 0, 100, 50, 1, tmp_path, 200_000)
+    with pytest.raises(bench.NotAvailable, match="not there"):
+        bench._transfer(job, row, settings)
+    job = bench.Job("ObstructedMaze-2Dlh", 0, 100, 50, 1, tmp_path, 200_000, 40_000)
+    with pytest.raises(bench.NotAvailable, match=r"KeyCorridorS3R1.*evaluated every 40,000"):
+        bench._transfer(job, row, settings)
+    # the source's folder is the source row's own run's (its budget and evaluation schedule)
+    source = bench.Job("KeyCorridorS3R1", 0, 200_000, 40_000, 1, tmp_path, 0)
+    folder = bench.libs_dir(source, "RL-TOPs, lifted", bench.agents()["RL-TOPs, lifted"][0])
+    assert folder.name.startswith("KeyCorridorS3R1--RL-TOPs--")
