@@ -118,6 +118,8 @@ class Snapshot:
     direction: int
     carrying: tuple[str, str] | None = None
     objects: tuple[WorldObject, ...] = field(default=(), compare=False)
+    carried_contents: tuple[str, str] | None = None
+    """What a carried box holds (MiniGrid lets the agent carry a box with its contents)."""
 
     @property
     def front(self) -> tuple[int, int]:
@@ -150,10 +152,12 @@ def snapshot(env: Any) -> Snapshot:
                 objects.append(WorldObject(cell.kind, cell.colour, (x, y)))
     held = raw.carrying
     carrying = None if held is None else (str(held.type), str(held.color))
+    inside = getattr(held, "contains", None)
+    contents = None if inside is None else (str(inside.type), str(inside.color))
     ax, ay = (int(v) for v in raw.agent_pos)
     return Snapshot(
         int(grid.width), int(grid.height), cells, (ax, ay), int(raw.agent_dir), carrying,
-        tuple(objects),
+        tuple(objects), contents,
     )  # fmt: skip
 
 
@@ -208,6 +212,8 @@ def state_atoms(snap: Snapshot) -> frozenset[Atom]:
         atoms.add(Atom("handempty"))
     elif snap.carrying[0] in _ITEMS:
         atoms.add(Atom("holding", snap.carrying))
+    if snap.carried_contents is not None and snap.carried_contents[0] in _ITEMS:
+        atoms.add(Atom("hidden", snap.carried_contents))  # in the carried box: still hidden
     named = _named_doors(cells)
     front = cells.get(snap.front)
     if (
@@ -548,14 +554,16 @@ def state_snapshot(index: StateIndex, state: GridState) -> Snapshot:
     cells = dict(index.cells(state))
     held = index.carrying(state)
     carrying = None if held is None else (index.things[held].kind, index.things[held].colour)
+    contents = None if held is None else index.held(state, held)
     objects = tuple(
         WorldObject(c.kind, c.colour, pos)
         for pos, c in sorted(cells.items(), key=lambda pc: (pc[0][1], pc[0][0]))
         if c.kind in _THINGS
     )
     return Snapshot(
-        index.width, index.height, cells, state.agent, state.direction, carrying, objects
-    )
+        index.width, index.height, cells, state.agent, state.direction, carrying, objects,
+        contents,
+    )  # fmt: skip
 
 
 class _StateObservation(gymnasium.ObservationWrapper[Any, Any, Any]):

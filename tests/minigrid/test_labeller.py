@@ -85,6 +85,16 @@ def test_a_ball_in_the_doorway_blocks_it_and_a_box_hides_its_key() -> None:
     assert {"blocked(red)", "hidden(key,red)", "reachable(ball,red)", "reachable(box,blue)"} <= got
 
 
+def test_a_carried_box_still_hides_its_key() -> None:
+    # MiniGrid lets the agent pick a box up with its contents (ObstructedMaze's agents do):
+    # the key stays hidden, so the tree can still plan to open the box (after dropping it)
+    snap = drawn(["#####", "#A..#", "#####"])
+    carried = Snapshot(snap.width, snap.height, snap.cells, snap.agent, 0, ("box", "grey"),
+                       carried_contents=("key", "red"))  # fmt: skip
+    got = names(state_atoms(carried))
+    assert {"holding(box,grey)", "hidden(key,red)"} <= got and "handempty" not in got
+
+
 def test_items_next_to_each_other_are_beside() -> None:
     rows = ["#####", "#Akb#", "#####"]
     got = names(state_atoms(drawn(rows)))
@@ -158,6 +168,16 @@ def test_doorkey_at_a_seed_hand_checked() -> None:
     got = names(env.current_atoms())
     assert {"holding(key,yellow)", "open(yellow)", "goal_reachable"} <= got
     assert "locked(yellow)" not in got and "handempty" not in got
+
+
+def test_a_box_picked_up_in_minigrid_still_hides_its_key() -> None:
+    env = doorkey(0)
+    raw = env.env.unwrapped
+    box = minigrid.core.world_object.Box("grey")
+    box.contains = minigrid.core.world_object.Key("red")
+    raw.carrying = box
+    got = names(env.current_atoms())
+    assert {"holding(box,grey)", "hidden(key,red)"} <= got
 
 
 def test_the_world_observes_the_view_and_heading_only() -> None:
