@@ -577,7 +577,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--csv", type=Path, default=None)
     p.add_argument("--plot", type=Path, default=None)
     p.add_argument("--source-budget", type=int, default=50_000,
-                   help="the transfer rows' DoorKey-5x5 run: its budget")  # fmt: skip
+                   help="the transfer rows' source run: its budget")  # fmt: skip
     p.add_argument("--source-eval-every", type=int, default=0,
                    help="the transfer rows' source run: its --eval-every (0: this run's)")  # fmt: skip
     p.add_argument("--table-only", action="store_true", help="run nothing; report kept runs")
